@@ -1,0 +1,1 @@
+"""EMG signal processing, features and the LDA classifier (pure Python core)."""

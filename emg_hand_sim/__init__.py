@@ -1,0 +1,1 @@
+"""Synthetic forearm, biomechanical hand model and their simulation (pure Python core)."""

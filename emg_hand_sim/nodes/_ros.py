@@ -1,0 +1,89 @@
+"""Helpers shared by the node shells (rclpy): parameters, start-up, stamps, warnings.
+
+Modelled on the rclpy examples: a node class that declares its parameters and wires
+publishers and subscriptions, and a ``main`` that initialises rclpy, spins and shuts
+down cleanly on Ctrl-C or SIGTERM.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+from typing import Callable, Iterable
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from emg_hand_sim.params import Param, ParameterError, check
+from emg_hand_sim.ratelimit import RateLimitedWarner
+
+
+def declare_validated(node: Node, specs: Iterable[Param]) -> dict:
+    """Declare every parameter of ``specs`` on ``node`` and return validated values.
+
+    Raises :class:`ParameterError` naming the parameter and its accepted range.
+    """
+    values = {}
+    for p in specs:
+        desc = ParameterDescriptor(description=f"{p.description} [{p.unit or '-'}]",
+                                   read_only=True)
+        is_num = isinstance(p.default, (int, float)) and not isinstance(p.default, bool)
+        if is_num and p.low is not None and p.high is not None:
+            if isinstance(p.default, int):
+                desc.integer_range = [IntegerRange(from_value=int(p.low), to_value=int(p.high))]
+            else:
+                desc.floating_point_range = [FloatingPointRange(
+                    from_value=float(p.low), to_value=float(p.high))]
+        try:
+            value = node.declare_parameter(p.name, p.default, desc).value
+        except ParameterError:
+            raise
+        except Exception as exc:  # rclpy's own range / type check
+            raise ParameterError(f"parameter '{p.name}': {exc}; accepted: {p.accepted()}") from exc
+        values[p.name] = check(p, value)
+    return values
+
+
+def warner(node: Node, period: float = 2.0) -> RateLimitedWarner:
+    """A rate-limited warning channel on the node's logger."""
+    logger = node.get_logger()
+    return RateLimitedWarner(lambda text: logger.warning(text), period=period)
+
+
+def stamp_to_sec(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def sec_to_stamp(t: float, stamp_type):
+    ns = int(round(t * 1e9))
+    return stamp_type(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def run(factory: Callable[[], Node], args=None) -> int:
+    """Initialise rclpy, build the node, spin until shutdown; exit code 2 on bad parameters."""
+    rclpy.init(args=args)
+    # SIGTERM (as sent by process supervisors and the test harness) shuts down like Ctrl-C.
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    node = None
+    code = 0
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except ParameterError as exc:
+        rclpy.logging.get_logger("myo_hand").fatal(f"bad parameter: {exc}")
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            closer = getattr(node, "close", None)
+            if closer is not None:
+                closer()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def main_for(factory: Callable[[], Node]) -> None:
+    sys.exit(run(factory, args=sys.argv))

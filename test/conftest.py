@@ -1,0 +1,44 @@
+"""Test configuration: the source tree on sys.path, a DDS domain of this session's own,
+localhost-only discovery, and the fixtures of the multi-process harness."""
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+# Before anything can start rclpy: never discover beyond loopback, and use a domain of this
+# test session's own so that concurrent runs on one machine do not hear each other.
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["ROS_DOMAIN_ID"] = os.environ.get("MYO_HAND_TEST_DOMAIN_ID",
+                                             str(5 + os.getpid() % 95))
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(scope="session")
+def rclpy_context():
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.try_shutdown()
+
+
+@pytest.fixture
+def ros_node(rclpy_context, request):
+    """A test-side rclpy node, destroyed after the test."""
+    name = "test_" + "".join(c if c.isalnum() else "_" for c in request.node.name)[:50]
+    node = rclpy_context.create_node(name)
+    yield node
+    node.destroy_node()
+
+
+@pytest.fixture
+def graph(tmp_path):
+    """Start installed node executables; every one is stopped at the end of the test."""
+    from harness import Graph
+    g = Graph(tmp_path)
+    yield g
+    g.stop_all()
+    print(g.report())

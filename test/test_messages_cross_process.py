@@ -1,0 +1,69 @@
+"""Every custom message, fully populated, published by one process and received by another."""
+import importlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from harness import Collector, ROOT, spin_until, wait_for_publishers, wait_for_subscribers
+from msgfill import differences, leaf_fields, random_message
+
+MSG_TYPES = sorted(p.stem for p in (ROOT / "msg").glob("*.msg"))
+
+
+def test_every_msg_file_is_generated():
+    msgs = importlib.import_module("myo_hand.msg")
+    missing = [t for t in MSG_TYPES if not hasattr(msgs, t)]
+    assert not missing, f"msg files without generated Python code: {missing}"
+    assert len(MSG_TYPES) >= 8
+
+
+def test_random_fill_sets_every_field():
+    # The round trip below proves nothing if the filler left fields at their defaults.
+    import re
+    msgs = importlib.import_module("myo_hand.msg")
+    rng = np.random.default_rng(1)
+    for t in MSG_TYPES:
+        cls = getattr(msgs, t)
+        changed = set()
+        for _ in range(5):
+            for d in differences(cls(), random_message(cls, rng)):
+                changed.add(re.sub(r"\[\d+\]", "", d.split(":")[0]))
+        for leaf in leaf_fields(cls):
+            assert any(c == leaf or c.startswith(leaf + ".") or leaf.startswith(c)
+                       for c in changed), f"{t}{leaf} never filled"
+
+
+def test_every_message_crosses_processes(graph, ros_node):
+    msgs = importlib.import_module("myo_hand.msg")
+    peer = graph.start("echo_peer", python_script=Path(__file__).parent / "helpers" / "echo_peer.py",
+                       args=["/roundtrip"] + MSG_TYPES)
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    rng = np.random.default_rng(20261213)
+    pubs, collectors, sent = {}, {}, {}
+    for t in MSG_TYPES:
+        cls = getattr(msgs, t)
+        pubs[t] = ros_node.create_publisher(cls, f"/roundtrip/in/{t}", qos)
+        collectors[t] = Collector(ros_node, cls, f"/roundtrip/out/{t}", qos)
+        sent[t] = [random_message(cls, rng) for _ in range(3)]
+    for t in MSG_TYPES:
+        wait_for_subscribers(ros_node, pubs[t], procs=[peer])
+        wait_for_publishers(ros_node, f"/roundtrip/out/{t}", procs=[peer])
+    # The peer's publisher exists, but our subscription may not be matched to it yet.
+    spin_until(ros_node, lambda: all(
+        ros_node.get_publishers_info_by_topic(f"/roundtrip/out/{t}") for t in MSG_TYPES), 10,
+        "echo publishers", [peer])
+    spin_until(ros_node, lambda: all(ros_node.count_subscribers(f"/roundtrip/out/{t}") >= 2
+                                     or ros_node.count_subscribers(f"/roundtrip/out/{t}") >= 1
+                                     for t in MSG_TYPES), 10, "matched echo", [peer])
+    for t in MSG_TYPES:
+        for m in sent[t]:
+            pubs[t].publish(m)
+    spin_until(ros_node, lambda: all(len(collectors[t].msgs) >= 3 for t in MSG_TYPES), 20,
+               "every echoed message", [peer])
+    for t in MSG_TYPES:
+        got = collectors[t].msgs[:3]
+        for a, b in zip(sent[t], got):
+            assert differences(a, b) == [], f"{t}: {differences(a, b)}"
+            assert a == b
