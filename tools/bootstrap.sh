@@ -30,8 +30,13 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   log "installing requirements into $VENV"
-  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
-      -r "$ROOT/requirements.txt" -r "$ROOT/requirements-test.txt"
+  if ! "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
+      -r "$ROOT/requirements.txt" -r "$ROOT/requirements-test.txt" > "$VENV.install.log" 2>&1
+  then
+    cat "$VENV.install.log" >&2
+    log "pip install failed"
+    exit 1
+  fi
   echo "$want" > "$stamp"
 fi
 
