@@ -14,7 +14,7 @@ import numpy as np
 from scipy import signal
 
 #: Fraction of the Nyquist frequency above which a filter edge is considered not to fit.
-NYQUIST_MARGIN = 0.9
+NYQUIST_MARGIN = 0.95
 
 
 @dataclass(frozen=True)

@@ -123,7 +123,8 @@ class Graph:
 
 
 def spin_until(node, predicate: Callable[[], bool], timeout: float, what: str = "",
-               procs: list[Process] | None = None) -> None:
+               procs: list[Process] | None = None, detail: Callable[[], str] | None = None
+               ) -> None:
     """Spin ``node`` until ``predicate()`` holds; fail with ``what`` after ``timeout`` s.
 
     If one of ``procs`` exits meanwhile, fail at once with its output.
@@ -132,7 +133,8 @@ def spin_until(node, predicate: Callable[[], bool], timeout: float, what: str = 
     deadline = time.monotonic() + timeout
     while not predicate():
         if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+            extra = f" ({detail()})" if detail else ""
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}{extra}")
         for p in procs or ():
             if not p.alive():
                 raise AssertionError(f"{p.name} exited with {p.popen.returncode} while waiting "
@@ -148,6 +150,12 @@ def wait_for_subscribers(node, publisher, count: int = 1, timeout: float = 20.0,
 def wait_for_publishers(node, topic: str, count: int = 1, timeout: float = 20.0, procs=None):
     spin_until(node, lambda: node.count_publishers(topic) >= count, timeout,
                f"{count} publisher(s) on {topic}", procs)
+
+
+def wait_matched(node, subscription, count: int = 1, timeout: float = 20.0, procs=None):
+    """Wait until ``subscription`` is matched with ``count`` publishers (not just discovered)."""
+    spin_until(node, lambda: subscription.get_publisher_count() >= count, timeout,
+               f"{count} matched publisher(s) on {subscription.topic_name}", procs)
 
 
 class Collector:

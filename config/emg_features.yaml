@@ -1,0 +1,15 @@
+# Parameters of the emg_features node (filters, windows, features).
+emg_features:
+  ros__parameters:
+    window_length: 0.2        # [s]
+    window_increment: 0.05    # [s]
+    highpass: 20.0            # [Hz]
+    lowpass: 450.0            # [Hz]
+    notch: 50.0               # [Hz]
+    notch_q: 30.0             # [1]
+    filter_order: 4           # [1]
+    features: hudgins_rms     # hudgins | hudgins_rms | td_spectral | all | "MAV,WL,..."
+    zc_threshold: 0.0         # [V]
+    ssc_threshold: 0.0        # [V^2]
+    wavelet: db4
+    wavelet_level: 0          # 0 = deepest the window allows

@@ -1,0 +1,23 @@
+# Parameters of the emg_source node (synthetic forearm). Units in brackets; the README
+# lists every parameter with its accepted range.
+emg_source:
+  ros__parameters:
+    channels: 8                       # [1]
+    sample_rate: 1000.0               # [Hz]
+    chunk_duration: 0.02              # [s]
+    intent_source: scenario           # scenario | topic
+    scenario_file: ""                 # "" = config/scenario_demo.yaml
+    start_delay: 0.0                  # [s]
+    wait_for_subscribers: 1           # [1] scenario starts when this many listen
+    exit_when_done: false
+    powerline_frequency: 50.0         # [Hz]
+    powerline_amplitude: 2.0e-05      # [V]
+    ecg_amplitude: 4.0e-05            # [V]
+    motion_artifact_rate: 0.2         # [1/s]
+    baseline_wander_amplitude: 0.0001 # [V]
+    amplifier_noise: 3.0e-06          # [V]
+    electrode_shift_deg: 0.0          # [deg]
+    gain_spread: 0.1                  # [1]
+    subject_seed: 1
+    session_seed: 1
+    frame_id: emg_armband

@@ -1,0 +1,130 @@
+"""Node ``emg_features``: raw EMG chunks in, one features message per window increment.
+
+Subscribes to ``emg/raw`` (myo_hand/EmgRaw) from any source that honours the raw-EMG
+contract — the synthetic forearm, the replay source or a real device driver — and
+publishes ``emg/features`` (myo_hand/EmgFeatures). Bad chunks are rejected with a
+rate-limited warning; the node keeps running.
+"""
+from __future__ import annotations
+
+import array
+import time
+from collections import deque
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from emg_classifier.dsp import plan_filters
+from emg_classifier.features import FEATURE_SETS, resolve_features
+from emg_classifier.pipeline import ChunkRejected, FeaturePipeline, PipelineConfig
+from emg_hand_sim.nodes._ros import declare_validated, main_for, sec_to_stamp, stamp_to_sec, warner
+from emg_hand_sim.params import Param, ParameterError
+from myo_hand.msg import EmgFeatures, EmgRaw
+
+_D = PipelineConfig()
+
+PARAMS = [
+    Param("window_length", _D.window_length, "s", "analysis window", low=0.01, high=2.0),
+    Param("window_increment", _D.window_increment, "s", "increment between windows",
+          low=0.001, high=2.0),
+    Param("highpass", _D.highpass, "Hz", "band-pass lower edge (0: none)", low=0.0, high=2000.0),
+    Param("lowpass", _D.lowpass, "Hz", "band-pass upper edge (0: none; dropped when it does "
+          "not fit below 0.95 x Nyquist)", low=0.0, high=2000.0),
+    Param("notch", _D.notch, "Hz", "power-line notch (0: none)", low=0.0, high=2000.0),
+    Param("notch_q", _D.notch_q, "1", "quality factor of the notch", low=1.0, high=200.0),
+    Param("filter_order", _D.filter_order, "1", "Butterworth order per band edge", low=1, high=8),
+    Param("features", _D.features, "", "feature set name (" + ", ".join(FEATURE_SETS) +
+          ") or comma-separated feature names"),
+    Param("zc_threshold", _D.zc_threshold, "V", "ZC amplitude threshold", low=0.0, high=1.0),
+    Param("ssc_threshold", _D.ssc_threshold, "V^2", "SSC threshold", low=0.0, high=1.0),
+    Param("wavelet", _D.wavelet, "", "wavelet of WENG (PyWavelets name)"),
+    Param("wavelet_level", _D.wavelet_level, "1", "WENG depth (0: deepest the window allows)",
+          low=0, high=12),
+]
+
+QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class EmgFeaturesNode(Node):
+    def __init__(self):
+        super().__init__("emg_features")
+        p = declare_validated(self, PARAMS)
+        try:
+            resolve_features(p["features"])
+        except ValueError as exc:
+            raise ParameterError(f"parameter 'features': {exc}") from exc
+        if p["window_increment"] > p["window_length"]:
+            raise ParameterError(f"parameter 'window_increment' = {p['window_increment']} s "
+                                 f"must not exceed window_length = {p['window_length']} s")
+        try:
+            import pywt
+            pywt.Wavelet(p["wavelet"])
+        except ValueError as exc:
+            raise ParameterError(f"parameter 'wavelet' = {p['wavelet']!r}: {exc}") from exc
+        self.cfg = PipelineConfig(**p)
+        self.pipeline = FeaturePipeline(self.cfg)
+        self.warn = warner(self)
+        self.pub = self.create_publisher(EmgFeatures, "emg/features", QOS)
+        self.sub = self.create_subscription(EmgRaw, "emg/raw", self.on_raw, QOS)
+        self.frame_id = ""
+        self.chunks_in = 0
+        self.last_sequence = None
+        # Per-chunk processing time [s], for the benchmark's in-node figure.
+        self.processing_times: deque[float] = deque(maxlen=10000)
+        self.get_logger().info("waiting for raw EMG on emg/raw")
+
+    def close(self) -> None:
+        self.get_logger().info(
+            f"received {self.chunks_in} raw chunks (last sequence {self.last_sequence}), "
+            f"published {self.pipeline.windows_out} feature windows, rejected "
+            f"{sum(self.warn.counts.get(k, 0) for k in self.warn.counts if k != 'gap')} chunks")
+
+    def on_raw(self, msg: EmgRaw) -> None:
+        t_start = time.perf_counter()
+        self.chunks_in += 1
+        self.last_sequence = msg.sequence
+        first = self.pipeline.stream is None
+        try:
+            windows = self.pipeline.process(
+                msg.sample_rate, msg.channel_names, msg.num_samples,
+                np.frombuffer(msg.data, dtype=np.float32) if isinstance(msg.data, array.array)
+                else np.asarray(msg.data, dtype=float),
+                stamp_to_sec(msg.header.stamp), msg.sequence)
+        except ChunkRejected as exc:
+            self.warn.warn(exc.kind, f"rejected raw EMG chunk (sequence {msg.sequence}): {exc}")
+            return
+        except ValueError as exc:   # e.g. a filter band that cannot be realised
+            self.warn.warn("config", f"cannot process raw EMG: {exc}")
+            self.pipeline = FeaturePipeline(self.cfg)
+            return
+        if first:
+            self.get_logger().info(self.pipeline.describe())
+            self.frame_id = msg.header.frame_id
+        for w in windows:
+            if w.flags & 1:
+                self.warn.warn("gap", "raw EMG chunks were lost: windows spanning the gap are "
+                               "flagged FLAG_GAP")
+            out = EmgFeatures()
+            out.header.stamp = sec_to_stamp(w.end_time, type(out.header.stamp))
+            out.header.frame_id = self.frame_id
+            out.window_start = sec_to_stamp(w.start_time, type(out.window_start))
+            fs = self.pipeline.stream[0]
+            out.window_length = self.pipeline.window / fs
+            out.window_increment = self.pipeline.increment / fs
+            out.sample_rate = fs
+            out.window_index = w.index
+            out.flags = w.flags
+            out.channel_names = list(self.pipeline.stream[1])
+            out.feature_names = self.pipeline.feature_names
+            out.values = w.values.ravel().tolist()
+            self.pub.publish(out)
+        self.processing_times.append(time.perf_counter() - t_start)
+
+
+def main() -> None:
+    main_for(EmgFeaturesNode)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,191 @@
+"""From raw EMG chunks to feature windows: the core of the ``emg_features`` node.
+
+:class:`FeaturePipeline` checks every chunk against the raw-EMG contract, filters it
+(state kept across chunks), cuts windows and extracts features. A bad chunk raises
+:class:`ChunkRejected` with the reason and changes nothing, so the next good chunk is
+processed as if the bad one had never come. Pure Python: no rclpy.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from emg_classifier.dsp import FilterPlan, StreamingFilter, Windower, plan_filters
+from emg_classifier.features import FeatureConfig, FeatureExtractor
+
+FLAG_GAP = 1
+FLAG_RESTARTED = 2
+
+
+class ChunkRejected(ValueError):
+    """A chunk that breaks the raw-EMG contract. ``kind`` names the rule it broke."""
+
+    def __init__(self, kind: str, text: str):
+        super().__init__(text)
+        self.kind = kind
+
+
+@dataclass
+class FeatureWindow:
+    index: int            # window counter since start
+    start_time: float     # [s] time of the first sample in the window
+    end_time: float       # [s] time of the last sample in the window
+    values: np.ndarray    # (features, channels)
+    flags: int
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    window_length: float = 0.2       # [s]
+    window_increment: float = 0.05   # [s]
+    highpass: float = 20.0           # [Hz], 0 = none
+    lowpass: float = 450.0           # [Hz], 0 = none
+    notch: float = 50.0              # [Hz], 0 = none
+    notch_q: float = 30.0
+    filter_order: int = 4
+    features: str = "hudgins_rms"
+    zc_threshold: float = 0.0        # [V]
+    ssc_threshold: float = 0.0       # [V^2]
+    wavelet: str = "db4"
+    wavelet_level: int = 0
+    gap_tolerance: float = 0.5       # [samples] stamp mismatch accepted as jitter
+
+
+class FeaturePipeline:
+    def __init__(self, config: PipelineConfig = PipelineConfig()):
+        self.cfg = config
+        self.stream = None          # (sample_rate, channel_names) once the first chunk came
+        self.plan: FilterPlan | None = None
+        self.extractor: FeatureExtractor | None = None
+        self._next_index = 0
+        self.windows_out = 0
+
+    # ------------------------------------------------------------------ set-up
+    def _start(self, sample_rate: float, channel_names: tuple[str, ...]) -> None:
+        c = self.cfg
+        self.plan = plan_filters(sample_rate, c.highpass, c.lowpass, c.notch, c.notch_q,
+                                 c.filter_order)
+        self.window = max(2, int(round(c.window_length * sample_rate)))
+        self.increment = max(1, int(round(c.window_increment * sample_rate)))
+        self.extractor = FeatureExtractor(FeatureConfig(
+            features=c.features, sample_rate=sample_rate, window=self.window,
+            increment=self.increment, zc_threshold=c.zc_threshold,
+            ssc_threshold=c.ssc_threshold, wavelet=c.wavelet, wavelet_level=c.wavelet_level))
+        self.filter = StreamingFilter(self.plan.sos(), len(channel_names))
+        self.windower = Windower(self.window, self.increment, len(channel_names))
+        self.stream = (float(sample_rate), tuple(channel_names))
+        self._chunks: deque[tuple[int, float]] = deque()   # (first stream index, stamp)
+        self._expected_stamp = None
+        self._last_sequence = None
+        self._gaps: deque[int] = deque()    # stream indices where a gap precedes the sample
+        self._restarted = True
+
+    def describe(self) -> str:
+        if self.plan is None:
+            return "waiting for the first raw EMG chunk"
+        fs, names = self.stream
+        return (f"{len(names)} channels, filters {self.plan.describe()}; windows of "
+                f"{self.window} samples every {self.increment} ({self.window / fs * 1e3:g} ms / "
+                f"{self.increment / fs * 1e3:g} ms); features {', '.join(self.extractor.names)}")
+
+    @property
+    def feature_names(self) -> list[str]:
+        return self.extractor.names if self.extractor else []
+
+    # ------------------------------------------------------------------ chunks
+    def process(self, sample_rate: float, channel_names, num_samples: int, data,
+                stamp: float, sequence: int) -> list[FeatureWindow]:
+        """Check and consume one chunk; return the windows it completed.
+
+        Raises :class:`ChunkRejected` (and keeps all state) for a chunk that breaks the
+        contract. A gap (a sequence jump, or a stamp later than the previous chunk's end)
+        is accepted: the windows that span it carry ``FLAG_GAP``.
+        """
+        names = tuple(channel_names)
+        if not names:
+            raise ChunkRejected("channels", "chunk has no channel names")
+        if not (isinstance(sample_rate, (int, float)) and math.isfinite(sample_rate)
+                and sample_rate > 0):
+            raise ChunkRejected("sample_rate", f"sample_rate {sample_rate!r} Hz is not positive")
+        arr = np.asarray(data, dtype=float)
+        if arr.size != num_samples * len(names):
+            raise ChunkRejected("size", f"data has {arr.size} values, expected num_samples "
+                                f"{num_samples} x {len(names)} channels = "
+                                f"{num_samples * len(names)}")
+        if num_samples == 0:
+            raise ChunkRejected("size", "chunk has no samples")
+        if not np.all(np.isfinite(arr)):
+            bad = int(np.count_nonzero(~np.isfinite(arr)))
+            raise ChunkRejected("non_finite", f"chunk has {bad} NaN or infinite sample(s)")
+        if not math.isfinite(stamp):
+            raise ChunkRejected("stamp", f"stamp {stamp!r} is not finite")
+        if self.stream is None:
+            self._start(sample_rate, names)
+        fs, known = self.stream
+        if len(names) != len(known):
+            raise ChunkRejected("channels", f"chunk has {len(names)} channels, the stream "
+                                f"has {len(known)} ({', '.join(known)})")
+        if names != known:
+            raise ChunkRejected("channels", f"channel names {list(names)} differ from the "
+                                f"stream's {list(known)}")
+        if abs(sample_rate - fs) > 1e-9 * fs:
+            raise ChunkRejected("sample_rate", f"sample_rate changed from {fs:g} Hz to "
+                                f"{sample_rate:g} Hz")
+        gap = False
+        tol = self.cfg.gap_tolerance / fs
+        if self._expected_stamp is not None:
+            if stamp < self._expected_stamp - tol:
+                raise ChunkRejected("stamp_backwards", f"stamp {stamp:.6f} s goes back "
+                                    f"{self._expected_stamp - stamp:.6f} s before the end of "
+                                    f"the previous chunk ({self._expected_stamp:.6f} s)")
+            if stamp > self._expected_stamp + tol:
+                gap = True
+        if self._last_sequence is not None and sequence != self._last_sequence + 1:
+            if sequence <= self._last_sequence:
+                raise ChunkRejected("sequence", f"sequence {sequence} does not follow "
+                                    f"{self._last_sequence}")
+            gap = True
+        # Accepted.
+        x = arr.reshape(num_samples, len(names))
+        start_index = self.windower.samples_seen
+        if gap:
+            self._gaps.append(start_index)
+        self._chunks.append((start_index, stamp))
+        self._expected_stamp = stamp + num_samples / fs
+        self._last_sequence = sequence
+        y = self.filter.process(x)
+        out = []
+        for end, window in self.windower.push(y):
+            first = end - self.window
+            flags = 0
+            while self._gaps and self._gaps[0] <= first:
+                self._gaps.popleft()   # gaps before this window no longer matter
+            if any(first < g < end for g in self._gaps):
+                flags |= FLAG_GAP
+            if self._restarted:
+                flags |= FLAG_RESTARTED
+                self._restarted = False
+            values = self.extractor.extract_one(window)
+            out.append(FeatureWindow(self._next_index, self._time_of(first),
+                                     self._time_of(end - 1), values, flags))
+            self._next_index += 1
+        # Forget chunks no window can reach any more.
+        oldest_needed = self.windower.samples_seen - self.window
+        while len(self._chunks) > 1 and self._chunks[1][0] <= oldest_needed:
+            self._chunks.popleft()
+        self.windows_out += len(out)
+        return out
+
+    def _time_of(self, index: int) -> float:
+        """Acquisition time of stream sample ``index``, from the stamp of its chunk."""
+        fs = self.stream[0]
+        base_index, base_stamp = self._chunks[0]
+        for idx, st in self._chunks:
+            if idx <= index:
+                base_index, base_stamp = idx, st
+            else:
+                break
+        return base_stamp + (index - base_index) / fs

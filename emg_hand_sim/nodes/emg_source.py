@@ -1,0 +1,192 @@
+"""Node ``emg_source``: synthetic surface EMG from a scripted or live user intent.
+
+Publishes raw EMG chunks on ``emg/raw`` (myo_hand/EmgRaw) stamped with the time of their
+first sample, and the intent it expresses on ``emg/intent`` (myo_hand/UserIntent) at
+every change. The intent comes from a scenario file (``intent_source: scenario``) or
+from ``emg/intent_command`` (``intent_source: topic``).
+"""
+from __future__ import annotations
+
+import array
+import math
+from pathlib import Path
+
+import numpy as np
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from emg_hand_sim.forearm import ForearmConfig, SyntheticForearm, all_classes
+from emg_hand_sim.nodes._ros import declare_validated, main_for, sec_to_stamp, warner
+from emg_hand_sim.params import Param, ParameterError
+from emg_hand_sim.scenario import Scenario, ScenarioError
+from myo_hand.msg import EmgRaw, UserIntent
+
+_FOREARM_DEFAULTS = ForearmConfig()
+
+PARAMS = [
+    Param("channels", 8, "1", "electrodes on the forearm ring", low=1, high=64),
+    Param("sample_rate", 1000.0, "Hz", "EMG sample rate", low=200.0, high=4000.0),
+    Param("chunk_duration", 0.02, "s", "duration of one published chunk", low=0.001, high=1.0),
+    Param("intent_source", "scenario", "", "where the intent comes from",
+          choices=("scenario", "topic")),
+    Param("scenario_file", "", "", "scenario YAML (relative paths: the package's config/); "
+          "empty: config/scenario_demo.yaml"),
+    Param("start_delay", 0.0, "s", "time at rest before the scenario starts", low=0.0,
+          high=3600.0),
+    Param("wait_for_subscribers", 1, "1", "hold the scenario (at rest, publishing) until "
+          "this many subscribers listen on emg/raw (0: start at once)", low=0, high=100),
+    Param("exit_when_done", False, "", "shut down once the scenario has ended"),
+    Param("powerline_frequency", _FOREARM_DEFAULTS.powerline_frequency, "Hz",
+          "power-line interference frequency (0: none)", low=0.0, high=1000.0),
+    Param("powerline_amplitude", _FOREARM_DEFAULTS.powerline_amplitude, "V",
+          "power-line interference amplitude", low=0.0, high=0.1),
+    Param("ecg_amplitude", _FOREARM_DEFAULTS.ecg_amplitude, "V", "cardiac artefact peak",
+          low=0.0, high=0.1),
+    Param("motion_artifact_rate", _FOREARM_DEFAULTS.motion_artifact_rate, "1/s",
+          "spontaneous motion artefacts per second", low=0.0, high=100.0),
+    Param("baseline_wander_amplitude", _FOREARM_DEFAULTS.baseline_wander_amplitude, "V",
+          "RMS of baseline wander", low=0.0, high=0.1),
+    Param("amplifier_noise", _FOREARM_DEFAULTS.amplifier_noise, "V",
+          "RMS electrode/amplifier noise", low=0.0, high=0.1),
+    Param("electrode_shift_deg", 0.0, "deg", "rotation of the electrode ring (session)",
+          low=-360.0, high=360.0),
+    Param("gain_spread", _FOREARM_DEFAULTS.gain_spread, "1",
+          "log-normal sigma of per-channel gains (session)", low=0.0, high=2.0),
+    Param("subject_seed", 1, "1", "seed of the synthetic subject", low=0, high=2**31 - 1),
+    Param("session_seed", 1, "1", "seed of the session (noise, gains)", low=0, high=2**31 - 1),
+    Param("frame_id", "emg_armband", "", "frame_id of the raw EMG"),
+]
+
+RAW_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+INTENT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def default_config_dir() -> Path:
+    try:
+        from ament_index_python import get_package_share_directory
+        return Path(get_package_share_directory("myo_hand")) / "config"
+    except Exception:
+        return Path(__file__).resolve().parents[2] / "config"
+
+
+class EmgSource(Node):
+    def __init__(self):
+        super().__init__("emg_source")
+        p = declare_validated(self, PARAMS)
+        self.p = p
+        forearm_keys = set(ForearmConfig.field_names())
+        cfg = ForearmConfig(**{k: p[k] for k in p if k in forearm_keys})
+        self.arm = SyntheticForearm(cfg)
+        self.fs = cfg.sample_rate
+        self.chunk = max(1, int(round(p["chunk_duration"] * self.fs)))
+        self.names = [f"ch{i}" for i in range(cfg.channels)]
+        self.scenario = None
+        if p["intent_source"] == "scenario":
+            path = Path(p["scenario_file"] or "scenario_demo.yaml")
+            if not path.is_absolute():
+                path = default_config_dir() / path
+            try:
+                self.scenario = Scenario.load(path, known_intents=all_classes())
+            except ScenarioError as exc:
+                raise ParameterError(f"parameter 'scenario_file': {exc}") from exc
+            self.get_logger().info(f"scenario '{self.scenario.name}' from {path}: "
+                                   f"{len(self.scenario.steps)} steps, "
+                                   f"{self.scenario.duration:g} s")
+        self.warn = warner(self)
+        self.pub = self.create_publisher(EmgRaw, "emg/raw", RAW_QOS)
+        self.intent_pub = self.create_publisher(UserIntent, "emg/intent", INTENT_QOS)
+        self.cmd_sub = self.create_subscription(UserIntent, "emg/intent_command",
+                                                self.on_intent_command, 10)
+        self.sequence = 0
+        self.t0 = None            # clock time of sample 0
+        self.scenario_t0 = None   # clock time the scenario started
+        self.published_intent = None
+        self.live_intent = ("rest", 0.0)
+        self.timer = self.create_timer(self.chunk / self.fs, self.on_timer)
+        self.get_logger().info(
+            f"{cfg.channels} channels at {self.fs:g} Hz, chunks of {self.chunk} samples, "
+            f"intent from {p['intent_source']}")
+
+    def on_intent_command(self, msg: UserIntent) -> None:
+        if msg.intent not in self.arm.weights:
+            self.warn.warn("intent", f"rejected intent command: unknown intent '{msg.intent}'")
+            return
+        if not (math.isfinite(msg.level) and 0.0 <= msg.level <= 1.0):
+            self.warn.warn("level", f"rejected intent command: level {msg.level!r} outside [0, 1]")
+            return
+        self.live_intent = (msg.intent, float(msg.level))
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def current_intent(self, t: float) -> tuple[str, float]:
+        if self.scenario is None:
+            return self.live_intent
+        if self.scenario_t0 is None:
+            return ("rest", 0.0)
+        return self.scenario.intent_at(t - self.scenario_t0)
+
+    def on_timer(self) -> None:
+        now = self.now()
+        if self.t0 is None:
+            if now <= 0.0:
+                return          # simulated time not started yet
+            self.t0 = now
+        if self.scenario is not None and self.scenario_t0 is None:
+            ready = self.pub.get_subscription_count() >= self.p["wait_for_subscribers"]
+            if ready:
+                self.scenario_t0 = now + self.p["start_delay"]
+        # Publish every chunk that is due by now (catches up after a late timer).
+        due = int(math.floor((now - self.t0) * self.fs + 1e-9)) - self.arm.samples_done
+        while due >= self.chunk:
+            t_first = self.t0 + self.arm.samples_done / self.fs
+            intent = self.current_intent(t_first)
+            if intent != self.arm.intent:
+                self.arm.set_intent(*intent)
+            if intent != self.published_intent:
+                self.publish_intent(intent, t_first)
+            x = self.arm.generate(self.chunk)
+            self.publish_chunk(x, t_first)
+            due -= self.chunk
+        if (self.p["exit_when_done"] and self.scenario is not None and self.scenario_t0 is not None
+                and self.scenario.finished(now - self.scenario_t0)):
+            self.get_logger().info("scenario finished")
+            self.timer.cancel()
+            # Let reliable subscribers receive the last chunks before the process ends.
+            acked = self.pub.wait_for_all_acked(Duration(seconds=5.0))
+            acked = self.intent_pub.wait_for_all_acked(Duration(seconds=1.0)) and acked
+            if not acked:
+                self.get_logger().warning("not every subscriber acknowledged the last chunks")
+            raise SystemExit(0)
+
+    def publish_intent(self, intent, t: float) -> None:
+        msg = UserIntent()
+        msg.header.stamp = sec_to_stamp(t, type(msg.header.stamp))
+        msg.header.frame_id = self.p["frame_id"]
+        msg.intent, msg.level = intent[0], float(intent[1])
+        self.intent_pub.publish(msg)
+        self.published_intent = intent
+
+    def publish_chunk(self, x: np.ndarray, t_first: float) -> None:
+        msg = EmgRaw()
+        msg.header.stamp = sec_to_stamp(t_first, type(msg.header.stamp))
+        msg.header.frame_id = self.p["frame_id"]
+        msg.sample_rate = self.fs
+        msg.channel_names = self.names
+        msg.num_samples = x.shape[0]
+        data = array.array("f")
+        data.frombytes(np.ascontiguousarray(x, dtype=np.float32).tobytes())
+        msg.data = data
+        msg.sequence = self.sequence
+        self.sequence += 1
+        self.pub.publish(msg)
+
+
+def main() -> None:
+    main_for(EmgSource)
+
+
+if __name__ == "__main__":
+    main()

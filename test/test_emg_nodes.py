@@ -1,0 +1,91 @@
+"""emg_source and emg_features as separate processes from their installed executables."""
+import array
+import time
+
+import numpy as np
+import pytest
+import yaml
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from harness import Collector, share, spin_until, wait_matched
+
+
+def scenario_file(tmp_path, steps):
+    f = tmp_path / "scenario.yaml"
+    f.write_text(yaml.safe_dump({"name": "test", "steps": steps}))
+    return f
+
+
+def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
+    from myo_hand.msg import EmgFeatures, EmgRaw, UserIntent
+    scen = scenario_file(tmp_path, [
+        {"intent": "rest", "level": 0.0, "duration": 1.0},
+        {"intent": "hand_close", "level": 0.8, "duration": 1.0},
+        {"intent": "rest", "level": 0.0, "duration": 1.0},
+    ])
+    feats = Collector(ros_node, EmgFeatures, "/emg/features")
+    raws = Collector(ros_node, EmgRaw, "/emg/raw")
+    intents = Collector(ros_node, UserIntent, "/emg/intent", QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
+    wait_matched(ros_node, feats.sub, procs=[fe])
+    src = graph.start("emg_source", params_files=[share("config", "emg_source.yaml")],
+                      params={"scenario_file": str(scen), "exit_when_done": True,
+                              "wait_for_subscribers": 2},   # emg_features and this test
+                      node_name="emg_source")
+    spin_until(ros_node, lambda: not src.alive() and len(feats.msgs) > 0, 30,
+               "the scenario to finish", procs=[fe])
+    assert src.popen.returncode == 0, src.output()
+    # Every window of the chunks published reaches us: the last window ends with the last
+    # sample of the last chunk, or less than one increment before it. (The features node
+    # may have matched the source after its first chunks: discovery here takes up to ~3 s.)
+    def last_sample():
+        r = raws.msgs[-1]
+        return r.header.stamp.sec + r.header.stamp.nanosec * 1e-9 + (r.num_samples - 1) / 1000
+    def last_end():
+        h = feats.msgs[-1].header.stamp
+        return h.sec + h.nanosec * 1e-9
+    spin_until(ros_node, lambda: feats.msgs and last_end() > last_sample() - 0.05 - 1e-6, 10,
+               "the last feature window", [fe],
+               detail=lambda: f"last window ends {last_end():.3f}, last sample {last_sample():.3f}")
+    m0 = feats.msgs[0]
+    assert list(m0.feature_names) == ["MAV", "ZC", "SSC", "WL", "RMS"]
+    assert list(m0.channel_names) == [f"ch{i}" for i in range(8)]
+    assert m0.window_length == pytest.approx(0.2) and m0.window_increment == pytest.approx(0.05)
+    # One features message per increment of the EMG published, none lost once we listen.
+    n = len(feats.msgs)
+    assert n >= 57, n          # the 3 s scenario alone gives (3 - 0.2) / 0.05 + 1 windows
+    idx = [m.window_index for m in feats.msgs]
+    assert idx == list(range(idx[0], idx[0] + n))
+    # Stamps: the end of each window, 50 ms apart, and window_start 0.2 s - 1 sample before.
+    ends = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in feats.msgs])
+    starts = np.array([m.window_start.sec + m.window_start.nanosec * 1e-9 for m in feats.msgs])
+    assert np.allclose(np.diff(ends), 0.05, atol=1e-6)
+    assert np.allclose(ends - starts, 0.199, atol=1e-6)
+    # The intent cue marks when hand_close began; MAV rises there on the flexor channels.
+    cue = [i for i in intents.msgs if i.intent == "hand_close"]
+    assert cue, [i.intent for i in intents.msgs]
+    t_close = cue[0].header.stamp.sec + cue[0].header.stamp.nanosec * 1e-9
+    mav = np.array([np.asarray(m.values).reshape(5, 8)[0] for m in feats.msgs])
+    rest = mav[ends < t_close - 0.05].mean(axis=0)
+    close = mav[(ends > t_close + 0.3) & (ends < t_close + 0.95)].mean(axis=0)
+    assert close.max() > 5 * rest.max(), (rest, close)
+    # The first raw chunk is stamped with the time of its first sample; chunks are 20 ms.
+    r = raws.msgs[0]
+    assert r.num_samples == 20 and r.sample_rate == 1000.0 and len(r.data) == 160
+
+
+def test_bad_parameter_fails_at_startup_naming_it(graph):
+    proc = graph.start("emg_features", params={"window_length": -1.0}, node_name="emg_features")
+    code = proc.wait_exit(20)
+    assert code == 2
+    out = proc.output()
+    assert "window_length" in out and "0.01" in out and "2" in out, out
+
+
+def test_bad_scenario_fails_at_startup(graph, tmp_path):
+    scen = scenario_file(tmp_path, [{"intent": "jump", "level": 0.5, "duration": 1.0}])
+    proc = graph.start("emg_source", params={"scenario_file": str(scen)}, node_name="emg_source")
+    assert proc.wait_exit(20) == 2
+    assert "unknown intent 'jump'" in proc.output()
