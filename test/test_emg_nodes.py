@@ -89,3 +89,48 @@ def test_bad_scenario_fails_at_startup(graph, tmp_path):
     proc = graph.start("emg_source", params={"scenario_file": str(scen)}, node_name="emg_source")
     assert proc.wait_exit(20) == 2
     assert "unknown intent 'jump'" in proc.output()
+
+
+def test_features_node_rejects_bad_chunks_and_keeps_running(graph, ros_node):
+    from myo_hand.msg import EmgFeatures, EmgRaw
+    feats = Collector(ros_node, EmgFeatures, "/emg/features")
+    qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
+    pub = ros_node.create_publisher(EmgRaw, "/emg/raw", qos)
+    fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
+    wait_matched(ros_node, feats.sub, procs=[fe])
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "emg_features", [fe])
+    rng = np.random.default_rng(5)
+    names = [f"ch{i}" for i in range(8)]
+
+    def chunk(seq, t, n_ch=8, fs=1000.0, data=None, n=20):
+        m = EmgRaw()
+        m.header.stamp.sec, m.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
+        m.sample_rate, m.channel_names, m.num_samples, m.sequence = fs, names[:n_ch], n, seq
+        d = rng.standard_normal(n * n_ch) * 1e-4 if data is None else data
+        m.data = array.array("f", np.asarray(d, np.float32).tobytes())
+        return m
+
+    t0 = 100.0
+    good = 0
+    for k in range(40):
+        pub.publish(chunk(k, t0 + 0.02 * k))
+        good += 1
+        if k == 20:
+            bad = [chunk(k + 1, t0 + 0.02 * (k + 1), n_ch=7),                        # channels
+                   chunk(k + 1, t0 + 0.02 * (k + 1), data=np.full(160, np.nan)),      # NaN
+                   chunk(k + 1, t0 + 0.02 * (k + 1), data=np.r_[np.inf, np.zeros(159)]),
+                   chunk(k + 1, t0 + 0.02 * (k + 1), fs=2000.0),                      # rate
+                   chunk(k + 1, t0 - 1.0),                                            # stamp
+                   chunk(k + 1, t0 + 0.02 * (k + 1), data=np.zeros(150))]             # size
+            for b in bad:
+                pub.publish(b)
+    # All 40 good chunks count: (800 - 200) / 50 + 1 windows, none lost, node alive.
+    spin_until(ros_node, lambda: len(feats.msgs) >= 13, 15, "13 feature windows", [fe])
+    assert len(feats.msgs) == 13 and fe.alive()
+    assert all(m.flags & 1 == 0 for m in feats.msgs)
+    graph.stop(fe)
+    log = fe.output()
+    for text in ("7 channels", "NaN or infinite", "sample_rate changed", "goes back",
+                 "150 values"):
+        assert text in log, (text, log)
+    assert "received 46 raw chunks" in log and "rejected 6 chunks" in log, log
