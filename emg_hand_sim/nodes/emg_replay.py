@@ -1,0 +1,156 @@
+"""Node ``emg_replay``: publish a recorded EMG session on the raw-EMG contract.
+
+Sources: a rosbag2 bag (its ``emg/raw`` chunks, exactly as recorded, and its intent
+cues), or a CSV / NPZ file of samples (chunked like a device driver would). Downstream
+nodes cannot tell it from the synthetic forearm or a real device: the proof that a
+device plugs in with nothing downstream changed.
+"""
+from __future__ import annotations
+
+import array
+import math
+from pathlib import Path
+
+import numpy as np
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+
+from emg_hand_sim.nodes._ros import declare_validated, main_for, sec_to_stamp, stamp_to_sec
+from emg_hand_sim.nodes.emg_source import INTENT_QOS, RAW_QOS
+from emg_hand_sim.params import Param, ParameterError
+from emg_hand_sim.recording import iter_bag, load_samples
+from myo_hand.msg import EmgRaw, UserIntent
+
+PARAMS = [
+    Param("source", "", "", "bag directory / .mcap, or .csv / .npz sample file (required)"),
+    Param("format", "auto", "", "source format", choices=("auto", "bag", "csv", "npz")),
+    Param("bag_topic", "/emg/raw", "", "raw-EMG topic inside the bag"),
+    Param("bag_intent_topic", "/emg/intent", "", "intent-cue topic inside the bag"),
+    Param("replay_intent", True, "", "also publish the bag's intent cues on emg/intent"),
+    Param("sample_rate", 0.0, "Hz", "sample rate of a CSV file (NPZ and bags carry theirs)",
+          low=0.0, high=100000.0),
+    Param("chunk_duration", 0.02, "s", "chunk length for CSV / NPZ sources", low=0.001,
+          high=1.0),
+    Param("rate", 1.0, "1", "playback speed (1 = as recorded)", low=0.01, high=100.0),
+    Param("restamp", True, "", "shift the recorded timeline to start at the replay's "
+          "start (false: stamps as recorded)"),
+    Param("loop", False, "", "start again at the end"),
+    Param("exit_when_done", True, "", "shut down after the last chunk"),
+    Param("wait_for_subscribers", 1, "1", "start once this many listen on emg/raw",
+          low=0, high=100),
+    Param("frame_id", "emg_replay", "", "frame_id for CSV / NPZ sources"),
+]
+
+
+class EmgReplay(Node):
+    def __init__(self):
+        super().__init__("emg_replay")
+        p = declare_validated(self, PARAMS)
+        self.p = p
+        if not p["source"]:
+            raise ParameterError("parameter 'source' is required: a bag, .csv or .npz path")
+        path = Path(p["source"])
+        fmt = p["format"]
+        if fmt == "auto":
+            suffix = path.suffix.lower()
+            fmt = "csv" if suffix in (".csv", ".txt") else "npz" if suffix == ".npz" else "bag"
+        self.items: list[tuple[float, object]] = []   # (time offset [s], message)
+        try:
+            if fmt == "bag":
+                self._load_bag(path)
+            else:
+                self._load_samples(path)
+        except (OSError, ValueError, KeyError) as exc:
+            raise ParameterError(f"parameter 'source' = '{path}': {exc}") from exc
+        if not any(isinstance(m, EmgRaw) for _, m in self.items):
+            raise ParameterError(f"parameter 'source' = '{path}': no raw EMG in it")
+        self.pub = self.create_publisher(EmgRaw, "emg/raw", RAW_QOS)
+        self.intent_pub = self.create_publisher(UserIntent, "emg/intent", INTENT_QOS)
+        self.next = 0
+        self.t_start = None
+        self.seq_offset = 0
+        self.duration = self.items[-1][0] + 1e-9
+        self.timer = self.create_timer(0.005, self.on_timer)
+        n_raw = sum(isinstance(m, EmgRaw) for _, m in self.items)
+        self.get_logger().info(f"replaying {n_raw} raw EMG chunks ({self.duration:.2f} s) from "
+                               f"{path} ({fmt}) at {p['rate']:g}x")
+
+    def _load_bag(self, path: Path) -> None:
+        topics = {self.p["bag_topic"]}
+        if self.p["replay_intent"]:
+            topics.add(self.p["bag_intent_topic"])
+        msgs = []
+        for bm in iter_bag(path, topics):
+            if bm.topic == self.p["bag_topic"]:
+                msgs.append(deserialize_message(bm.raw, EmgRaw))
+            else:
+                msgs.append(deserialize_message(bm.raw, UserIntent))
+        raws = [m for m in msgs if isinstance(m, EmgRaw)]
+        if not raws:
+            return
+        t0 = stamp_to_sec(raws[0].header.stamp)
+        for m in msgs:
+            # Intent cues published before the first chunk go out at once.
+            self.items.append((max(0.0, stamp_to_sec(m.header.stamp) - t0), m))
+        self.items.sort(key=lambda it: (it[0], not isinstance(it[1], UserIntent)))
+        self.first_stamp = t0
+
+    def _load_samples(self, path: Path) -> None:
+        rec = load_samples(path, self.p["sample_rate"])
+        fs = rec.sample_rate
+        n = max(1, int(round(self.p["chunk_duration"] * fs)))
+        for k, i in enumerate(range(0, rec.samples.shape[0] - n + 1, n)):
+            m = EmgRaw()
+            m.header.frame_id = self.p["frame_id"]
+            m.sample_rate = fs
+            m.channel_names = rec.channel_names
+            m.num_samples = n
+            m.data = array.array("f", np.ascontiguousarray(rec.samples[i:i + n],
+                                                           dtype=np.float32).tobytes())
+            m.sequence = k
+            m.header.stamp = sec_to_stamp(i / fs, type(m.header.stamp))
+            self.items.append((i / fs, m))
+        self.first_stamp = 0.0
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def on_timer(self) -> None:
+        now = self.now()
+        if self.t_start is None:
+            if now <= 0 or self.pub.get_subscription_count() < self.p["wait_for_subscribers"]:
+                return
+            self.t_start = now
+        elapsed = (now - self.t_start) * self.p["rate"]
+        while self.next < len(self.items) and self.items[self.next][0] <= elapsed:
+            offset, msg = self.items[self.next]
+            self.next += 1
+            if self.p["restamp"]:
+                # The recorded timeline, shifted to start now; not scaled by the playback
+                # rate, so that stamps stay consistent with the sample rate.
+                msg.header.stamp = sec_to_stamp(self.t_start + offset, type(msg.header.stamp))
+            if isinstance(msg, EmgRaw):
+                msg.sequence += self.seq_offset
+                self.pub.publish(msg)
+                msg.sequence -= self.seq_offset
+            else:
+                self.intent_pub.publish(msg)
+        if self.next >= len(self.items):
+            if self.p["loop"]:
+                self.next = 0
+                self.seq_offset += sum(isinstance(m, EmgRaw) for _, m in self.items)
+                self.t_start = now + 1e-3
+            elif self.p["exit_when_done"]:
+                self.get_logger().info("replay finished")
+                self.timer.cancel()
+                self.pub.wait_for_all_acked(Duration(seconds=5.0))
+                raise SystemExit(0)
+
+
+def main() -> None:
+    main_for(EmgReplay)
+
+
+if __name__ == "__main__":
+    main()
