@@ -154,6 +154,58 @@ def resolve_features(spec) -> tuple[str, ...]:
     return names
 
 
+def _block_sums(x: np.ndarray, inc: int, zc_thr: float, ssc_thr: float, wanted: set,
+                segment_blocks: int = 64) -> dict[str, np.ndarray]:
+    """Per-block sums of the per-sample terms of MAV, RMS, WL, ZC and SSC.
+
+    Blocks are ``inc`` samples; the pair (i, i+1) and the triple centred at i belong to
+    the block of sample i. Also returns each block's first triple term and last pair and
+    triple terms, which windows subtract at their edges. Works segment by segment so that
+    the temporaries stay in cache.
+    """
+    L, C = x.shape
+    nb = L // inc
+    out = {name: np.zeros((nb, C)) for name in ("abs", "sq", "wl", "zc", "ssc", "wl_last",
+                                                "zc_last", "ssc_first", "ssc_last")}
+    need_pairs = bool({"WL", "ZC", "SSC"} & wanted)
+    for b0 in range(0, nb, segment_blocks):
+        b1 = min(nb, b0 + segment_blocks)
+        a, b = b0 * inc, b1 * inc
+        seg = x[a:b]
+        shape = (b1 - b0, inc, C)
+        if "MAV" in wanted:
+            np.abs(seg).reshape(shape).sum(axis=1, out=out["abs"][b0:b1])
+        if "RMS" in wanted:
+            np.square(seg).reshape(shape).sum(axis=1, out=out["sq"][b0:b1])
+        if not need_pairs:
+            continue
+        # Samples a-1 .. b (edge-padded): dd[j] = x[a-1+j+1] - x[a-1+j].
+        lo = x[a - 1:a] if a > 0 else x[0:1]
+        hi = x[b:b + 1] if b < L else x[L - 1:L]
+        ext = np.concatenate([lo, seg, hi])
+        dd = np.diff(ext, axis=0)              # length (b-a)+1
+        d = dd[1:]                             # pairs (i, i+1), i = a .. b-1
+        if "WL" in wanted:
+            ad = np.abs(d).reshape(shape)
+            ad.sum(axis=1, out=out["wl"][b0:b1])
+            out["wl_last"][b0:b1] = ad[:, -1]
+        if "ZC" in wanted:
+            z = (ext[1:-1] * ext[2:]) < 0
+            if zc_thr > 0:
+                z &= np.abs(d) >= zc_thr
+            z = z.reshape(shape)
+            out["zc"][b0:b1] = np.count_nonzero(z, axis=1)
+            out["zc_last"][b0:b1] = z[:, -1]
+        if "SSC" in wanted:
+            # (x_i - x_{i-1})(x_i - x_{i+1}) = -dd[i-1] dd[i]
+            t = (dd[:-1] * d) <= -ssc_thr
+            t = t.reshape(shape)
+            out["ssc"][b0:b1] = np.count_nonzero(t, axis=1)
+            out["ssc_first"][b0:b1] = t[:, 0]
+            out["ssc_last"][b0:b1] = t[:, -1]
+    return out
+
+
 @dataclass(frozen=True)
 class FeatureConfig:
     features: tuple[str, ...] = FEATURE_SETS["hudgins_rms"]
@@ -236,44 +288,35 @@ class FeatureExtractor:
             return self.extract(sliding_windows(x, N, inc))
         k = N // inc
         used = (n - 1) * inc + N
-        xs = x[:used]
         C = x.shape[1]
-        nb = used // inc               # blocks of one increment
-        out = {}
+        nb = used // inc                       # blocks of one increment
+        sums = _block_sums(x[:used], inc, self.cfg.zc_threshold, self.cfg.ssc_threshold,
+                           set(self.features))
 
-        def window_sums(term: np.ndarray) -> np.ndarray:
-            # term: (used, C) per-sample values (0 where undefined); window sums (n, C).
-            blocks = term.reshape(nb, inc, C).sum(axis=1)
+        def window(name: str) -> np.ndarray:
+            blocks = sums[name]
             total = blocks[0:n].copy()
             for j in range(1, k):
                 total += blocks[j:j + n]
             return total
 
-        starts = np.arange(n) * inc
+        out = {}
         if "MAV" in self.features:
-            out["MAV"] = window_sums(np.abs(xs)) / N
+            out["MAV"] = window("abs") / N
         if "RMS" in self.features:
-            out["RMS"] = np.sqrt(window_sums(xs * xs) / N)
-        if {"WL", "ZC"} & set(self.features):
-            d = np.zeros_like(xs)
-            d[:-1] = xs[1:] - xs[:-1]          # d[i] = x[i+1] - x[i], pair (i, i+1)
-            last = starts + N - 1              # pair index reaching outside each window
+            out["RMS"] = np.sqrt(window("sq") / N)
+        # A window [a, a+N) spans blocks a/inc .. a/inc + k - 1. Its pairs (i, i+1) are
+        # i = a .. a+N-2: all the blocks' pairs but the last pair of its last block. Its
+        # triples centred at i are a+1 .. a+N-2: all but the first centre of its first
+        # block and the last centre of its last block.
+        last_blk = np.arange(n) + k - 1
         if "WL" in self.features:
-            ad = np.abs(d)
-            out["WL"] = window_sums(ad) - ad[last]
+            out["WL"] = window("wl") - sums["wl_last"][last_blk]
         if "ZC" in self.features:
-            z = (xs[:-1] * xs[1:]) < 0
-            if self.cfg.zc_threshold > 0:
-                z &= np.abs(d[:-1]) >= self.cfg.zc_threshold
-            zf = np.zeros_like(xs)
-            zf[:-1] = z
-            out["ZC"] = window_sums(zf) - zf[last]
+            out["ZC"] = window("zc") - sums["zc_last"][last_blk]
         if "SSC" in self.features:
-            s = np.zeros_like(xs)
-            mid = xs[1:-1]
-            s[1:-1] = ((mid - xs[:-2]) * (mid - xs[2:])) >= self.cfg.ssc_threshold
-            # Triple centred at i is inside window [a, a+N) iff a+1 <= i <= a+N-2.
-            out["SSC"] = window_sums(s) - s[starts] - s[starts + N - 1]
+            out["SSC"] = (window("ssc") - sums["ssc_first"][np.arange(n)]
+                          - sums["ssc_last"][last_blk])
         rest = [f for f in self.features if f not in td]
         if rest:
             sub = FeatureExtractor(FeatureConfig(**{**self.cfg.__dict__, "features": tuple(rest)}))

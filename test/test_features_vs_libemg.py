@@ -90,3 +90,20 @@ def test_spectral_features_of_a_pure_tone():
     w = np.sin(2 * np.pi * f0 * t)[None, None, :]
     assert mnf(w, fs)[0, 0] == pytest.approx(f0, rel=1e-9)
     assert mdf(w, fs)[0, 0] == pytest.approx(f0)
+
+
+@pytest.mark.parametrize("window,increment", [(200, 50), (150, 50), (200, 30), (64, 64)])
+def test_sliding_path_equals_direct_path(window, increment):
+    # Long enough to cross the sliding path's processing segments (64 blocks), with
+    # thresholds, including windows that are not a multiple of the increment (fallback).
+    rng = np.random.default_rng(9)
+    x = rng.standard_normal((23456, 3)) * 1e-4
+    x[100:140] = 0.0                       # exact zeros: neither crossings nor slope changes
+    cfg = FeatureConfig(features=("MAV", "ZC", "SSC", "WL", "RMS", "MNF"), sample_rate=1000.0,
+                        window=window, increment=increment, zc_threshold=5e-5,
+                        ssc_threshold=1e-9)
+    fe = FeatureExtractor(cfg)
+    direct = fe.extract(sliding_windows(x, window, increment))
+    slid = fe.extract_sliding(x)
+    assert slid.shape == direct.shape == ((x.shape[0] - window) // increment + 1, 6, 3)
+    assert np.allclose(slid, direct, rtol=1e-12, atol=0)

@@ -2,7 +2,8 @@
 
     python libemg_features.py IN.npz OUT.npz
 
-IN holds ``windows`` (n, channels, samples), ``features`` (names), ``fs`` and optional
+IN holds ``windows`` (n, channels, samples) or ``signal`` (samples, channels) with
+``window`` and ``increment`` [samples], ``features`` (names), ``fs`` and optional
 ``ssc_threshold``; OUT gets one array per feature, and ``seconds`` per feature when
 ``repeat`` > 0 is given (timing for bench/features.py).
 """
@@ -16,7 +17,11 @@ from libemg.feature_extractor import FeatureExtractor
 def main() -> None:
     src, dst = sys.argv[1], sys.argv[2]
     data = np.load(src, allow_pickle=False)
-    windows = data["windows"]
+    if "windows" in data:
+        windows = data["windows"]
+    else:  # a continuous signal, windowed by LibEMG itself (not timed)
+        from libemg.utils import get_windows
+        windows = get_windows(data["signal"], int(data["window"]), int(data["increment"]))
     names = [str(n) for n in data["features"]]
     fs = float(data["fs"])
     params = {"MNF_fs": fs, "MDF_fs": fs, "WENG_fs": fs,
@@ -38,6 +43,7 @@ def main() -> None:
     import libemg
     out["libemg_version"] = np.array(getattr(libemg, "__version__", "2.0.3"))
     out["numpy_version"] = np.array(np.__version__)
+    out["n_windows"] = np.array(windows.shape[0])
     np.savez(dst, **out)
 
 
