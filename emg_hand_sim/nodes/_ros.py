@@ -11,6 +11,7 @@ import sys
 from typing import Callable, Iterable
 
 import rclpy
+import rclpy.executors
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -85,5 +86,42 @@ def run(factory: Callable[[], Node], args=None) -> int:
     return code
 
 
-def main_for(factory: Callable[[], Node]) -> None:
-    sys.exit(run(factory, args=sys.argv))
+def run_draining(factory: Callable[[], Node], args=None, quiet_period: float = 0.3) -> int:
+    """Like :func:`run`, but on SIGINT/SIGTERM first handles every message still queued
+    (until none arrived for ``quiet_period`` s), then closes the node: for the recorder,
+    which must not lose what was already delivered to it."""
+    import time
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    node = None
+    code = 0
+    try:
+        node = factory()
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop:
+            executor.spin_once(timeout_sec=0.1)
+        last = time.monotonic()
+        while time.monotonic() - last < quiet_period:
+            before = getattr(node, "received", None)
+            executor.spin_once(timeout_sec=0.02)
+            if getattr(node, "received", None) != before:
+                last = time.monotonic()
+    except ParameterError as exc:
+        rclpy.logging.get_logger("myo_hand").fatal(f"bad parameter: {exc}")
+        code = 2
+    finally:
+        if node is not None:
+            closer = getattr(node, "close", None)
+            if closer is not None:
+                closer()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def main_for(factory: Callable[[], Node], draining: bool = False) -> None:
+    sys.exit((run_draining if draining else run)(factory, args=sys.argv))

@@ -1,0 +1,119 @@
+"""Node ``bag_recorder``: record topics to a rosbag2 bag (mcap), for installs without rosbag2.
+
+Records every topic it discovers (or the ones given), custom messages included, with
+their definitions, so that ``ros2 bag``, Foxglove or ``rosbags`` read the bag without
+this package. Messages are written as received (serialised CDR, no conversion), each
+with its receive time as log time. On a real ROS install, ``ros2 bag record -a`` records
+the same topics.
+"""
+from __future__ import annotations
+
+import importlib
+import time
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from emg_hand_sim.nodes._ros import declare_validated, main_for
+from emg_hand_sim.params import Param, ParameterError
+from emg_hand_sim.recording import BagWriter
+
+PARAMS = [
+    Param("output", "", "", "bag directory to create (required; must not exist)"),
+    Param("topics", [""], "", "topics to record; [''] or []: every topic discovered"),
+    Param("exclude", ["/parameter_events"], "", "topics never recorded"),
+    Param("storage", "mcap", "", "rosbag2 storage plugin", choices=("mcap", "sqlite3")),
+    Param("discovery_period", 0.2, "s", "how often new topics are looked for", low=0.01,
+          high=10.0),
+    Param("queue_depth", 2000, "1", "subscription queue depth per topic", low=10,
+          high=1000000),
+]
+
+
+def message_class(type_name: str):
+    """``pkg/msg/Name`` to the generated Python class."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+class BagRecorder(Node):
+    def __init__(self):
+        super().__init__("bag_recorder")
+        p = declare_validated(self, PARAMS)
+        self.p = p
+        if not p["output"]:
+            raise ParameterError("parameter 'output' is required: the bag directory to create")
+        out = Path(p["output"])
+        if out.exists():
+            raise ParameterError(f"parameter 'output' = '{out}' exists already")
+        self.wanted = {t for t in p["topics"] if t}
+        self.exclude = set(p["exclude"])
+        self.writer = BagWriter(out, storage=p["storage"])
+        self.subs = {}
+        self.skipped = set()
+        self.closed = False
+        self.received = 0
+        self.timer = self.create_timer(p["discovery_period"], self.discover,
+                                       clock=None)
+        self.discover()
+        self.get_logger().info(f"recording {'every topic' if not self.wanted else sorted(self.wanted)}"
+                               f" to {out} ({p['storage']})")
+
+    def discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or topic in self.exclude or topic in self.skipped:
+                continue
+            if self.wanted and topic not in self.wanted:
+                continue
+            try:
+                cls = message_class(types[0])
+            except (ImportError, AttributeError, ValueError):
+                self.get_logger().warning(f"not recording {topic}: unknown type {types[0]}")
+                self.skipped.add(topic)
+                continue
+            # Match the publishers' durability: latched topics (transient local) are
+            # subscribed likewise so their last message is recorded too.
+            infos = self.get_publishers_info_by_topic(topic)
+            latched = any(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                          for i in infos)
+            # KEEP_ALL: a reliable publisher waits for us rather than overwrite what we have
+            # not written yet.
+            qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=self.p["queue_depth"],
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                             else DurabilityPolicy.VOLATILE)
+            if any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos):
+                qos.reliability = ReliabilityPolicy.BEST_EFFORT
+            try:
+                self.writer.add_topic(topic, types[0])
+            except Exception as exc:   # a type the typestore does not know
+                self.get_logger().warning(f"not recording {topic} ({types[0]}): {exc}")
+                self.skipped.add(topic)
+                continue
+            self.subs[topic] = self.create_subscription(
+                cls, topic, lambda raw, topic=topic: self.on_message(topic, raw), qos, raw=True)
+            self.get_logger().info(f"recording {topic} ({types[0]})")
+
+    def on_message(self, topic: str, raw: bytes) -> None:
+        if self.closed:
+            return
+        self.received += 1
+        self.writer.write(topic, time.time_ns() if self.get_clock().now().nanoseconds == 0
+                          else self.get_clock().now().nanoseconds, raw)
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        self.writer.close()
+        counts = ", ".join(f"{t}: {n}" for t, n in sorted(self.writer.counts.items()))
+        print(f"[bag_recorder] wrote {self.writer.path}: {counts}", flush=True)
+
+
+def main() -> None:
+    main_for(BagRecorder, draining=True)
+
+
+if __name__ == "__main__":
+    main()
