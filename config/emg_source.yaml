@@ -9,6 +9,7 @@ emg_source:
     scenario_file: ""                 # "" = config/scenario_demo.yaml
     start_delay: 0.0                  # [s]
     wait_for_subscribers: 1           # [1] scenario starts when this many listen
+    wait_for_topics: [""]             # "topic:count" subscriptions to wait for
     exit_when_done: false
     powerline_frequency: 50.0         # [Hz]
     powerline_amplitude: 2.0e-05      # [V]

@@ -36,6 +36,8 @@ PARAMS = [
           high=3600.0),
     Param("wait_for_subscribers", 1, "1", "hold the scenario (at rest, publishing) until "
           "this many subscribers listen on emg/raw (0: start at once)", low=0, high=100),
+    Param("wait_for_topics", [""], "", "also hold the scenario until the graph shows these "
+          "subscriptions, each 'topic:count' (e.g. '/emg/features:1'); [''] for none"),
     Param("exit_when_done", False, "", "shut down once the scenario has ended"),
     Param("powerline_frequency", _FOREARM_DEFAULTS.powerline_frequency, "Hz",
           "power-line interference frequency (0: none)", low=0.0, high=1000.0),
@@ -94,6 +96,14 @@ class EmgSource(Node):
             self.get_logger().info(f"scenario '{self.scenario.name}' from {path}: "
                                    f"{len(self.scenario.steps)} steps, "
                                    f"{self.scenario.duration:g} s")
+        self.wait_topics = []
+        for item in p["wait_for_topics"]:
+            if not item:
+                continue
+            topic, _, count = item.rpartition(":")
+            if not topic or not count.isdigit():
+                raise ParameterError(f"parameter 'wait_for_topics': '{item}' is not 'topic:count'")
+            self.wait_topics.append((topic, int(count)))
         self.warn = warner(self)
         self.pub = self.create_publisher(EmgRaw, "emg/raw", RAW_QOS)
         self.intent_pub = self.create_publisher(UserIntent, "emg/intent", INTENT_QOS)
@@ -135,7 +145,8 @@ class EmgSource(Node):
                 return          # simulated time not started yet
             self.t0 = now
         if self.scenario is not None and self.scenario_t0 is None:
-            ready = self.pub.get_subscription_count() >= self.p["wait_for_subscribers"]
+            ready = (self.pub.get_subscription_count() >= self.p["wait_for_subscribers"]
+                     and all(self.count_subscribers(t) >= n for t, n in self.wait_topics))
             if ready:
                 self.scenario_t0 = now + self.p["start_delay"]
         # Publish every chunk that is due by now (catches up after a late timer).

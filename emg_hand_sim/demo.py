@@ -1,0 +1,145 @@
+"""The main job (``make demo``): run the node graph from its installed executables on the
+scripted user intent, record every topic to a bag, print a summary and draw figures
+from the bag.
+
+Each node is a separate process started from ``install/myo_hand/lib/myo_hand`` (what
+``ros2 run myo_hand <node>`` runs) with its parameter file from ``config/``. This module
+only orchestrates processes and reads the bag; it imports no rclpy.
+
+    python -m emg_hand_sim.demo --out out/demo
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def install_paths():
+    from ament_index_python import get_package_prefix, get_package_share_directory
+    prefix = Path(get_package_prefix("myo_hand"))
+    return prefix / "lib" / "myo_hand", Path(get_package_share_directory("myo_hand"))
+
+
+class Proc:
+    def __init__(self, name, cmd, log_dir: Path):
+        self.name = name
+        self.log = log_dir / f"{name}.log"
+        self.fh = open(self.log, "wb")
+        self.popen = subprocess.Popen(cmd, stdout=self.fh, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL, start_new_session=True)
+
+    def alive(self):
+        return self.popen.poll() is None
+
+    def stop(self, timeout=15.0):
+        if self.alive():
+            os.killpg(self.popen.pid, signal.SIGINT)
+            try:
+                self.popen.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.popen.pid, signal.SIGKILL)
+                self.popen.wait(5)
+        self.fh.close()
+        return self.popen.returncode
+
+
+def run_graph(out: Path, scenario: str | None = None, timeout: float = 300.0) -> Path:
+    """Start the graph, run the scenario to its end, stop; return the bag path."""
+    lib, share = install_paths()
+    cfg = share / "config"
+    logs = out / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    bag = out / "bag"
+    if bag.exists():
+        shutil.rmtree(bag)
+    procs = []
+
+    def start(name, *ros_args):
+        cmd = [str(lib / name), "--ros-args", "--params-file", str(cfg / f"{name}.yaml"),
+               *ros_args]
+        p = Proc(name, cmd, logs)
+        procs.append(p)
+        return p
+
+    try:
+        rec = Proc("bag_recorder", [str(lib / "bag_recorder"), "--ros-args", "-p",
+                                    f"output:={bag}"], logs)
+        procs.append(rec)
+        start("emg_features")
+        src_args = ["-p", "exit_when_done:=true",
+                    # the scenario starts once emg_features and the recorder listen
+                    "-p", "wait_for_subscribers:=2",
+                    # and once the recorder subscribed to the features (discovery between
+                    # processes started together can take seconds here)
+                    "-p", "wait_for_topics:=['/emg/features:1']"]
+        if scenario:
+            src_args += ["-p", f"scenario_file:={scenario}"]
+        src = start("emg_source", *src_args)
+        deadline = time.monotonic() + timeout
+        while src.alive():
+            for p in procs:
+                if not p.alive() and p is not src:
+                    raise RuntimeError(f"{p.name} exited early; see {p.log}")
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"the scenario did not finish within {timeout} s")
+            time.sleep(0.2)
+        if src.popen.returncode != 0:
+            raise RuntimeError(f"emg_source failed; see {src.log}")
+        time.sleep(1.0)   # the last windows through the pipeline
+    finally:
+        # Stop the pipeline first, the recorder last, so it records everything published.
+        for p in reversed(procs[1:]):
+            p.stop()
+        procs[0].stop()
+    return bag
+
+
+def summarize(bag: Path) -> str:
+    import numpy as np
+    from emg_hand_sim.recording import read_bag, stamp_sec
+    msgs = read_bag(bag)
+    lines = [f"bag {bag}:"]
+    for topic in sorted(msgs):
+        lines.append(f"  {topic}: {len(msgs[topic])} messages")
+    intents = [(stamp_sec(m.header), m.intent, m.level) for _, m in msgs.get("/emg/intent", [])]
+    feats = [m for _, m in msgs.get("/emg/features", [])]
+    if intents and feats:
+        t0 = intents[0][0]
+        ends = np.array([stamp_sec(m.header) for m in feats])
+        mav = np.array([np.asarray(m.values)[:len(m.channel_names)] for m in feats])
+        lines.append("  intent cues (time from the first, mean MAV over channels while held):")
+        for i, (t, cls, lvl) in enumerate(intents):
+            t_end = intents[i + 1][0] if i + 1 < len(intents) else ends[-1]
+            sel = (ends > t + 0.2) & (ends <= t_end)
+            level = f"{mav[sel].mean() * 1e6:7.1f} uV" if sel.any() else "      -"
+            lines.append(f"    {t - t0:6.2f} s  {cls:<16} level {lvl:.2f}  MAV {level}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="out/demo", help="output folder")
+    ap.add_argument("--scenario", default=None, help="scenario file (default: the package's)")
+    args = ap.parse_args(argv)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    out = Path(args.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"running the graph; output in {out}", flush=True)
+    bag = run_graph(out, args.scenario)
+    text = summarize(bag)
+    print(text)
+    from emg_hand_sim.figures import plot_emg
+    fig = plot_emg(bag, out / "emg_features.png")
+    print(f"figure: {fig}")
+    (out / "summary.txt").write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
