@@ -15,6 +15,7 @@ NODES = {
     "emg_features": "emg_classifier.nodes.emg_features",
     "emg_replay": "emg_hand_sim.nodes.emg_replay",
     "bag_recorder": "emg_hand_sim.nodes.bag_recorder",
+    "emg_classifier": "emg_classifier.nodes.emg_classifier",
 }
 
 

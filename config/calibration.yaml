@@ -1,0 +1,30 @@
+# Calibration of the default classifier model (emg-train synthetic): a session of the
+# default synthetic forearm, and a held-out session of another day with the electrodes
+# shifted. Shipped model: config/default_model.json (tools/train_default_model.sh).
+forearm:                       # ForearmConfig fields; anything not given is the default
+  channels: 8
+  sample_rate: 1000.0
+  session_seed: 1
+heldout_forearm:               # the evaluation session: other noise and gains, shifted ring
+  channels: 8
+  sample_rate: 1000.0
+  session_seed: 2
+  electrode_shift_deg: 10.0
+classes: [rest, hand_open, hand_close, wrist_pronation, wrist_supination, wrist_flexion,
+          wrist_extension, select_lateral, select_tripod, select_power, select_spherical,
+          select_pinch, select_hook, select_point]
+protocol:
+  repetitions: 3               # of every class at every level
+  levels: [0.3, 0.7]           # contraction levels
+  hold: 3.0                    # [s] each class held
+  rest: 1.5                    # [s] rest between holds
+  heldout_repetitions: 1
+pipeline:                      # as the live emg_features node (config/emg_features.yaml)
+  window_length: 0.2
+  window_increment: 0.05
+  features: hudgins_rms
+training:
+  shrinkage: auto              # LDA shrinkage: auto (Ledoit-Wolf), none, or 0..1
+  feature_transform: log       # log of the amplitude features (MAV, RMS, WL)
+  transition_exclusion: 0.3    # [s] windows starting this soon after a cue change are left out
+  shift_augmentation: [-0.2, 0.0, 0.2]   # fractions of the electrode spacing (ring only)

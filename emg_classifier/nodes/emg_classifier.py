@@ -1,0 +1,104 @@
+"""Node ``emg_classifier``: EMG features in, the paper's sensing vector out.
+
+Subscribes to ``emg/features`` (myo_hand/EmgFeatures) and publishes ``sensing_vector``
+(myo_hand/SensingVector) for every features message, stamped with the features' stamp.
+The model file (``model_file``) is checked against the first features message: another
+feature set, channel order, window or sample rate stops the node with a message saying
+what differs. Bad messages (NaN, wrong length, other names) are rejected with a
+rate-limited warning.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from emg_classifier.model import ClassifierModel, ModelFileError, ModelMismatch
+from emg_classifier.sensing import SensingVectorBuilder
+from emg_hand_sim.nodes._ros import declare_validated, main_for, warner
+from emg_hand_sim.nodes.emg_source import default_config_dir
+from emg_hand_sim.params import Param, ParameterError
+from myo_hand.msg import EmgFeatures, SensingVector
+
+PARAMS = [
+    Param("model_file", "", "", "classifier model (JSON from emg-train); relative paths: "
+          "the package's config/; empty: config/default_model.json"),
+    Param("vote_window", 3, "1", "majority vote over this many decisions", low=1, high=50),
+    Param("rejection_threshold", 0.6, "1", "posterior below which a decision is rejected "
+          "(no motion)", low=0.0, high=1.0),
+    Param("grasp_confirm", 4, "1", "consecutive decisions of one grasp selection needed to "
+          "change the grasp", low=1, high=100),
+    Param("initial_grasp", "", "", "grasp before any selection ('' none)"),
+]
+
+QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class EmgClassifierNode(Node):
+    def __init__(self):
+        super().__init__("emg_classifier")
+        p = declare_validated(self, PARAMS)
+        path = Path(p["model_file"] or "default_model.json")
+        if not path.is_absolute():
+            path = default_config_dir() / path
+        try:
+            self.model = ClassifierModel.load(path)
+        except ModelFileError as exc:
+            raise ParameterError(f"parameter 'model_file': {exc}") from exc
+        self.builder = SensingVectorBuilder(self.model, p["vote_window"],
+                                            p["rejection_threshold"], p["initial_grasp"],
+                                            p["grasp_confirm"])
+        self.checked = False
+        self.warn = warner(self)
+        self.pub = self.create_publisher(SensingVector, "sensing_vector", QOS)
+        self.sub = self.create_subscription(EmgFeatures, "emg/features", self.on_features, QOS)
+        ev = self.model.evaluation.get("heldout", {})
+        self.get_logger().info(
+            f"model {path}: {len(self.model.classes)} classes, features "
+            f"{', '.join(self.model.feature_names)} x {len(self.model.channel_names)} channels"
+            + (f", held-out accuracy {ev['accuracy'] * 100:.1f} %" if "accuracy" in ev else ""))
+
+    def on_features(self, msg: EmgFeatures) -> None:
+        m = self.model
+        try:
+            m.check_stream(msg.feature_names, msg.channel_names, msg.window_length,
+                           msg.window_increment, msg.sample_rate)
+        except ModelMismatch as exc:
+            if not self.checked:
+                # The first stream does not match the model: a configuration error.
+                self.get_logger().fatal(f"{exc}; retrain with emg-train or fix emg_features' "
+                                        f"parameters")
+                raise SystemExit(2)
+            self.warn.warn("names", f"rejected features message {msg.window_index}: {exc}")
+            return
+        self.checked = True
+        n = len(m.feature_names) * len(m.channel_names)
+        values = np.asarray(msg.values, dtype=float)
+        if values.size != n:
+            self.warn.warn("size", f"rejected features message {msg.window_index}: "
+                           f"{values.size} values, expected {n}")
+            return
+        if not np.all(np.isfinite(values)):
+            self.warn.warn("nan", f"rejected features message {msg.window_index}: NaN or "
+                           f"infinite values")
+            return
+        sv = self.builder.update(values.reshape(len(m.feature_names), len(m.channel_names)))
+        out = SensingVector()
+        out.header = msg.header
+        out.grasp = sv.grasp
+        out.hand, out.wrist_rotation, out.wrist_flexion = sv.hand, sv.wrist_rotation, sv.wrist_flexion
+        out.decision = sv.decision
+        out.confidence = sv.confidence if math.isfinite(sv.confidence) else 0.0
+        out.rejected = sv.rejected
+        self.pub.publish(out)
+
+
+def main() -> None:
+    main_for(EmgClassifierNode)
+
+
+if __name__ == "__main__":
+    main()

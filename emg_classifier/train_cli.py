@@ -1,0 +1,171 @@
+"""``emg-train``: build a training set from a calibration session, train the LDA, print the
+evaluation on held-out data, and write a model file.
+
+    emg-train synthetic [--config config/calibration.yaml] --out model.json
+    emg-train bag CALIBRATION_BAG [--heldout BAG] --out model.json
+    emg-train csv FOLDER --sample-rate 1000 [--heldout FOLDER] --out model.json
+
+synthetic
+    a calibration session of the synthetic forearm scripted by the config file, evaluated
+    on its held-out session (another day, electrodes shifted).
+bag
+    a rosbag2 bag with raw EMG on ``/emg/raw`` and the cued intent on ``/emg/intent`` (as
+    ``emg_source`` or a cueing tool publishes it); held out: ``--heldout``, or else the
+    last repetition of every class.
+csv
+    one CSV per class and repetition, ``<class>_<repetition>.csv`` (rows samples, columns
+    channels, volts); held out: ``--heldout``, or else each class's highest repetition.
+
+Raw recordings go through the same filters, windows and features as the live node. The
+pipeline and training settings come from the config file (``pipeline``, ``training``).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from emg_classifier.evaluation import format_report
+from emg_classifier.model import ClassifierModel
+from emg_classifier.pipeline import PipelineConfig
+from emg_classifier.training import (LabelledWindows, TrainingConfig, assess, augmented_windows,
+                                     csv_sessions, synthetic_session, train, windows_of)
+from emg_hand_sim.forearm import ForearmConfig
+from emg_hand_sim.recording import recording_from_bag
+
+
+def default_config() -> Path:
+    here = Path(__file__).resolve().parents[1] / "config" / "calibration.yaml"
+    if here.exists():
+        return here
+    from ament_index_python import get_package_share_directory
+    return Path(get_package_share_directory("myo_hand")) / "config" / "calibration.yaml"
+
+
+def load_config(path) -> dict:
+    try:
+        cfg = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise SystemExit(f"emg-train: cannot read config {path}: {exc}")
+    return cfg or {}
+
+
+def pipeline_of(cfg: dict) -> PipelineConfig:
+    known = {f.name for f in fields(PipelineConfig)}
+    bad = set(cfg.get("pipeline", {})) - known
+    if bad:
+        raise SystemExit(f"emg-train: unknown pipeline setting(s) {sorted(bad)}")
+    return PipelineConfig(**cfg.get("pipeline", {}))
+
+
+def training_of(cfg: dict) -> tuple[TrainingConfig, list]:
+    t = dict(cfg.get("training", {}))
+    shifts = t.pop("shift_augmentation", [0.0])
+    if t.get("shrinkage") in ("none", None):
+        t["shrinkage"] = None
+    return TrainingConfig(**t), [float(s) for s in shifts]
+
+
+def forearm_of(d: dict) -> ForearmConfig:
+    known = set(ForearmConfig.field_names())
+    bad = set(d) - known
+    if bad:
+        raise SystemExit(f"emg-train: unknown forearm setting(s) {sorted(bad)}")
+    return ForearmConfig(**d)
+
+
+def hold_out_last(data: LabelledWindows) -> tuple[LabelledWindows, LabelledWindows]:
+    """Split off the last hold (cue segment) of every class."""
+    test = np.zeros(len(data.labels), dtype=bool)
+    for cls in np.unique(data.labels):
+        g = data.groups[data.labels == cls]
+        test |= (data.labels == cls) & (data.groups == g.max())
+    return data.subset(~test), data.subset(test)
+
+
+def run(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="emg-train", description=__doc__.split("\n\n")[0])
+    ap.add_argument("source", choices=("synthetic", "bag", "csv"))
+    ap.add_argument("path", nargs="?", help="bag or CSV folder (bag, csv)")
+    ap.add_argument("--config", default=None, help="calibration config (YAML)")
+    ap.add_argument("--heldout", default=None, help="held-out bag or CSV folder")
+    ap.add_argument("--sample-rate", type=float, default=0.0, help="[Hz] of the CSV files")
+    ap.add_argument("--out", required=True, help="model file to write")
+    a = ap.parse_args(argv)
+    cfg = load_config(a.config or default_config())
+    pipe = pipeline_of(cfg)
+    tcfg, shifts = training_of(cfg)
+    ex = tcfg.transition_exclusion
+    if a.source == "synthetic":
+        proto = cfg.get("protocol", {})
+        classes = cfg.get("classes")
+        kw = dict(repetitions=int(proto.get("repetitions", 3)),
+                  levels=tuple(proto.get("levels", (0.3, 0.7))),
+                  hold=float(proto.get("hold", 3.0)), rest=float(proto.get("rest", 1.5)))
+        rec = synthetic_session(forearm_of(cfg.get("forearm", {})), classes, **kw)
+        train_set = augmented_windows(rec, pipe, shifts, ex)
+        kw["repetitions"] = int(proto.get("heldout_repetitions", 1))
+        held = synthetic_session(forearm_of(cfg.get("heldout_forearm", cfg.get("forearm", {}))),
+                                 classes, seed_order=1, **kw)
+        test_set = windows_of(held, pipe, ex)
+        desc = f"synthetic forearm session ({a.config or default_config()})"
+    elif a.source == "bag":
+        if not a.path:
+            raise SystemExit("emg-train bag: give the calibration bag")
+        rec = recording_from_bag(a.path)
+        if not rec.labels:
+            raise SystemExit(f"emg-train: {a.path} has no intent cues on /emg/intent")
+        if a.heldout:
+            train_set = augmented_windows(rec, pipe, shifts, ex)
+            test_set = windows_of(recording_from_bag(a.heldout), pipe, ex)
+        else:
+            full = windows_of(rec, pipe, ex)
+            train_set, test_set = hold_out_last(full)
+            if shifts != [0.0]:
+                print("emg-train: shift augmentation needs a separate held-out bag; not used",
+                      file=sys.stderr)
+        desc = f"bag {a.path}"
+    else:
+        if not a.path or a.sample_rate <= 0:
+            raise SystemExit("emg-train csv: give the folder and --sample-rate")
+        sessions = csv_sessions(a.path, a.sample_rate)
+        if a.heldout:
+            train_recs = [r for _, r in sessions]
+            test_recs = [r for _, r in csv_sessions(a.heldout, a.sample_rate)]
+        else:
+            last = {}
+            for rep, r in sessions:
+                last[r.labels[0][1]] = max(last.get(r.labels[0][1], rep), rep)
+            train_recs = [r for rep, r in sessions if rep != last[r.labels[0][1]]]
+            test_recs = [r for rep, r in sessions if rep == last[r.labels[0][1]]]
+            if not train_recs:
+                raise SystemExit("emg-train csv: need at least two repetitions per class")
+        # Each file starts with the class held: no transition to exclude but the filters'.
+        train_set = LabelledWindows.concat([augmented_windows(r, pipe, shifts, 0.0)
+                                            for r in train_recs])
+        test_set = LabelledWindows.concat([windows_of(r, pipe, 0.0) for r in test_recs])
+        desc = f"CSV sessions {a.path}"
+    model = train(train_set, pipe, tcfg, description=desc)
+    ev_train = assess(model, train_set)
+    ev_test = assess(model, test_set)
+    model.evaluation = {"training": ev_train, "heldout": ev_test}
+    model.save(a.out)
+    print(f"trained on {ev_train['windows']} windows ({len(model.classes)} classes, "
+          f"{len(model.feature_names)} features x {len(model.channel_names)} channels); "
+          f"training accuracy {ev_train['accuracy'] * 100:.2f} %")
+    print("held-out evaluation:")
+    print(format_report(ev_test))
+    print(f"wrote {a.out}")
+    return 0
+
+
+def main() -> None:
+    sys.exit(run())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,116 @@
+"""emg_source -> emg_features -> emg_classifier as separate installed processes: the
+sensing vector follows a scripted intent; bad features are rejected."""
+import numpy as np
+import yaml
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from harness import Collector, share, spin_until, wait_matched
+
+
+def stamp(h):
+    return h.stamp.sec + h.stamp.nanosec * 1e-9
+
+
+def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
+    from myo_hand.msg import SensingVector
+    steps = [("rest", 0.0, 1.0), ("select_tripod", 0.6, 1.0), ("rest", 0.0, 1.0),
+             ("hand_close", 0.3, 1.2), ("hand_close", 0.7, 1.2), ("rest", 0.0, 1.0),
+             ("hand_open", 0.6, 1.2), ("wrist_pronation", 0.6, 1.2),
+             ("wrist_extension", 0.6, 1.2), ("rest", 0.0, 1.0)]
+    scen = tmp_path / "s.yaml"
+    scen.write_text(yaml.safe_dump({"name": "t", "steps": [
+        {"intent": i, "level": l, "duration": d} for i, l, d in steps]}))
+    svs = Collector(ros_node, SensingVector, "/sensing_vector")
+    cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
+    fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
+    wait_matched(ros_node, svs.sub, procs=[cl])
+    src = graph.start("emg_source", params_files=[share("config", "emg_source.yaml")],
+                      params={"scenario_file": str(scen), "exit_when_done": True,
+                              "wait_for_topics": ["/emg/features:1"]}, node_name="emg_source")
+    spin_until(ros_node, lambda: not src.alive(), 60, "the scenario", [cl, fe])
+    t_total = sum(d for _, _, d in steps)
+    spin_until(ros_node, lambda: len(svs.msgs) > 0 and
+               stamp(svs.msgs[-1].header) - stamp(svs.msgs[0].header) > t_total - 0.5, 10,
+               "sensing vectors of the whole scenario", [cl, fe])
+    t = np.array([stamp(m.header) for m in svs.msgs])
+    # Scenario start: the features' windows are stamped by the EMG clock; find the
+    # select cue from the decisions themselves is circular, so use the step layout and
+    # the first window that ends after the pre-roll (the source started at rest).
+    dec = [m.decision for m in svs.msgs]
+    first_sel = next(i for i, d in enumerate(dec) if d == "select_tripod")
+    t0 = t[first_sel] - 0.3                   # within a window + vote of the cue
+    bounds = np.cumsum([0] + [d for _, _, d in steps]) + t0 - 1.0
+
+    def during(k, margin=0.45):
+        return [m for m, tt in zip(svs.msgs, t) if bounds[k] + margin < tt < bounds[k + 1]]
+
+    # The grasp changes after grasp_confirm (4) agreeing decisions, then persists, also
+    # through passing misclassifications between motions.
+    assert [m.grasp for m in svs.msgs[first_sel:first_sel + 4]] == ["", "", "", "tripod"]
+    assert all(m.grasp == "tripod" for m in svs.msgs[first_sel + 3:])
+    close_lo = np.median([m.hand for m in during(3)])
+    close_hi = np.median([m.hand for m in during(4)])
+    assert 0.15 < close_lo < 0.45 and 0.55 < close_hi <= 1.0, (close_lo, close_hi)
+    assert np.median([m.hand for m in during(6)]) < -0.4
+    assert np.median([m.wrist_rotation for m in during(7)]) > 0.4
+    assert np.median([m.wrist_flexion for m in during(8)]) < -0.4
+    rest = during(5, margin=0.6)      # window 0.2 s + deactivation + vote after the cue
+    assert rest and np.mean([m.hand == 0 and m.wrist_rotation == 0 for m in rest]) > 0.9
+    conf = np.array([m.confidence for m in svs.msgs])
+    assert np.all((conf >= 0) & (conf <= 1)) and np.median(conf) > 0.9
+
+
+def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
+    from myo_hand.msg import EmgFeatures, SensingVector
+    from emg_classifier.model import ClassifierModel
+    m = ClassifierModel.load(share("config", "default_model.json"))
+    svs = Collector(ros_node, SensingVector, "/sensing_vector")
+    pub = ros_node.create_publisher(EmgFeatures, "/emg/features",
+                                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
+    wait_matched(ros_node, svs.sub, procs=[cl])
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
+
+    def feat(values, names=None, k=0):
+        f = EmgFeatures(window_length=0.2, window_increment=0.05, sample_rate=1000.0,
+                        window_index=k)
+        f.channel_names = m.channel_names
+        f.feature_names = names or m.feature_names
+        f.values = list(values)
+        return f
+
+    good = [1e-5] * 8 + [60.0] * 8 + [80.0] * 8 + [1e-4] * 8 + [1.2e-5] * 8
+    pub.publish(feat(good, k=0))
+    pub.publish(feat([float("nan")] + good[1:], k=1))
+    pub.publish(feat(good[:-1], k=2))
+    pub.publish(feat(good, names=["MAV", "ZC", "SSC", "WL", "VAR"], k=3))
+    pub.publish(feat(good, k=4))
+    spin_until(ros_node, lambda: len(svs.msgs) >= 2, 10, "two sensing vectors", [cl])
+    assert cl.alive() and len(svs.msgs) == 2
+    graph.stop(cl)
+    log = cl.output()
+    assert "NaN" in log and "39 values, expected 40" in log and "'VAR'" in log, log
+
+
+def test_model_that_does_not_match_the_stream_stops_the_node(graph, ros_node):
+    from myo_hand.msg import EmgFeatures
+    pub = ros_node.create_publisher(EmgFeatures, "/emg/features",
+                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
+    f = EmgFeatures(window_length=0.2, window_increment=0.05, sample_rate=2000.0)
+    f.channel_names = [f"ch{i}" for i in range(8)]
+    f.feature_names = ["MAV", "ZC", "SSC", "WL", "RMS"]
+    f.values = [1.0] * 40
+    pub.publish(f)
+    assert cl.wait_exit(20) == 2
+    assert "sample rate 2000 != model's 1000" in cl.output()
+
+
+def test_corrupt_model_file_fails_at_startup(graph, tmp_path):
+    bad = tmp_path / "m.json"
+    bad.write_text(share("config", "default_model.json").read_text()[:500])
+    cl = graph.start("emg_classifier", params={"model_file": str(bad)}, node_name="emg_classifier")
+    assert cl.wait_exit(20) == 2
+    out = cl.output()
+    assert "model_file" in out and "corrupt or truncated" in out and "Traceback" not in out
