@@ -72,12 +72,13 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 300.0) ->
                                     f"output:={bag}"], logs)
         procs.append(rec)
         start("emg_features")
+        start("emg_classifier")
         src_args = ["-p", "exit_when_done:=true",
                     # the scenario starts once emg_features and the recorder listen
                     "-p", "wait_for_subscribers:=2",
                     # and once the recorder subscribed to the features (discovery between
                     # processes started together can take seconds here)
-                    "-p", "wait_for_topics:=['/emg/features:1']"]
+                    "-p", "wait_for_topics:=['/emg/features:2','/sensing_vector:1']"]
         if scenario:
             src_args += ["-p", f"scenario_file:={scenario}"]
         src = start("emg_source", *src_args)
@@ -119,6 +120,20 @@ def summarize(bag: Path) -> str:
             sel = (ends > t + 0.2) & (ends <= t_end)
             level = f"{mav[sel].mean() * 1e6:7.1f} uV" if sel.any() else "      -"
             lines.append(f"    {t - t0:6.2f} s  {cls:<16} level {lvl:.2f}  MAV {level}")
+    svs = [m for _, m in msgs.get("/sensing_vector", [])]
+    if svs and intents:
+        lines.append("  sensing vector (decision runs, from the first cue):")
+        t0 = intents[0][0]
+        run_start, cur = 0, None
+        for i, m in enumerate(svs + [None]):
+            key = None if m is None else (m.decision, m.grasp)
+            if key != cur:
+                if cur is not None and i - run_start >= 3:
+                    ms = svs[run_start:i]
+                    h = np.median([x.hand for x in ms])
+                    lines.append(f"    {stamp_sec(ms[0].header) - t0:6.2f} s  {cur[0]:<16} "
+                                 f"grasp {cur[1] or '-':<9} H {h:+.2f}  ({i - run_start} windows)")
+                run_start, cur = i, key
     return "\n".join(lines)
 
 
