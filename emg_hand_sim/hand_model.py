@@ -59,16 +59,18 @@ DEFAULT_LENGTH = 0.182      # [m] Greiner (1991), mean of male and female
 DEFAULT_BREADTH = 0.081     # [m]
 
 D = math.pi / 180.0
-#: Joint ranges of motion [rad] (lower, upper): flexion and abduction positive.
-#: Hume et al. 1990 (active MCP 0-100, PIP 0-105, DIP 0-85, thumb MCP 0-56, IP 0-73 deg)
-#: and AAOS 1965 (finger MCP hyperextension 45, abduction about 20, thumb CMC flexion 15 /
-#: extension 20, CMC abduction 70).
+#: Joint ranges of motion [rad] (lower, upper): flexion and abduction positive. Active
+#: flexion from the straight (neutral) position, Hume et al. 1990 (MCP 0-100 -> 90 as in
+#: the AAOS, PIP 0-105, DIP 0-85, thumb MCP 0-56, IP 0-73 deg); abduction AAOS 1965
+#: (fingers about 20 each way, thumb CMC palmar abduction 0-70, thumb CMC flexion 0-45).
+#: Passive hyperextension (MCP up to 45 deg) is not actuated and not modelled: the
+#: flexion joints' lower limit is the straight digit, the rest pose of the paper.
 RANGES = {
-    "mcp_flex": (-30 * D, 90 * D), "mcp_abd": (-20 * D, 20 * D),
+    "mcp_flex": (0.0, 90 * D), "mcp_abd": (-20 * D, 20 * D),
     "pip_flex": (0.0, 105 * D), "dip_flex": (0.0, 85 * D),
-    "thumb_cmc_flex": (-20 * D, 45 * D), "thumb_cmc_abd": (0.0, 70 * D),
+    "thumb_cmc_flex": (0.0, 45 * D), "thumb_cmc_abd": (0.0, 70 * D),
     "thumb_mcp_flex": (0.0, 56 * D), "thumb_mcp_abd": (-10 * D, 10 * D),
-    "thumb_ip_flex": (-10 * D, 73 * D),
+    "thumb_ip_flex": (0.0, 73 * D),
     # Wrist (AAOS): pronation 80 / supination 80, flexion 80 / extension 70 deg.
     "wrist_rotation": (-80 * D, 80 * D), "wrist_flexion": (-70 * D, 80 * D),
 }

@@ -1,0 +1,157 @@
+"""Underactuation of a digit as a bond graph (Peerdeman et al., Fig. 4), pure Python.
+
+The graph of one digit, from its actuator to its n flexion joints::
+
+    MSe ──▶ TF(1/r_a) ──▶ 0 ──┬──▶ TF(r_1) ──▶ 1 ──┬── C  (k_1)
+    (tau_a)             (F)   │               (w_1) ├── R  (b_1)
+                              │                     └── I  (the multibody: link inertia,
+                              │                            gravity, contact)
+                              ├──▶ TF(r_2) ──▶ 1 ── C, R, I      (joint 2)
+                              └──▶ ...                           (joint n)
+
+* MSe, the modulated effort source: the actuator torque ``tau_a`` [N m] from the controller.
+* TF(1/r_a): the motor pulley of radius ``r_a`` [m] turns it into the tendon force
+  ``F = tau_a / r_a`` [N] (and the tendon velocity into the motor's, ``w_a = v / r_a``).
+* 0-junction: one tendon, one force ``F`` on every branch; the flows (tendon velocities
+  taken up at each joint) add: ``v = sum_i v_i``.
+* TF(r_i): the tendon's moment arm at joint ``i`` (its pulley radius ``r_i`` [m]): joint
+  torque ``r_i F``, tendon velocity ``v_i = r_i w_i``.
+* 1-junction per joint: one joint velocity ``w_i``, efforts add. Its C element is the
+  joint's stiffness ``k_i`` [N m/rad] about the rest angle ``theta0_i`` (below the joint's
+  extension stop: the spring is pre-loaded, holding the digit open), its R element the
+  joint friction ``b_i`` [N m s/rad], and the I element is the multibody the torque
+  acts on (integrated by PyBullet in the simulator, by :func:`simulate_chain` in tests).
+
+Reading the efforts off the 1-junction of joint ``i`` gives the torque on the multibody::
+
+    tau_i = r_i tau_a / r_a  -  k_i (theta_i - theta0_i)  -  b_i w_i
+
+and the power balance of the graph: the power in, ``P_in = tau_a w_a = F sum_i r_i w_i``,
+equals the rate of the energy stored in the C elements and the I elements plus the
+dissipation ``sum_i b_i w_i^2`` (plus the power delivered to contacts and gravity).
+
+A joint starts to flex when its share of the tendon force exceeds its spring's preload,
+``r_i F > k_i (lower_i - theta0_i)``: the joints flex in the order of
+``k_i (lower_i - theta0_i) / r_i`` — by default MCP first, then PIP, then DIP, and for
+the thumb CMC, MCP, IP — and when one phalanx is blocked by an object, the tendon force
+keeps rising and the joints distal to it keep wrapping.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DigitBondGraph:
+    joints: tuple[str, ...]
+    r: np.ndarray            # [m] tendon moment arm per joint (TF moduli)
+    k: np.ndarray            # [N m/rad] joint stiffness (C)
+    theta0: np.ndarray       # [rad] spring rest angle (pre-load)
+    b: np.ndarray            # [N m s/rad] joint friction (R)
+    r_actuator: float = 0.01  # [m] motor pulley (TF 1/r_a)
+
+    def tendon_force(self, tau_a: float) -> float:
+        return tau_a / self.r_actuator
+
+    def joint_torques(self, tau_a: float, theta, omega) -> np.ndarray:
+        """Torques on the multibody at each joint [N m] (the 1-junction efforts)."""
+        theta = np.asarray(theta, float)
+        omega = np.asarray(omega, float)
+        return self.r * self.tendon_force(tau_a) - self.k * (theta - self.theta0) - self.b * omega
+
+    def actuator_velocity(self, omega) -> float:
+        """Motor velocity [rad/s]: the tendon velocity sum_i r_i w_i through TF(1/r_a)."""
+        return float(np.dot(self.r, omega)) / self.r_actuator
+
+    def power_in(self, tau_a: float, omega) -> float:
+        return tau_a * self.actuator_velocity(omega)
+
+    def stored_energy(self, theta) -> float:
+        d = np.asarray(theta, float) - self.theta0
+        return float(0.5 * np.sum(self.k * d * d))
+
+    def dissipation(self, omega) -> float:
+        w = np.asarray(omega, float)
+        return float(np.sum(self.b * w * w))
+
+    def onset_order(self, lower) -> list[str]:
+        """The joints in the order they start to flex under a slowly rising torque."""
+        start = self.k * (np.asarray(lower, float) - self.theta0) / self.r
+        return [self.joints[i] for i in np.argsort(start, kind="stable")]
+
+
+def default_digit(digit: str, joints, lower) -> DigitBondGraph:
+    """Default parameters: moment arms decreasing distally, stiffness increasing
+    distally, each spring pre-loaded 0.2 rad beyond its joint's extension stop ``lower``,
+    so that the proximal joint leads (the order of a human digit closing).
+    Stiffness of the order of the passive joint stiffness of the fingers (0.03-0.3 N m/rad,
+    e.g. Kamper et al. 2002; Esteki & Mansour 1996) and of prosthetic finger springs."""
+    n = len(joints)
+    if digit == "thumb":
+        r = np.array([0.012, 0.009, 0.007])[:n]
+        k = np.array([0.08, 0.10, 0.12])[:n]
+    else:
+        r = np.array([0.010, 0.008, 0.006])[:n]
+        k = np.array([0.05, 0.08, 0.10])[:n]
+    theta0 = np.asarray(lower, float) - 0.2
+    return DigitBondGraph(tuple(joints), r, k, theta0, np.full(n, 0.002), 0.01)
+
+
+def simulate_chain(bg: DigitBondGraph, tau_a, inertia, t_end: float, lower=None, upper=None,
+                   blocked: dict | None = None, k_stop: float = 50.0, b_stop: float = 0.5,
+                   max_step: float = 1e-4):
+    """Integrate the digit's bond graph with decoupled joint inertias (the I elements)
+    and joint end stops (stiff one-sided springs and dampers), for tests of the graph.
+
+    ``tau_a(t)`` is the actuator torque; ``blocked = {joint index: angle}`` holds joints at
+    an angle (a flow source of zero, as a phalanx stopped by an object). Returns
+    ``(t, theta, omega, power_in, stored, dissipated)`` arrays, where ``stored`` includes
+    the kinetic energy and the end stops' elastic energy, and ``dissipated`` the
+    friction and end-stop damping power.
+    """
+    from scipy.integrate import solve_ivp
+    n = len(bg.joints)
+    J = np.asarray(inertia, float)
+    lower = np.full(n, -np.inf) if lower is None else np.asarray(lower, float)
+    upper = np.full(n, np.inf) if upper is None else np.asarray(upper, float)
+    blocked = blocked or {}
+    free = np.array([i not in blocked for i in range(n)])
+
+    def stop_torque(theta, omega):
+        below = np.minimum(theta - lower, 0.0)
+        above = np.maximum(theta - upper, 0.0)
+        pen = below + above
+        active = pen != 0
+        # Damping that grows with the penetration (continuous at the stop's edge).
+        damp = b_stop * np.minimum(1.0, np.abs(pen) / 0.01)
+        return np.where(active, -k_stop * pen - damp * omega, 0.0), active
+
+    def rhs(t, y):
+        theta, omega = y[:n], y[n:]
+        tau = bg.joint_torques(tau_a(t), theta, omega)
+        ts, _ = stop_torque(theta, omega)
+        acc = np.where(free, (tau + ts) / J, 0.0)
+        return np.concatenate([np.where(free, omega, 0.0), acc])
+
+    # Start at rest: on the extension stop, where the pre-loaded springs hold the digit.
+    theta0 = np.where(np.isfinite(lower), lower, 0.0)
+    for i, a in blocked.items():
+        theta0[i] = a
+    y0 = np.concatenate([theta0, np.zeros(n)])
+    t_eval = np.linspace(0.0, t_end, int(t_end / max_step) + 1)
+    sol = solve_ivp(rhs, (0.0, t_end), y0, t_eval=t_eval, rtol=1e-9, atol=1e-12,
+                    method="LSODA")
+    theta, omega = sol.y[:n].T, sol.y[n:].T
+    p_in = np.array([bg.power_in(tau_a(t), w) for t, w in zip(sol.t, omega)])
+    stored, diss = [], []
+    for th, w in zip(theta, omega):
+        below = np.minimum(th - lower, 0.0)
+        above = np.maximum(th - upper, 0.0)
+        pen = below + above
+        stored.append(bg.stored_energy(th) + 0.5 * np.sum(J * w * w * free)
+                      + 0.5 * k_stop * np.sum(pen * pen))
+        damp = b_stop * np.minimum(1.0, np.abs(pen) / 0.01)
+        diss.append(bg.dissipation(w) + np.sum(damp * w * w))
+    return sol.t, theta, omega, p_in, np.array(stored), np.array(diss)
