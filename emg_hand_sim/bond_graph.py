@@ -96,7 +96,10 @@ def default_digit(digit: str, joints, lower) -> DigitBondGraph:
         r = np.array([0.010, 0.008, 0.006])[:n]
         k = np.array([0.05, 0.08, 0.10])[:n]
     theta0 = np.asarray(lower, float) - 0.2
-    return DigitBondGraph(tuple(joints), r, k, theta0, np.full(n, 0.002), 0.01)
+    # Friction decreasing distally with the phalanges' inertia: the simulator applies the
+    # R elements explicitly, stable at 1 kHz while b / J < 2 / dt for the distal phalanx.
+    b = np.array([5e-4, 3e-4, 1.5e-4])[:n]
+    return DigitBondGraph(tuple(joints), r, k, theta0, b, 0.01)
 
 
 def simulate_chain(bg: DigitBondGraph, tau_a, inertia, t_end: float, lower=None, upper=None,

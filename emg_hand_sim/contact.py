@@ -104,11 +104,16 @@ def ellipsoid_box(e: Ellipsoid, box: Box) -> ContactGeometry:
     return best
 
 
+def _cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _tangent_basis(u):
     a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = np.cross(u, a)
-    t1 /= np.linalg.norm(t1)
-    return t1, np.cross(u, t1)
+    t1 = _cross(u, a)
+    t1 /= math.sqrt(float(t1 @ t1))
+    return t1, _cross(u, t1)
 
 
 def _fibonacci_sphere(n: int) -> np.ndarray:
@@ -136,6 +141,17 @@ class EllipsoidPair:
         hi, xi = ei.support(u, Mi)
         hj, xj = ej.support(-u, Mj)
         return -hi - hj, xi, xj
+
+    @staticmethod
+    def lower_bound(ei: Ellipsoid, ej: Ellipsoid) -> float:
+        """A cheap lower bound of Δ (the gap along the line of centres): if it is
+        positive, the ellipsoids are apart by at least that much."""
+        d = ej.center - ei.center
+        n = math.sqrt(float(d @ d))
+        if n == 0:
+            return -math.inf
+        u = d / n
+        return -ei.support(u)[0] - ej.support(-u)[0]
 
     def solve(self, ei: Ellipsoid, ej: Ellipsoid) -> ContactGeometry:
         Mi, Mj = ei.matrix(), ej.matrix()

@@ -1,0 +1,456 @@
+"""The hand on PyBullet: the Table I multibody, bond-graph actuation and the paper's
+contact model (or Bullet's own contact, for comparison). Pure Python: no rclpy.
+
+The hand is fixed at the forearm, palm up: the hand's z axis (towards the fingertips) is
+the world's +x, the palmar normal the world's +z, the thumb towards +y. The test object
+(a box, or a sphere) starts just above the fingers and falls onto them.
+
+Each physics step (default 1 kHz):
+
+1. the flexion joints of each digit get the torques of the digit's bond graph for the
+   commanded actuator torque (:mod:`emg_hand_sim.bond_graph`);
+2. the preshape and wrist joints follow their position / velocity commands (Bullet's
+   joint motors, with a torque limit);
+3. with ``contact_model="ellipsoid"``, the signed distance Δ of every hand ellipsoid to
+   the object (analytic against the box's faces; tracked ellipsoid-ellipsoid for a
+   sphere) and between the fingertips of different digits gives viscoelastic forces,
+   applied to both bodies at the contact points; Bullet's collision between hand and
+   object is off. With ``contact_model="bullet"``, Bullet's own contact acts instead
+   (the ellipsoids' convex hulls);
+4. Bullet integrates the multibody (the bond graphs' I elements).
+
+A non-finite or exploding state resets the simulation to its initial pose.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from emg_hand_sim.bond_graph import DigitBondGraph, default_digit
+from emg_hand_sim.contact import ContactParameters
+from emg_hand_sim.hand_model import DIGITS, HandModel
+from emg_hand_sim.urdf import write_urdf
+
+HAND_ROTATION = np.array([[0.0, 0.0, 1.0],    # columns: hand x, y, z in world coordinates
+                          [1.0, 0.0, 0.0],
+                          [0.0, 1.0, 0.0]])
+
+
+def _quat_from_matrix(R):
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_matrix(R).as_quat()   # x, y, z, w (PyBullet's order)
+
+
+@dataclass
+class ObjectSpec:
+    shape: str = "box"                      # "box" or "sphere"
+    size: tuple = (0.015, 0.045, 0.012)     # [m] box half extents, or (radius,) for a sphere
+    mass: float = 0.05                      # [kg]
+    position: tuple = (0.115, 0.0, 0.022)   # [m] initial centre, world
+    name: str = "object"
+
+
+@dataclass
+class ContactRecord:
+    body_a: str
+    body_b: str
+    point_a: np.ndarray
+    point_b: np.ndarray
+    normal: np.ndarray
+    delta: float
+    normal_force: float
+    force: np.ndarray
+
+
+@dataclass
+class SimConfig:
+    physics_rate: float = 1000.0            # [Hz]
+    contact_model: str = "ellipsoid"        # "ellipsoid" or "bullet"
+    contact: ContactParameters = field(default_factory=ContactParameters)
+    gravity: float = 9.81                   # [m/s^2]
+    preshape_max_torque: float = 0.5        # [N m] of the position-controlled hand joints
+    wrist_max_torque: float = 5.0           # [N m] of the wrist joints
+    preshape_speed: float = 2.0             # [rad/s] default speed limit
+    max_speed: float = 200.0                # [rad/s] beyond this the state "exploded"
+    hand_length: float = 0.182
+    hand_breadth: float = 0.081
+    self_contact: bool = True
+
+
+class HandSimulation:
+    def __init__(self, config: SimConfig = SimConfig(), obj: ObjectSpec | None = ObjectSpec(),
+                 urdf_dir=None):
+        import pybullet as p
+        import tempfile
+        self.p = p
+        self.cfg = config
+        self.model = HandModel(config.hand_length, config.hand_breadth)
+        self.dt = 1.0 / config.physics_rate
+        self._tmp = tempfile.TemporaryDirectory(prefix="myo_hand_urdf_")
+        self.urdf = write_urdf(self.model, urdf_dir or self._tmp.name)
+        self.client = p.connect(p.DIRECT)
+        self.obj_spec = obj
+        self._build()
+
+    # ------------------------------------------------------------------ set-up
+    def _build(self):
+        p, c = self.p, self.client
+        p.resetSimulation(physicsClientId=c)
+        p.setTimeStep(self.dt, physicsClientId=c)
+        p.setGravity(0, 0, -self.cfg.gravity, physicsClientId=c)
+        p.setPhysicsEngineParameter(numSolverIterations=20, physicsClientId=c)
+        self.hand = p.loadURDF(str(self.urdf), basePosition=[0, 0, 0],
+                               baseOrientation=_quat_from_matrix(HAND_ROTATION),
+                               useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
+                               physicsClientId=c)
+        n = p.getNumJoints(self.hand, physicsClientId=c)
+        self.joint_index, self.link_index = {}, {"forearm": -1}
+        for i in range(n):
+            info = p.getJointInfo(self.hand, i, physicsClientId=c)
+            self.link_index[info[12].decode()] = i
+            if info[2] == p.JOINT_REVOLUTE:
+                self.joint_index[info[1].decode()] = i
+        self.joint_names = [j.name for j in self.model.movable_joints]
+        self.joint_ids = [self.joint_index[j] for j in self.joint_names]
+        # Torque control everywhere: switch off Bullet's default velocity motors.
+        p.setJointMotorControlArray(self.hand, self.joint_ids, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * len(self.joint_ids), physicsClientId=c)
+        for i in range(-1, n):
+            p.changeDynamics(self.hand, i, linearDamping=0.0, angularDamping=0.0,
+                             jointDamping=0.0, physicsClientId=c)
+        # Digits and their bond graphs.
+        self.digits = {}
+        for d in DIGITS:
+            joints = self.model.flexion_joints(d)
+            lower = [self.model.joint(j).lower for j in joints]
+            self.digits[d] = default_digit(d, joints, lower)
+        self.flex_ids = {d: [self.joint_index[j] for j in bg.joints] for d, bg in self.digits.items()}
+        self.driven = [j for j in self.model.preshape_joints()]
+        self.segments = list(self.model.segments.values())
+        self.seg_links = [self.link_index[s.name] for s in self.segments]
+        self.seg_radii = np.array([s.radii for s in self.segments])
+        self.seg_bound = self.seg_radii.max(axis=1)
+        self.actuator_torque = {d: 0.0 for d in DIGITS}
+        # Directly driven joints hold their initial (zero) angle until commanded.
+        self.targets = {j: ("position", 0.0, 0.0) for j in self.driven}
+        self.object = None
+        if self.obj_spec is not None:
+            self._make_object()
+        # Self contact: tip and middle phalanges of neighbouring digits, and thumb vs index.
+        from emg_hand_sim.contact import EllipsoidPair
+        pairs = []
+        names = [s.name for s in self.segments]
+        def idx(n):
+            return names.index(n)
+        for a, b in [("thumb", "index"), ("index", "middle"), ("middle", "ring"),
+                     ("ring", "little")]:
+            for sa in ("distal", "proximal") if a == "thumb" else ("distal", "intermediate"):
+                for sb in ("distal", "intermediate"):
+                    pairs.append((idx(f"{a}_{sa}"), idx(f"{b}_{sb}")))
+        self.self_pairs = pairs if self.cfg.self_contact else []
+        self._pair_track = {pr: EllipsoidPair() for pr in self.self_pairs}
+        self._obj_track = {}
+        self.contacts: list[ContactRecord] = []
+        self.applied = np.zeros(len(self.joint_ids))
+        self._jpos = dict(zip(self.joint_ids, range(len(self.joint_ids))))
+        self._flex_pos = {d: [self._jpos[i] for i in self.flex_ids[d]] for d in self.digits}
+        self._steps = 0
+        self._apparent_inertia = np.ones(len(self.joint_ids))
+        self.time = 0.0
+        self.resets = 0
+        self._initial_state = p.saveState(physicsClientId=c)
+
+    def _make_object(self):
+        p, c = self.p, self.client
+        o = self.obj_spec
+        if o.shape == "box":
+            col = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(o.size), physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=list(o.size),
+                                      rgbaColor=[0.3, 0.5, 0.9, 1], physicsClientId=c)
+        elif o.shape == "sphere":
+            col = p.createCollisionShape(p.GEOM_SPHERE, radius=o.size[0], physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_SPHERE, radius=o.size[0],
+                                      rgbaColor=[0.3, 0.5, 0.9, 1], physicsClientId=c)
+        else:
+            raise ValueError(f"unknown object shape '{o.shape}' (box, sphere)")
+        self.object = p.createMultiBody(o.mass, col, vis, basePosition=list(o.position),
+                                        physicsClientId=c)
+        p.changeDynamics(self.object, -1, linearDamping=0.0, angularDamping=0.0,
+                         lateralFriction=self.cfg.contact.friction, physicsClientId=c)
+        if self.cfg.contact_model == "ellipsoid":
+            for i in range(-1, p.getNumJoints(self.hand, physicsClientId=c)):
+                p.setCollisionFilterPair(self.hand, self.object, i, -1, 0, physicsClientId=c)
+        else:
+            for i in range(-1, p.getNumJoints(self.hand, physicsClientId=c)):
+                p.changeDynamics(self.hand, i, lateralFriction=self.cfg.contact.friction,
+                                 physicsClientId=c)
+        self.object_half = np.asarray(o.size, float)
+
+    # ------------------------------------------------------------------ commands
+    def set_actuator_torque(self, digit: str, torque: float) -> None:
+        if digit not in self.actuator_torque:
+            raise KeyError(f"unknown actuator '{digit}'; actuators: {', '.join(DIGITS)}")
+        self.actuator_torque[digit] = float(torque)
+
+    def set_joint_target(self, joint: str, mode: str, position: float = 0.0,
+                         velocity: float = 0.0) -> None:
+        if joint not in self.driven:
+            raise KeyError(f"'{joint}' is not a directly driven joint; driven: "
+                           f"{', '.join(self.driven)}")
+        self.targets[joint] = (mode, float(position), float(velocity))
+
+    # ------------------------------------------------------------------ state
+    def joint_states(self):
+        st = self.p.getJointStates(self.hand, self.joint_ids, physicsClientId=self.client)
+        pos = np.array([s[0] for s in st])
+        vel = np.array([s[1] for s in st])
+        return pos, vel, self.applied.copy()
+
+    def object_pose(self):
+        if self.object is None:
+            return None, None
+        pos, orn = self.p.getBasePositionAndOrientation(self.object, physicsClientId=self.client)
+        return np.array(pos), np.array(orn)
+
+    def reset(self) -> None:
+        self.p.restoreState(self._initial_state, physicsClientId=self.client)
+        p = self.p
+        p.setJointMotorControlArray(self.hand, self.joint_ids, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * len(self.joint_ids), physicsClientId=self.client)
+        for t in self._pair_track.values():
+            t.u = None
+        self._obj_track = {}
+        self.actuator_torque = {d: 0.0 for d in DIGITS}
+        self.targets = {j: ("position", 0.0, 0.0) for j in self.driven}
+        self.resets += 1
+
+    # ------------------------------------------------------------------ step
+    def step(self) -> bool:
+        """One physics step; False if the state had to be reset."""
+        p, c = self.p, self.client
+        pos, vel, _ = self.joint_states()
+        torques = np.zeros(len(self.joint_ids))
+        jpos = self._jpos
+        if self._steps % 10 == 0:
+            self._update_apparent_inertia(pos)
+        self._steps += 1
+        h = self.dt
+        for d, bg in self.digits.items():
+            ids = self._flex_pos[d]
+            # The joints' C and R elements are stiff against the phalanges' small inertia:
+            # integrate them implicitly (backward Euler, per joint with its apparent
+            # inertia J): the 1-junction's torque becomes
+            # (r F - k (theta - theta0) - (b + h k) w) / (1 + h (b + h k) / J).
+            damp = bg.b + h * bg.k
+            explicit = (bg.r * bg.tendon_force(self.actuator_torque[d])
+                        - bg.k * (pos[ids] - bg.theta0) - damp * vel[ids])
+            torques[ids] = explicit / (1.0 + h * damp / self._apparent_inertia[ids])
+        ids_t = list(self.joint_ids)
+        p.setJointMotorControlArray(self.hand, ids_t, p.TORQUE_CONTROL, forces=list(torques),
+                                    physicsClientId=c)
+        self.applied = torques
+        # Preshape and wrist joints: Bullet's motors (position or velocity).
+        for j, (mode, q, w) in self.targets.items():
+            ji = self.joint_index[j]
+            k = jpos[ji]
+            limit = self.cfg.wrist_max_torque if j.startswith("wrist") \
+                else self.cfg.preshape_max_torque
+            if mode == "position":
+                speed = abs(w) if w else self.cfg.preshape_speed
+                p.setJointMotorControl2(self.hand, ji, p.POSITION_CONTROL, targetPosition=q,
+                                        maxVelocity=speed, force=limit, physicsClientId=c)
+            else:
+                jl = self.model.joint(j)
+                w_eff = w if jl.lower < pos[k] < jl.upper or (pos[k] <= jl.lower and w > 0) \
+                    or (pos[k] >= jl.upper and w < 0) else 0.0
+                p.setJointMotorControl2(self.hand, ji, p.VELOCITY_CONTROL, targetVelocity=w_eff,
+                                        force=limit, physicsClientId=c)
+        if self.cfg.contact_model == "ellipsoid":
+            self._apply_contacts()
+        else:
+            self._read_bullet_contacts()
+        p.stepSimulation(physicsClientId=c)
+        self.time += self.dt
+        pos, vel, _ = self.joint_states()
+        obj_ok = True
+        if self.object is not None:
+            v, w = p.getBaseVelocity(self.object, physicsClientId=c)
+            obj_ok = np.all(np.isfinite(v)) and np.linalg.norm(v) < 50 and np.linalg.norm(w) < 500
+        if not (np.all(np.isfinite(pos)) and np.all(np.abs(vel) < self.cfg.max_speed) and obj_ok):
+            self.reset()
+            return False
+        return True
+
+    def _update_apparent_inertia(self, pos):
+        """1 / (M^-1)_ii: the inertia each joint 'feels' with the others free."""
+        M = np.array(self.p.calculateMassMatrix(self.hand, list(map(float, pos)),
+                                                physicsClientId=self.client))
+        self._apparent_inertia = 1.0 / np.diag(np.linalg.inv(M))
+
+    def _link_frames(self):
+        states = self.p.getLinkStates(self.hand, self.seg_links, computeLinkVelocity=1,
+                                      physicsClientId=self.client)
+        # Link frame (URDF frame) position/orientation: indices 4, 5; velocities 6, 7.
+        pos = np.array([s[4] for s in states])
+        quat = np.array([s[5] for s in states])
+        lin = np.array([s[6] for s in states])      # of the centre of mass
+        ang = np.array([s[7] for s in states])
+        com = np.array([s[0] for s in states])
+        R = _quats_to_matrices(quat)
+        centres = pos + R[:, :, 2] * self.seg_radii[:, 2:3]
+        return centres, R, lin, ang, com
+
+    def _apply_contacts(self):
+        p, c = self.p, self.client
+        prm = self.cfg.contact
+        self.contacts = []
+        centres, R, lin, ang, com = self._link_frames()
+        if self.object is not None:
+            opos, oquat = p.getBasePositionAndOrientation(self.object, physicsClientId=c)
+            ov, ow = p.getBaseVelocity(self.object, physicsClientId=c)
+            opos, ov, ow = np.array(opos), np.array(ov), np.array(ow)
+            Ro = _quats_to_matrices(np.array([oquat]))[0]
+            reach = np.linalg.norm(centres - opos, axis=1) - self.seg_bound
+            near = np.flatnonzero(reach < np.linalg.norm(self.object_half) + 0.002)
+            if near.size:
+                if self.obj_spec.shape == "box":
+                    geo = _ellipsoids_vs_box(centres[near], R[near], self.seg_radii[near],
+                                             opos, Ro, self.object_half)
+                else:
+                    geo = []
+                    from emg_hand_sim.contact import Ellipsoid, EllipsoidPair
+                    sph = Ellipsoid(opos, Ro, np.full(3, self.object_half[0]))
+                    for k in near:
+                        tr = self._obj_track.setdefault(k, EllipsoidPair())
+                        g = tr.solve(Ellipsoid(centres[k], R[k], self.seg_radii[k]), sph)
+                        geo.append((g.delta, g.point_a, g.point_b, g.normal))
+                for k, (delta, pa, pb, n) in zip(near, geo):
+                    if delta >= 0:
+                        continue
+                    va = lin[k] + np.cross(ang[k], pa - com[k])
+                    vb = ov + np.cross(ow, pb - opos)
+                    self._apply_pair(k, None, pa, pb, n, delta, vb - va, prm, vb_body=self.object)
+        # Self contact between digits.
+        from emg_hand_sim.contact import Ellipsoid, EllipsoidPair
+        dist = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=2)
+        for (i, j) in self.self_pairs:
+            if dist[i, j] > self.seg_bound[i] + self.seg_bound[j]:
+                self._pair_track[(i, j)].u = None
+                continue
+            ei = Ellipsoid(centres[i], R[i], self.seg_radii[i])
+            ej = Ellipsoid(centres[j], R[j], self.seg_radii[j])
+            if self._pair_track[(i, j)].u is None and EllipsoidPair.lower_bound(ei, ej) > 0.002:
+                continue          # certainly apart by 2 mm: no need for the closest points
+            g = self._pair_track[(i, j)].solve(ei, ej)
+            if g.delta >= 0:
+                continue
+            va = lin[i] + np.cross(ang[i], g.point_a - com[i])
+            vb = lin[j] + np.cross(ang[j], g.point_b - com[j])
+            self._apply_pair(i, j, g.point_a, g.point_b, g.normal, g.delta, vb - va, prm)
+
+    def _apply_pair(self, i, j, pa, pb, n, delta, v_rel, prm, vb_body=None):
+        from emg_hand_sim.contact import ContactGeometry, contact_force
+        p, c = self.p, self.client
+        fn, f = contact_force(ContactGeometry(delta, pa, pb, n), v_rel, prm)
+        if fn <= 0:
+            return
+        p.applyExternalForce(self.hand, self.seg_links[i], list(-f), list(pa), p.WORLD_FRAME,
+                             physicsClientId=c)
+        if j is None:
+            p.applyExternalForce(vb_body, -1, list(f), list(pb), p.WORLD_FRAME, physicsClientId=c)
+            name_b = self.obj_spec.name
+        else:
+            p.applyExternalForce(self.hand, self.seg_links[j], list(f), list(pb), p.WORLD_FRAME,
+                                 physicsClientId=c)
+            name_b = self.segments[j].name
+        self.contacts.append(ContactRecord(self.segments[i].name, name_b, pa, pb, n, float(delta),
+                                           fn, f))
+
+    def _read_bullet_contacts(self):
+        self.contacts = []
+        if self.object is None:
+            return
+        link_names = {v: k for k, v in self.link_index.items()}
+        for cp in self.p.getContactPoints(self.hand, self.object, physicsClientId=self.client):
+            n = -np.array(cp[7])                 # Bullet's normal is on B towards A
+            fn = cp[9]
+            f = fn * n
+            self.contacts.append(ContactRecord(link_names.get(cp[3], "?"), self.obj_spec.name,
+                                               np.array(cp[5]), np.array(cp[6]), n, cp[8], fn, f))
+
+    def digit_contact_force(self) -> dict:
+        """Total normal contact force [N] per digit (against the object and other digits)."""
+        out = {d: 0.0 for d in DIGITS}
+        for cr in self.contacts:
+            for name in (cr.body_a, cr.body_b):
+                d = name.split("_")[0]
+                if d in out:
+                    out[d] += cr.normal_force
+        return out
+
+    def close(self):
+        try:
+            self.p.disconnect(physicsClientId=self.client)
+        except Exception:
+            pass
+        self._tmp.cleanup()
+
+    # ------------------------------------------------------------------ pictures
+    def render(self, path, width: int = 640, height: int = 480, target=(0.1, 0.0, 0.0),
+               distance: float = 0.35, yaw: float = 50.0, pitch: float = -35.0) -> Path:
+        """An offscreen PNG from PyBullet's CPU renderer (TinyRenderer: no display, no GPU)."""
+        p = self.p
+        view = p.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0, 2,
+                                                   physicsClientId=self.client)
+        proj = p.computeProjectionMatrixFOV(45, width / height, 0.01, 5.0,
+                                            physicsClientId=self.client)
+        _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj,
+                                            renderer=p.ER_TINY_RENDERER,
+                                            physicsClientId=self.client)
+        img = np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3]
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        plt.imsave(path, img)
+        return path
+
+
+def _quats_to_matrices(q: np.ndarray) -> np.ndarray:
+    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    R = np.empty((q.shape[0], 3, 3))
+    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    R[:, 0, 1] = 2 * (x * y - z * w)
+    R[:, 0, 2] = 2 * (x * z + y * w)
+    R[:, 1, 0] = 2 * (x * y + z * w)
+    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    R[:, 1, 2] = 2 * (y * z - x * w)
+    R[:, 2, 0] = 2 * (x * z - y * w)
+    R[:, 2, 1] = 2 * (y * z + x * w)
+    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+def _ellipsoids_vs_box(centres, R, radii, box_c, box_R, half):
+    """Vectorised ellipsoid-box contact (see :func:`emg_hand_sim.contact.ellipsoid_box`):
+    for each ellipsoid, the face with the largest signed distance."""
+    normals = np.concatenate([box_R.T, -box_R.T])            # (6, 3): +x, +y, +z, -x, -y, -z
+    offsets = normals @ box_c + np.concatenate([half, half])  # n.y = d
+    # M_k = R_k diag(r^2) R_k^T; support point in direction -n: x = c - M n / sqrt(n M n).
+    M = np.einsum("kij,kj,klj->kil", R, radii ** 2, R)
+    Mn = np.einsum("kij,fj->kfi", M, normals)                 # (K, 6, 3)
+    s = np.sqrt(np.einsum("kfi,fi->kf", Mn, normals))
+    x = centres[:, None, :] - Mn / s[:, :, None]
+    delta = np.einsum("kfi,fi->kf", x, normals) - offsets[None, :]
+    best = np.argmax(delta, axis=1)
+    out = []
+    for k, f in enumerate(best):
+        d = float(delta[k, f])
+        pa = x[k, f]
+        n = normals[f]
+        out.append((d, pa, pa - d * n, -n))
+    return out
