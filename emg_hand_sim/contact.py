@@ -204,8 +204,8 @@ class EllipsoidPair:
 
 @dataclass(frozen=True)
 class ContactParameters:
-    stiffness: float = 3000.0     # [N/m] k
-    damping: float = 5.0          # [N s/m] c
+    stiffness: float = 2000.0     # [N/m] k
+    damping: float = 1.0          # [N s/m] c (stable explicit at 1 kHz on a phalanx)
     friction: float = 0.8         # [1] mu (skin on wood/plastic: 0.5-1)
     slip_velocity: float = 0.005  # [m/s] v_s of the regularised Coulomb friction
 

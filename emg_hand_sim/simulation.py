@@ -74,7 +74,8 @@ class SimConfig:
     preshape_max_torque: float = 0.5        # [N m] of the position-controlled hand joints
     wrist_max_torque: float = 5.0           # [N m] of the wrist joints
     preshape_speed: float = 2.0             # [rad/s] default speed limit
-    max_speed: float = 200.0                # [rad/s] beyond this the state "exploded"
+    max_speed: float = 95.0                 # [rad/s] beyond this the state "exploded"
+                                            # (Bullet clamps joint speeds at 100 rad/s)
     hand_length: float = 0.182
     hand_breadth: float = 0.081
     self_contact: bool = True
@@ -152,6 +153,9 @@ class HandSimulation:
                     pairs.append((idx(f"{a}_{sa}"), idx(f"{b}_{sb}")))
         self.self_pairs = pairs if self.cfg.self_contact else []
         self._pair_track = {pr: EllipsoidPair() for pr in self.self_pairs}
+        self._pair_i = np.array([a for a, _ in self.self_pairs], dtype=int)
+        self._pair_j = np.array([b for _, b in self.self_pairs], dtype=int)
+        self._pair_active = np.zeros(len(self.self_pairs), dtype=bool)
         self._obj_track = {}
         self.contacts: list[ContactRecord] = []
         self.applied = np.zeros(len(self.joint_ids))
@@ -222,6 +226,7 @@ class HandSimulation:
                                     forces=[0.0] * len(self.joint_ids), physicsClientId=self.client)
         for t in self._pair_track.values():
             t.u = None
+        self._pair_active[:] = False
         self._obj_track = {}
         self.actuator_torque = {d: 0.0 for d in DIGITS}
         self.targets = {j: ("position", 0.0, 0.0) for j in self.driven}
@@ -330,26 +335,37 @@ class HandSimulation:
                 for k, (delta, pa, pb, n) in zip(near, geo):
                     if delta >= 0:
                         continue
-                    va = lin[k] + np.cross(ang[k], pa - com[k])
-                    vb = ov + np.cross(ow, pb - opos)
+                    va = lin[k] + _cross(ang[k], pa - com[k])
+                    vb = ov + _cross(ow, pb - opos)
                     self._apply_pair(k, None, pa, pb, n, delta, vb - va, prm, vb_body=self.object)
-        # Self contact between digits.
-        from emg_hand_sim.contact import Ellipsoid, EllipsoidPair
-        dist = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=2)
-        for (i, j) in self.self_pairs:
-            if dist[i, j] > self.seg_bound[i] + self.seg_bound[j]:
-                self._pair_track[(i, j)].u = None
-                continue
-            ei = Ellipsoid(centres[i], R[i], self.seg_radii[i])
-            ej = Ellipsoid(centres[j], R[j], self.seg_radii[j])
-            if self._pair_track[(i, j)].u is None and EllipsoidPair.lower_bound(ei, ej) > 0.002:
-                continue          # certainly apart by 2 mm: no need for the closest points
-            g = self._pair_track[(i, j)].solve(ei, ej)
-            if g.delta >= 0:
-                continue
-            va = lin[i] + np.cross(ang[i], g.point_a - com[i])
-            vb = lin[j] + np.cross(ang[j], g.point_b - com[j])
-            self._apply_pair(i, j, g.point_a, g.point_b, g.normal, g.delta, vb - va, prm)
+        # Self contact between digits: a vectorised lower bound of Δ along the line of
+        # centres first (Δ >= |d| - sqrt(u M_i u) - sqrt(u M_j u)); the closest points
+        # are solved (and then tracked) only for pairs that may be within 2 mm.
+        if self.self_pairs:
+            from emg_hand_sim.contact import Ellipsoid
+            I, J = self._pair_i, self._pair_j
+            d = centres[J] - centres[I]
+            dn = np.linalg.norm(d, axis=1)
+            u = d / dn[:, None]
+            M = np.einsum("kij,kj,klj->kil", R, self.seg_radii ** 2, R)
+            si = np.sqrt(np.einsum("pi,pij,pj->p", u, M[I], u))
+            sj = np.sqrt(np.einsum("pi,pij,pj->p", u, M[J], u))
+            lb = dn - si - sj
+            for q in np.flatnonzero((lb < 0.002) | self._pair_active):
+                i, j = int(I[q]), int(J[q])
+                tr = self._pair_track[(i, j)]
+                if lb[q] >= 0.002:
+                    tr.u = None
+                    self._pair_active[q] = False
+                    continue
+                self._pair_active[q] = True
+                g = tr.solve(Ellipsoid(centres[i], R[i], self.seg_radii[i]),
+                             Ellipsoid(centres[j], R[j], self.seg_radii[j]))
+                if g.delta >= 0:
+                    continue
+                va = lin[i] + _cross(ang[i], g.point_a - com[i])
+                vb = lin[j] + _cross(ang[j], g.point_b - com[j])
+                self._apply_pair(i, j, g.point_a, g.point_b, g.normal, g.delta, vb - va, prm)
 
     def _apply_pair(self, i, j, pa, pb, n, delta, v_rel, prm, vb_body=None):
         from emg_hand_sim.contact import ContactGeometry, contact_force
@@ -418,6 +434,11 @@ class HandSimulation:
         path.parent.mkdir(parents=True, exist_ok=True)
         plt.imsave(path, img)
         return path
+
+
+def _cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _quats_to_matrices(q: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ NODES = {
     "emg_replay": "emg_hand_sim.nodes.emg_replay",
     "bag_recorder": "emg_hand_sim.nodes.bag_recorder",
     "emg_classifier": "emg_classifier.nodes.emg_classifier",
+    "hand_sim": "emg_hand_sim.nodes.hand_sim",
 }
 
 

@@ -1,0 +1,19 @@
+# Parameters of the hand_sim node (PyBullet hand after Peerdeman et al., Table I).
+hand_sim:
+  ros__parameters:
+    physics_rate: 1000.0                    # [Hz]
+    publish_rate: 100.0                     # [Hz] joint states, contacts, object pose
+    real_time_factor: 1.0                   # [1] 0 = as fast as possible
+    contact_model: ellipsoid                # ellipsoid (the paper's) | bullet
+    object_shape: box                       # box | sphere | none
+    object_size: [0.015, 0.045, 0.012]      # [m] box half extents, or [radius]
+    object_mass: 0.05                       # [kg]
+    object_position: [0.115, 0.0, 0.022]    # [m] world
+    hand_length: 0.182                      # [m]
+    hand_breadth: 0.081                     # [m]
+    contact_stiffness: 2000.0               # [N/m]
+    contact_damping: 1.0                    # [N s/m]
+    friction: 0.8                           # [1]
+    gravity: 9.81                           # [m/s^2]
+    publish_clock: true
+    urdf_dir: ""

@@ -1,0 +1,190 @@
+"""Node ``hand_sim``: the biomechanical hand on PyBullet (core: emg_hand_sim.simulation).
+
+Steps the physics at ``physics_rate``; applies ``hand/actuator_command`` through the
+digits' bond graphs (flexion actuators) and the joint motors (preshape and wrist joints);
+publishes ``joint_states`` (sensor_msgs/JointState, every joint: position [rad],
+velocity [rad/s], effort [N m]), ``hand/contacts`` (myo_hand/Contacts) and
+``object/pose`` (geometry_msgs/PoseStamped) at ``publish_rate``, and ``/clock`` (simulated
+time) at every step batch, so that the other nodes can run on simulated time
+(``use_sim_time``). ``real_time_factor`` 1 follows the wall clock, 0 runs as fast as it
+can. A non-finite or exploding state is caught: the node says so, resets to the initial
+pose and keeps serving.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from emg_hand_sim.contact import ContactParameters
+from emg_hand_sim.hand_model import DIGITS
+from emg_hand_sim.nodes._ros import declare_validated, main_for, sec_to_stamp, warner
+from emg_hand_sim.params import Param, ParameterError
+from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
+from myo_hand.msg import ActuatorCommand, Contact, Contacts
+
+_O = ObjectSpec()
+_C = ContactParameters()
+
+PARAMS = [
+    Param("physics_rate", 1000.0, "Hz", "physics steps per simulated second", low=100.0,
+          high=20000.0),
+    Param("publish_rate", 100.0, "Hz", "joint states, contacts and object pose", low=1.0,
+          high=1000.0),
+    Param("real_time_factor", 1.0, "1", "simulated seconds per wall second (0: as fast as "
+          "possible)", low=0.0, high=100.0),
+    Param("contact_model", "ellipsoid", "", "the paper's contact model or Bullet's own",
+          choices=("ellipsoid", "bullet")),
+    Param("object_shape", _O.shape, "", "test object", choices=("box", "sphere", "none")),
+    Param("object_size", list(_O.size), "m", "box half extents (x, y, z) or [radius]",
+          low=0.001, high=0.2, min_len=1, max_len=3),
+    Param("object_mass", _O.mass, "kg", "object mass", low=0.001, high=5.0),
+    Param("object_position", list(_O.position), "m", "object's initial centre (world)",
+          low=-1.0, high=1.0, min_len=3, max_len=3),
+    Param("hand_length", 0.182, "m", "hand length (Table I scaling)", low=0.1, high=0.3),
+    Param("hand_breadth", 0.081, "m", "hand breadth (Table I scaling)", low=0.05, high=0.15),
+    Param("contact_stiffness", _C.stiffness, "N/m", "viscoelastic contact spring k",
+          low=1.0, high=1e6),
+    Param("contact_damping", _C.damping, "N s/m", "viscoelastic contact damper c",
+          low=0.0, high=1e4),
+    Param("friction", _C.friction, "1", "Coulomb friction coefficient", low=0.0, high=3.0),
+    Param("gravity", 9.81, "m/s^2", "gravity (along -z)", low=0.0, high=100.0),
+    Param("publish_clock", True, "", "publish /clock (simulated time)"),
+    Param("urdf_dir", "", "", "also write the hand's URDF here (for RViz / Foxglove)"),
+]
+
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class HandSimNode(Node):
+    def __init__(self):
+        super().__init__("hand_sim")
+        p = declare_validated(self, PARAMS)
+        self.p = p
+        shape = p["object_shape"]
+        if shape == "box" and len(p["object_size"]) != 3:
+            raise ParameterError("parameter 'object_size' needs 3 half extents for a box")
+        obj = None if shape == "none" else ObjectSpec(shape, tuple(p["object_size"]),
+                                                     p["object_mass"], tuple(p["object_position"]))
+        cfg = SimConfig(physics_rate=p["physics_rate"], contact_model=p["contact_model"],
+                        contact=ContactParameters(p["contact_stiffness"], p["contact_damping"],
+                                                  p["friction"], _C.slip_velocity),
+                        gravity=p["gravity"], hand_length=p["hand_length"],
+                        hand_breadth=p["hand_breadth"])
+        self.sim = HandSimulation(cfg, obj, urdf_dir=p["urdf_dir"] or None)
+        self.warn = warner(self)
+        self.js_pub = self.create_publisher(JointState, "joint_states", QOS)
+        self.contact_pub = self.create_publisher(Contacts, "hand/contacts", QOS)
+        self.pose_pub = self.create_publisher(PoseStamped, "object/pose", QOS)
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if p["publish_clock"] else None
+        self.sub = self.create_subscription(ActuatorCommand, "hand/actuator_command",
+                                            self.on_command, QOS)
+        self.steps_per_publish = max(1, int(round(p["physics_rate"] / p["publish_rate"])))
+        self.wall_start = None
+        self.sim_start = 0.0
+        self.timer = self.create_timer(0.005, self.on_timer)
+        self.get_logger().info(
+            f"hand: {len(self.sim.joint_names)} joints ({len(self.sim.model.hand_joints)} of the "
+            f"hand + wrist), contact model '{p['contact_model']}', object {shape}, physics "
+            f"{p['physics_rate']:g} Hz, real-time factor {p['real_time_factor']:g}; URDF "
+            f"{self.sim.urdf}")
+
+    def on_command(self, msg: ActuatorCommand) -> None:
+        n_a, n_j = len(msg.actuator_names), len(msg.joint_names)
+        if len(msg.actuator_torque) != n_a or any(len(a) != n_j for a in (
+                msg.joint_modes, msg.joint_positions, msg.joint_velocities)):
+            self.warn.warn("size", "rejected actuator command: array lengths do not match "
+                           "their names")
+            return
+        bad = [a for a in msg.actuator_names if a not in DIGITS]
+        bad += [j for j in msg.joint_names if j not in self.sim.driven]
+        if bad:
+            self.warn.warn("names", f"rejected actuator command: unknown name(s) {bad}; "
+                           f"actuators {list(DIGITS)}, joints {self.sim.driven}")
+            return
+        values = list(msg.actuator_torque) + list(msg.joint_positions) + list(msg.joint_velocities)
+        if not all(math.isfinite(v) for v in values):
+            self.warn.warn("nan", "rejected actuator command: NaN or infinite value")
+            return
+        if any(m not in (ActuatorCommand.MODE_POSITION, ActuatorCommand.MODE_VELOCITY)
+               for m in msg.joint_modes):
+            self.warn.warn("mode", "rejected actuator command: unknown joint mode")
+            return
+        for a, t in zip(msg.actuator_names, msg.actuator_torque):
+            self.sim.set_actuator_torque(a, t)
+        for j, m, q, w in zip(msg.joint_names, msg.joint_modes, msg.joint_positions,
+                              msg.joint_velocities):
+            self.sim.set_joint_target(j, "position" if m == ActuatorCommand.MODE_POSITION
+                                      else "velocity", q, w)
+
+    def on_timer(self) -> None:
+        rtf = self.p["real_time_factor"]
+        now = time.monotonic()
+        if self.wall_start is None:
+            self.wall_start = now
+        if rtf > 0:
+            target = self.sim_start + (now - self.wall_start) * rtf
+            n = int((target - self.sim.time) / self.sim.dt)
+            n = min(n, int(0.1 / self.sim.dt))      # never more than 0.1 s in one go
+        else:
+            n = self.steps_per_publish * 5
+        for _ in range(max(0, n)):
+            if not self.sim.step():
+                self.warn.warn("reset", "the simulation's state became non-finite or exploded:"
+                               " reset to the initial pose")
+            self.sim_steps = getattr(self, "sim_steps", 0) + 1
+            if self.sim_steps % self.steps_per_publish == 0:
+                self.publish()
+        if n > 0 and self.clock_pub is not None:
+            c = Clock()
+            c.clock = sec_to_stamp(self.sim.time, type(c.clock))
+            self.clock_pub.publish(c)
+
+    def publish(self) -> None:
+        stamp = sec_to_stamp(self.sim.time, JointState().header.stamp.__class__)
+        pos, vel, eff = self.sim.joint_states()
+        js = JointState()
+        js.header.stamp = stamp
+        js.name = self.sim.joint_names
+        js.position, js.velocity, js.effort = pos.tolist(), vel.tolist(), eff.tolist()
+        self.js_pub.publish(js)
+        cs = Contacts()
+        cs.header.stamp = stamp
+        cs.header.frame_id = "world"
+        for c in self.sim.contacts:
+            m = Contact()
+            m.body_a, m.body_b = c.body_a, c.body_b
+            m.position_a.x, m.position_a.y, m.position_a.z = map(float, c.point_a)
+            m.position_b.x, m.position_b.y, m.position_b.z = map(float, c.point_b)
+            m.normal.x, m.normal.y, m.normal.z = map(float, c.normal)
+            m.delta = float(c.delta)
+            m.normal_force = float(c.normal_force)
+            m.force.x, m.force.y, m.force.z = map(float, c.force)
+            cs.contacts.append(m)
+        self.contact_pub.publish(cs)
+        opos, oquat = self.sim.object_pose()
+        if opos is not None:
+            ps = PoseStamped()
+            ps.header.stamp = stamp
+            ps.header.frame_id = "world"
+            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = map(float, opos)
+            (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
+             ps.pose.orientation.w) = map(float, oquat)
+            self.pose_pub.publish(ps)
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+def main() -> None:
+    main_for(HandSimNode)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+"""The PyBullet hand: bond-graph flexion, a digit wrapping around an object, the paper's
+contact model and Bullet's, recovery from an exploded state, offscreen pictures."""
+import numpy as np
+import pytest
+
+from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
+
+
+def angles(sim, names):
+    pos, _, _ = sim.joint_states()
+    d = dict(zip(sim.joint_names, pos))
+    return np.array([d[n] for n in names])
+
+
+def run(sim, seconds):
+    for _ in range(int(seconds * sim.cfg.physics_rate)):
+        assert sim.step()
+
+
+def test_free_digit_reaches_the_bond_graph_equilibrium_proximal_first():
+    sim = HandSimulation(SimConfig(gravity=0.0), obj=None)
+    try:
+        bg = sim.digits["index"]
+        # A slowly rising torque: the joints leave their stops in the bond graph's order.
+        trace = []
+        for k in range(2000):
+            sim.set_actuator_torque("index", 0.03 * k / 1000)
+            sim.step()
+            trace.append(angles(sim, bg.joints))
+        trace = np.array(trace)
+        first = [int(np.argmax(trace[:, i] > 0.05)) for i in range(3)]
+        assert first[0] < first[1] < first[2], first
+        # A constant torque: the static equilibrium theta0 + r F / k of every joint.
+        sim.set_actuator_torque("index", 0.06)
+        run(sim, 1.5)
+        eq = bg.theta0 + bg.r * (0.06 / bg.r_actuator) / bg.k
+        assert np.allclose(angles(sim, bg.joints), eq, atol=0.01)
+    finally:
+        sim.close()
+
+
+@pytest.mark.parametrize("model", ["ellipsoid", "bullet"])
+def test_digit_closes_around_a_fixed_object(model):
+    # A static bar just above the index finger's proximal phalanx (palm up: +z is palmar).
+    bar = ObjectSpec("box", (0.006, 0.02, 0.006), 0.0, (0.112, 0.0243, 0.0125))
+    free = HandSimulation(SimConfig(gravity=0.0, contact_model=model), obj=None)
+    sim = HandSimulation(SimConfig(gravity=0.0, contact_model=model), obj=bar)
+    try:
+        joints = sim.digits["index"].joints
+        for s in (free, sim):
+            s.set_actuator_torque("index", 0.06)
+            run(s, 1.5)
+        a_free, a_obj = angles(free, joints), angles(sim, joints)
+        # The MCP is stopped by the bar; the tendon force keeps flexing PIP and DIP around it.
+        assert a_obj[0] < a_free[0] - 0.3
+        assert a_obj[1] > 0.3 and a_obj[2] > 0.1
+        assert np.all(a_obj[1:] >= a_free[1:] - 0.05)
+        touching = {c.body_a for c in sim.contacts}
+        assert touching & {"index_proximal", "index_intermediate", "index_distal"}, touching
+        assert sim.digit_contact_force()["index"] > 0.1
+    finally:
+        free.close()
+        sim.close()
+
+
+def test_object_rests_on_the_hand_under_gravity():
+    sim = HandSimulation()
+    try:
+        run(sim, 1.5)
+        fz = []
+        for _ in range(200):
+            sim.step()
+            fz.append(sum(c.force[2] for c in sim.contacts if c.body_b == "object"))
+        pos, _ = sim.object_pose()
+        assert pos[2] > 0.005                     # supported by the contact forces
+        # At rest, the contact forces carry the object's weight (0.05 kg).
+        assert np.mean(fz) == pytest.approx(0.05 * 9.81, rel=0.1)
+    finally:
+        sim.close()
+
+
+def test_exploding_state_is_caught_and_reset():
+    sim = HandSimulation(SimConfig(gravity=0.0), obj=None)
+    try:
+        sim.set_actuator_torque("index", 1e7)
+        ok = all(sim.step() for _ in range(50))
+        assert not ok and sim.resets >= 1
+        pos, vel, _ = sim.joint_states()
+        assert np.all(np.isfinite(pos)) and np.allclose(pos, 0.0, atol=1e-6)
+        assert sim.actuator_torque["index"] == 0.0
+    finally:
+        sim.close()
+
+
+def test_offscreen_picture(tmp_path):
+    sim = HandSimulation()
+    try:
+        run(sim, 0.2)
+        out = sim.render(tmp_path / "hand.png", 320, 240)
+        import matplotlib.image as mpimg
+        img = mpimg.imread(out)
+        assert img.shape[:2] == (240, 320)
+        assert np.std(img[..., :3]) > 0.05        # not a blank frame
+    finally:
+        sim.close()
