@@ -79,6 +79,8 @@ class SimConfig:
     hand_length: float = 0.182
     hand_breadth: float = 0.081
     self_contact: bool = True
+    table_height: float = -0.08             # [m] a table under the hand catches a dropped
+                                            # object (Bullet's contact; the hand ignores it)
 
 
 class HandSimulation:
@@ -134,12 +136,28 @@ class HandSimulation:
         self.seg_links = [self.link_index[s.name] for s in self.segments]
         self.seg_radii = np.array([s.radii for s in self.segments])
         self.seg_bound = self.seg_radii.max(axis=1)
+        # The joint each segment turns about (its parent joint), for the contact's
+        # effective mass; None for segments fixed to the palm.
+        parent = {j.child: j.name for j in self.model.joints}
+        self.seg_joint = []
+        for sname in (s_.name for s_ in self.segments):
+            jn = parent.get(sname)
+            self.seg_joint.append(self.joint_names_index(jn) if jn in self.joint_index else None)
         self.actuator_torque = {d: 0.0 for d in DIGITS}
         # Directly driven joints hold their initial (zero) angle until commanded.
         self.targets = {j: ("position", 0.0, 0.0) for j in self.driven}
         self.object = None
+        self.table = None
         if self.obj_spec is not None:
             self._make_object()
+            col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.3, 0.3, 0.01],
+                                         physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[0.3, 0.3, 0.01],
+                                      rgbaColor=[0.75, 0.75, 0.7, 1], physicsClientId=c)
+            self.table = p.createMultiBody(0.0, col, vis, basePosition=[
+                0.1, 0.0, self.cfg.table_height - 0.01], physicsClientId=c)
+            for i in range(-1, p.getNumJoints(self.hand, physicsClientId=c)):
+                p.setCollisionFilterPair(self.hand, self.table, i, -1, 0, physicsClientId=c)
         # Self contact: tip and middle phalanges of neighbouring digits, and thumb vs index.
         from emg_hand_sim.contact import EllipsoidPair
         pairs = []
@@ -165,6 +183,7 @@ class HandSimulation:
         self._apparent_inertia = np.ones(len(self.joint_ids))
         self.time = 0.0
         self.resets = 0
+        self.last_reset_reason = ""
         self._initial_state = p.saveState(physicsClientId=c)
 
     def _make_object(self):
@@ -192,6 +211,8 @@ class HandSimulation:
                 p.changeDynamics(self.hand, i, lateralFriction=self.cfg.contact.friction,
                                  physicsClientId=c)
         self.object_half = np.asarray(o.size, float)
+        inertia = p.getDynamicsInfo(self.object, -1, physicsClientId=c)[2]
+        self._obj_inertia_min = max(1e-12, min(inertia)) if o.mass > 0 else 1.0
 
     # ------------------------------------------------------------------ commands
     def set_actuator_torque(self, digit: str, torque: float) -> None:
@@ -284,10 +305,31 @@ class HandSimulation:
         if self.object is not None:
             v, w = p.getBaseVelocity(self.object, physicsClientId=c)
             obj_ok = np.all(np.isfinite(v)) and np.linalg.norm(v) < 50 and np.linalg.norm(w) < 500
-        if not (np.all(np.isfinite(pos)) and np.all(np.abs(vel) < self.cfg.max_speed) and obj_ok):
+        reason = None
+        if not np.all(np.isfinite(pos)) or not np.all(np.isfinite(vel)):
+            reason = "non-finite joint state"
+        elif np.any(np.abs(vel) >= self.cfg.max_speed):
+            k = int(np.argmax(np.abs(vel)))
+            reason = f"{self.joint_names[k]} at {vel[k]:.0f} rad/s"
+        elif not obj_ok:
+            reason = "the object's velocity exploded"
+        if reason:
+            self.last_reset_reason = reason
             self.reset()
             return False
         return True
+
+    def joint_names_index(self, name):
+        return [j.name for j in self.model.movable_joints].index(name)
+
+    def _inv_mass_at(self, k: int, point: np.ndarray) -> float:
+        """1 / effective mass [1/kg] of hand segment k at a contact point: its joint's
+        apparent inertia over the squared lever (0 for segments fixed to the palm)."""
+        jk = self.seg_joint[k]
+        if jk is None:
+            return 0.0
+        lever2 = float(np.sum((point - self._frame_pos[k]) ** 2)) + 1e-8
+        return lever2 / self._apparent_inertia[jk]
 
     def _update_apparent_inertia(self, pos):
         """1 / (M^-1)_ii: the inertia each joint 'feels' with the others free."""
@@ -306,6 +348,7 @@ class HandSimulation:
         com = np.array([s[0] for s in states])
         R = _quats_to_matrices(quat)
         centres = pos + R[:, :, 2] * self.seg_radii[:, 2:3]
+        self._frame_pos = pos
         return centres, R, lin, ang, com
 
     def _apply_contacts(self):
@@ -317,6 +360,7 @@ class HandSimulation:
             opos, oquat = p.getBasePositionAndOrientation(self.object, physicsClientId=c)
             ov, ow = p.getBaseVelocity(self.object, physicsClientId=c)
             opos, ov, ow = np.array(opos), np.array(ov), np.array(ow)
+            self._obj_pos = opos
             Ro = _quats_to_matrices(np.array([oquat]))[0]
             reach = np.linalg.norm(centres - opos, axis=1) - self.seg_bound
             near = np.flatnonzero(reach < np.linalg.norm(self.object_half) + 0.002)
@@ -373,6 +417,21 @@ class HandSimulation:
         fn, f = contact_force(ContactGeometry(delta, pa, pb, n), v_rel, prm)
         if fn <= 0:
             return
+        # Stiff penalty springs on light phalanges: integrate the normal spring-damper
+        # implicitly (backward Euler along the normal with the pair's effective mass m):
+        # the force becomes F / (1 + h (c + h k) / m). Exact for one mass on a spring.
+        inv_m = self._inv_mass_at(i, pa)
+        if j is None:
+            if self.obj_spec.mass > 0:
+                # The object's translation and (conservatively) its rotation about its
+                # least principal moment.
+                rxn = _cross(pb - self._obj_pos, n)
+                inv_m += 1.0 / self.obj_spec.mass + float(rxn @ rxn) / self._obj_inertia_min
+        else:
+            inv_m += self._inv_mass_at(j, pb)
+        h = self.dt
+        scale = 1.0 / (1.0 + h * (prm.damping + h * prm.stiffness) * inv_m)
+        fn, f = fn * scale, f * scale
         p.applyExternalForce(self.hand, self.seg_links[i], list(-f), list(pa), p.WORLD_FRAME,
                              physicsClientId=c)
         if j is None:

@@ -44,7 +44,7 @@ PARAMS = [
     Param("object_shape", _O.shape, "", "test object", choices=("box", "sphere", "none")),
     Param("object_size", list(_O.size), "m", "box half extents (x, y, z) or [radius]",
           low=0.001, high=0.2, min_len=1, max_len=3),
-    Param("object_mass", _O.mass, "kg", "object mass", low=0.001, high=5.0),
+    Param("object_mass", _O.mass, "kg", "object mass (0: fixed in place)", low=0.0, high=5.0),
     Param("object_position", list(_O.position), "m", "object's initial centre (world)",
           low=-1.0, high=1.0, min_len=3, max_len=3),
     Param("hand_length", 0.182, "m", "hand length (Table I scaling)", low=0.1, high=0.3),

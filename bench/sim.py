@@ -1,0 +1,54 @@
+"""Simulation speed: the hand with an object and the paper's contact model at 1 kHz,
+against bare Bullet stepping of the same multibody, in one run (one core).
+
+10 simulated seconds: 1 s at rest with the box on the fingers, then the four fingers
+close on it (0.03 N m each) and hold it against the palm. The reference steps the same loaded URDF and object
+with Bullet alone (no bond graphs, no custom contact, no state read-back).
+
+Last line: ``sim_rtf_at_1khz: X`` (simulated seconds per wall-clock second).
+"""
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from emg_hand_sim.hand_model import DIGITS  # noqa: E402
+from emg_hand_sim.simulation import HandSimulation, SimConfig  # noqa: E402
+
+SECONDS = 10.0
+
+
+def main() -> None:
+    sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
+    n = int(SECONDS * 1000)
+    t0 = time.perf_counter()
+    for k in range(n):
+        if k == 1000:
+            for d in DIGITS[1:]:
+                sim.set_actuator_torque(d, 0.03)
+        sim.step()
+    t_model = time.perf_counter() - t0
+    contacts = len(sim.contacts)
+    resets = sim.resets
+    # Bare Bullet: the same bodies, only stepSimulation.
+    sim2 = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="bullet"))
+    p = sim2.p
+    t0 = time.perf_counter()
+    for _ in range(n):
+        p.stepSimulation(physicsClientId=sim2.client)
+    t_bare = time.perf_counter() - t0
+    sim.close()
+    sim2.close()
+    rtf, rtf_bare = SECONDS / t_model, SECONDS / t_bare
+    print(f"{SECONDS:g} s simulated at 1 kHz: paper's model {t_model:.2f} s wall "
+          f"({t_model / n * 1e6:.0f} us per step, {contacts} contacts at the end, {resets} resets)")
+    print(f"bare Bullet stepping of the same multibody: {t_bare:.2f} s wall "
+          f"({t_bare / n * 1e6:.0f} us per step), real-time factor {rtf_bare:.1f}")
+    print(f"cost of the custom model relative to bare stepping: {t_model / t_bare:.2f}x")
+    print(f"sim_rtf_at_1khz: {rtf:.2f}")
+
+
+if __name__ == "__main__":
+    main()

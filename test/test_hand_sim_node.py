@@ -1,0 +1,54 @@
+"""hand_sim from its installed executable: every joint published, a digit closing around
+an object under an actuator command, /clock, and bad commands rejected."""
+import math
+
+import numpy as np
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from harness import Collector, share, spin_until, wait_matched
+
+
+def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
+    from geometry_msgs.msg import PoseStamped
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from myo_hand.msg import ActuatorCommand, Contacts
+    from emg_hand_sim.hand_model import HandModel
+    js = Collector(ros_node, JointState, "/joint_states")
+    contacts = Collector(ros_node, Contacts, "/hand/contacts")
+    poses = Collector(ros_node, PoseStamped, "/object/pose")
+    clock = Collector(ros_node, Clock, "/clock", QoSProfile(depth=10))
+    pub = ros_node.create_publisher(ActuatorCommand, "/hand/actuator_command",
+                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    sim = graph.start("hand_sim", params_files=[share("config", "hand_sim.yaml")],
+                      params={"object_size": [0.006, 0.02, 0.006], "object_mass": 0.0,
+                              "object_position": [0.112, 0.0243, 0.0125], "gravity": 0.0},
+                      node_name="hand_sim")
+    wait_matched(ros_node, js.sub, procs=[sim])
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "hand_sim", [sim])
+    spin_until(ros_node, lambda: len(js.msgs) > 5, 10, "joint states", [sim])
+    names = list(js.msgs[-1].name)
+    assert sorted(names) == sorted(HandModel().joint_names) and len(names) == 23
+    m = js.msgs[-1]
+    assert len(m.position) == len(m.velocity) == len(m.effort) == 23
+    cmd = ActuatorCommand(actuator_names=["index"], actuator_torque=[0.06])
+    # A bad command first: rejected, nothing changes.
+    pub.publish(ActuatorCommand(actuator_names=["pinky"], actuator_torque=[1.0]))
+    pub.publish(ActuatorCommand(actuator_names=["index"], actuator_torque=[math.nan]))
+    pub.publish(cmd)
+    t_cmd = js.msgs[-1].header.stamp.sec + js.msgs[-1].header.stamp.nanosec * 1e-9
+    stamp = lambda h: h.stamp.sec + h.stamp.nanosec * 1e-9
+    spin_until(ros_node, lambda: stamp(js.msgs[-1].header) > t_cmd + 1.5, 20,
+               "1.5 s of simulated time", [sim])
+    last = dict(zip(js.msgs[-1].name, js.msgs[-1].position))
+    mcp, pip, dip = last["index_mcp_flex"], last["index_pip_flex"], last["index_dip_flex"]
+    # Stopped by the object at the proximal phalanx, wrapping with the distal ones.
+    assert 0.05 < mcp < 0.7 and pip > 0.3 and dip > 0.1, (mcp, pip, dip)
+    assert last["middle_mcp_flex"] < 0.02           # no command for the middle finger
+    touching = [c for c in contacts.msgs[-1].contacts if c.body_a.startswith("index")]
+    assert touching and all(c.delta < 0 and c.normal_force > 0 for c in touching)
+    assert clock.msgs and stamp(js.msgs[-1].header) > 1.0
+    assert poses.msgs and poses.msgs[-1].header.frame_id == "world"
+    graph.stop(sim)
+    out = sim.output()
+    assert "unknown name(s) ['pinky']" in out and "NaN" in out
