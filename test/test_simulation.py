@@ -103,3 +103,12 @@ def test_offscreen_picture(tmp_path):
         assert np.std(img[..., :3]) > 0.05        # not a blank frame
     finally:
         sim.close()
+
+
+def test_render_command(tmp_path):
+    from emg_hand_sim.render import main
+    out = tmp_path / "r.png"
+    assert main([str(out), "--joint", "index_mcp_flex=1.0", "--joint", "thumb_cmc_abd=0.8"]) == 0
+    assert out.stat().st_size > 1000
+    with pytest.raises(ValueError, match="unknown joint"):
+        main([str(tmp_path / "x.png"), "--joint", "elbow=1.0"])
