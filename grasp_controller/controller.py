@@ -1,0 +1,206 @@
+"""The grasp controller: the Fig. 3 state machine driving preshape, closing, hold, squeeze
+and the wrist (pure Python, the core of the ``grasp_controller`` node).
+
+Per update (the node calls it at a fixed rate):
+
+* Preshape: the grasp's preshape joints are driven to their targets (position mode, at
+  ``preshape_speed``) in every state; ``Extend`` opens wider (thumb fully abducted,
+  fingers spread); the digits the grasp holds flexed get ``flexed_torque``.
+* Closing: each closing actuator starts after its delay (the grasp's relative timing) and
+  is driven at a fixed closing speed (the sum of its flexion joints' velocities follows
+  ``closing_speed``; an integrating speed loop sets the torque, up to ``max_torque``);
+  a digit in contact stops closing and holds. ``CONTACT`` when every closing digit
+  touches the object, or some do and the rest have stopped moving.
+* Hold: each closing digit at the grasp's hold torque, raised by ``slip_gain`` while slip
+  is detected: the object (``object/pose``) moving faster than ``slip_speed`` relative to
+  the hand, which is fixed here (a real hand would use a slip sensor). ``LOST`` when no
+  closing digit has touched the object for ``loss_time``.
+* Squeeze: hold torque + |H| x (``max_torque`` - hold torque).
+* Neutral, Extend, Opening: closing digits at 0 torque (their springs open them).
+* Wrist: velocity commands, sensing vector x ``max_wrist_speed``, 0 at a joint limit in
+  the direction of motion.
+* Safety: without a sensing vector for ``input_timeout``, the controller starts no new
+  motion and keeps its current grip: no transition but to keep holding, torques frozen
+  (no squeeze, no slip increase), wrist stopped; it resumes when input returns.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from emg_hand_sim.hand_model import DIGITS, HandModel
+from grasp_controller.grasps import Grasp
+from grasp_controller.state_machine import GraspStateMachine, Input, State, classify
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    threshold: float = 0.1            # [1] |H| below which there is no signal
+    closing_speed: float = 2.0        # [rad/s] summed flexion speed of a closing digit
+    closing_gain: float = 0.5         # [N m / rad] integral gain of the speed loop
+    max_torque: float = 0.15          # [N m] never exceeded
+    flexed_torque: float = 0.10       # [N m] digits held flexed in the preshape
+    preshape_speed: float = 2.0       # [rad/s]
+    contact_force: float = 0.05       # [N] a digit touches when its contact force exceeds it
+    stall_speed: float = 0.05         # [rad/s] a closing digit below it has stopped
+    stall_time: float = 0.2           # [s]
+    loss_time: float = 0.1            # [s] no contact this long in Hold: lost
+    slip_speed: float = 0.01          # [m/s]
+    slip_gain: float = 0.05           # [N m / s]
+    max_wrist_speed: float = 1.5      # [rad/s]
+    input_timeout: float = 0.5        # [s]
+
+
+@dataclass
+class Inputs:
+    t: float                                   # [s]
+    hand: float | None = None                  # H of the latest sensing vector (None: none)
+    grasp: str = ""
+    wrist_rotation: float = 0.0
+    wrist_flexion: float = 0.0
+    sensing_time: float | None = None          # [s] when the latest sensing vector came
+    joint_position: dict = field(default_factory=dict)
+    joint_velocity: dict = field(default_factory=dict)
+    digit_force: dict = field(default_factory=dict)    # actuator -> contact force [N]
+    object_speed: float | None = None          # [m/s]
+
+
+@dataclass
+class Command:
+    actuator_torque: dict            # actuator -> [N m]
+    joints: list                     # (name, mode "position"/"velocity", position, velocity)
+    state: State
+    changed: bool
+    timed_out: bool
+    in_contact: list
+
+
+class GraspController:
+    def __init__(self, grasps: dict, params: ControllerParams = ControllerParams(),
+                 hand: HandModel | None = None):
+        self.grasps = grasps
+        self.p = params
+        self.hand = hand or HandModel()
+        self.sm = GraspStateMachine()
+        self.torque = {d: 0.0 for d in DIGITS}
+        self.hold = {d: 0.0 for d in DIGITS}
+        self.timed_out = False
+        self._stalled_since = {}
+        self._contact_seen = 0.0
+        self._last_t = None
+        self.hand_input = 0.0
+
+    @property
+    def grasp(self) -> Grasp | None:
+        return self.grasps.get(self.sm.grasp)
+
+    def digit_speed(self, d: str, inp: Inputs) -> float:
+        return sum(inp.joint_velocity.get(j, 0.0) for j in self.hand.flexion_joints(d))
+
+    def update(self, inp: Inputs) -> Command:
+        p = self.p
+        t = inp.t
+        dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
+        self._last_t = t
+        changed = False
+        timed_out = inp.sensing_time is None or t - inp.sensing_time > p.input_timeout
+        self.timed_out = timed_out
+        g = self.grasp
+        touching = [d for d, f in inp.digit_force.items() if f > p.contact_force]
+        if not timed_out:
+            if inp.grasp and inp.grasp != self.sm.grasp and inp.grasp in self.grasps:
+                self.sm.feed(Input.GRASP, t, inp.grasp)
+                g = self.grasp
+            self.hand_input = inp.hand if inp.hand is not None else 0.0
+        # Contact events from the closing digits.
+        state = self.sm.state
+        closing = list(g.closing) if g else []
+        if state == State.CLOSING and g:
+            for d in closing:
+                moving = abs(self.digit_speed(d, inp)) > p.stall_speed
+                self._stalled_since[d] = None if moving else (self._stalled_since.get(d) or t)
+            in_c = [d for d in closing if d in touching]
+            started = [d for d in closing if t - self.sm.entered_at >= g.closing[d]]
+            stalled = [d for d in closing if self._stalled_since.get(d) is not None
+                       and t - self._stalled_since[d] >= p.stall_time]
+            if in_c and all(d in in_c or d in stalled for d in closing) and \
+                    len(started) == len(closing):
+                changed |= self.sm.feed(Input.CONTACT, t)
+        elif state in (State.HOLD, State.SQUEEZE):
+            if any(d in touching for d in closing):
+                self._contact_seen = t
+            elif t - self._contact_seen > p.loss_time:
+                changed |= self.sm.feed(Input.LOST, t)
+        # The user's signal (not while input is missing: no new motion then).
+        if not timed_out:
+            changed |= self.sm.feed(classify(inp.hand, p.threshold), t)
+        state = self.sm.state
+        if changed:
+            if state == State.CLOSING:
+                self._stalled_since = {}
+                for d in DIGITS:
+                    if g and d in g.closing:
+                        self.torque[d] = 0.0
+            if state == State.HOLD and self.sm.previous == State.CLOSING:
+                self._contact_seen = t
+                for d in closing:
+                    self.hold[d] = g.hold_torque
+        # Torques.
+        tq = dict(self.torque)
+        for d in DIGITS:
+            flexed = g is not None and d in g.flexed
+            if flexed:
+                tq[d] = 0.0 if state == State.EXTEND else p.flexed_torque
+                continue
+            if not g or d not in g.closing:
+                tq[d] = 0.0
+                continue
+            if state == State.CLOSING:
+                if timed_out:
+                    continue                               # keep the current torque
+                if t - self.sm.entered_at < g.closing[d]:
+                    tq[d] = 0.0
+                elif d in touching:
+                    tq[d] = max(min(tq[d], g.hold_torque), 0.0) if tq[d] > g.hold_torque \
+                        else g.hold_torque
+                    self.hold[d] = g.hold_torque
+                else:
+                    err = p.closing_speed - self.digit_speed(d, inp)
+                    tq[d] = tq[d] + p.closing_gain * err * dt
+            elif state == State.HOLD:
+                if self.hold[d] <= 0:
+                    self.hold[d] = g.hold_torque
+                slipping = inp.object_speed is not None and inp.object_speed > p.slip_speed
+                if slipping and not timed_out:
+                    self.hold[d] += p.slip_gain * dt
+                tq[d] = self.hold[d]
+            elif state == State.SQUEEZE:
+                if not timed_out:
+                    base = max(self.hold[d], g.hold_torque)
+                    tq[d] = base + abs(self.hand_input) * (p.max_torque - base)
+            else:
+                tq[d] = 0.0
+            tq[d] = float(np.clip(tq[d], 0.0, p.max_torque))
+            self.hold[d] = min(self.hold[d], p.max_torque)
+        self.torque = tq
+        # Preshape and wrist.
+        joints = []
+        if g:
+            for j, q in g.preshape.items():
+                if state == State.EXTEND:
+                    jt = self.hand.joint(j)
+                    if j == "thumb_cmc_abd":
+                        q = jt.upper
+                    elif j.endswith("_mcp_abd") and not j.startswith("thumb"):
+                        q = float(np.clip(2.0 * q, jt.lower, jt.upper))
+                joints.append((j, "position", q, p.preshape_speed))
+        for j, value in (("wrist_rotation", inp.wrist_rotation), ("wrist_flexion", inp.wrist_flexion)):
+            w = 0.0 if timed_out or not math.isfinite(value) else value * p.max_wrist_speed
+            jt = self.hand.joint(j)
+            q = inp.joint_position.get(j, 0.0)
+            if (q >= jt.upper and w > 0) or (q <= jt.lower and w < 0):
+                w = 0.0
+            joints.append((j, "velocity", 0.0, w))
+        return Command(tq, joints, state, changed, timed_out, sorted(set(touching) & set(closing)))

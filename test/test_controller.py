@@ -1,0 +1,152 @@
+"""The grasp controller core and the grasp library."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from emg_hand_sim.hand_model import DIGITS
+from grasp_controller.controller import ControllerParams, GraspController, Inputs
+from grasp_controller.grasps import GraspLibraryError, load_grasps
+from grasp_controller.state_machine import State
+
+from harness import ROOT
+
+GRASPS = load_grasps(ROOT / "config" / "grasps.yaml")
+
+
+def test_library_has_the_papers_grasps_and_more():
+    assert {"lateral", "tripod", "power", "spherical", "pinch", "hook", "point"} <= set(GRASPS)
+    lat, tri = GRASPS["lateral"], GRASPS["tripod"]
+    # Section IV: lateral = minimal thumb opposition, all fingers fully flexed.
+    assert lat.preshape["thumb_cmc_abd"] < 0.3
+    assert set(lat.flexed) == {"index", "middle", "ring", "little"} and set(lat.closing) == {"thumb"}
+    # Tripod: little and ring flexed, index and middle abducted, thumb opposed.
+    assert set(tri.flexed) == {"ring", "little"}
+    assert tri.preshape["index_mcp_abd"] > 0 and tri.preshape["middle_mcp_abd"] > 0
+    assert tri.preshape["thumb_cmc_abd"] > 0.8
+    assert set(tri.closing) == {"thumb", "index", "middle"}
+
+
+@pytest.mark.parametrize("text,msg", [
+    ("g: {preshape: {elbow_flex: 0.1}, closing: {thumb: 0}, hold_torque: 0.05}",
+     "preshape joint 'elbow_flex' is not a directly driven joint"),
+    ("g: {preshape: {}, closing: {pinky: 0}, hold_torque: 0.05}", "unknown actuator 'pinky'"),
+    ("g: {preshape: {thumb_cmc_abd: 3.0}, closing: {thumb: 0}, hold_torque: 0.05}",
+     "outside"),
+    ("g: {preshape: {}, closing: {thumb: -1}, hold_torque: 0.05}", "must be >= 0"),
+    ("g: {preshape: {}, closing: {thumb: 0}, hold_torque: 0}", "hold_torque"),
+    ("g: {preshape: {}, flexed: [thumb], closing: {thumb: 0}, hold_torque: 0.05}",
+     "both flexed and closing"),
+])
+def test_library_validation_names_what_is_wrong(tmp_path, text, msg):
+    f = tmp_path / "g.yaml"
+    f.write_text(text)
+    with pytest.raises(GraspLibraryError, match=msg):
+        load_grasps(f)
+
+
+def inputs(t, hand=0.0, grasp="lateral", force=None, vel=None, sensing_time=None, obj=None):
+    return Inputs(t=t, hand=hand, grasp=grasp, sensing_time=t if sensing_time is None else sensing_time,
+                  digit_force=force or {}, joint_velocity=vel or {}, object_speed=obj)
+
+
+def test_lateral_sequence_torques():
+    c = GraspController(GRASPS)
+    cmd = c.update(inputs(0.0, 0.0, "lateral"))
+    assert cmd.state == State.NEUTRAL and c.sm.grasp == "lateral"
+    assert cmd.actuator_torque["index"] == c.p.flexed_torque       # fingers held flexed
+    assert dict((j, q) for j, m, q, _ in cmd.joints if m == "position")["thumb_cmc_abd"] == 0.15
+    cmd = c.update(inputs(0.01, 0.5))
+    assert cmd.state == State.CLOSING
+    tq = []
+    for k in range(2, 40):                  # no thumb motion: the speed loop raises torque
+        tq.append(c.update(inputs(k * 0.01, 0.0)).actuator_torque["thumb"])
+    assert np.all(np.diff(tq) >= 0) and tq[-1] > 0
+    cmd = c.update(inputs(0.4, 0.0, force={"thumb": 0.5}))
+    assert cmd.state == State.HOLD and cmd.actuator_torque["thumb"] == GRASPS["lateral"].hold_torque
+    cmd = c.update(inputs(0.41, 0.8, force={"thumb": 0.5}))
+    assert cmd.state == State.SQUEEZE
+    assert cmd.actuator_torque["thumb"] == pytest.approx(0.05 + 0.8 * (0.15 - 0.05))
+    cmd = c.update(inputs(0.42, 0.0, force={"thumb": 0.5}))
+    assert cmd.state == State.HOLD
+    cmd = c.update(inputs(0.43, -0.5, force={"thumb": 0.5}))
+    assert cmd.state == State.OPENING and cmd.actuator_torque["thumb"] == 0.0
+    cmd = c.update(inputs(0.44, 0.0))
+    assert cmd.state == State.NEUTRAL
+
+
+def test_slip_raises_the_hold_torque_up_to_the_maximum():
+    c = GraspController(GRASPS)
+    c.update(inputs(0.0, 0.0, "power"))
+    c.update(inputs(0.01, 0.5, "power"))
+    touch = {d: 1.0 for d in DIGITS}
+    for k in range(2, 30):
+        cmd = c.update(inputs(k * 0.01, 0.0, "power", force=touch))
+    assert cmd.state == State.HOLD
+    before = cmd.actuator_torque["index"]
+    for k in range(30, 400):
+        cmd = c.update(inputs(k * 0.01, 0.0, "power", force=touch, obj=0.05))
+    assert cmd.actuator_torque["index"] > before
+    assert max(cmd.actuator_torque.values()) <= c.p.max_torque
+
+
+def test_loss_of_input_keeps_the_grip_and_starts_nothing():
+    c = GraspController(GRASPS)
+    c.update(inputs(0.0, 0.0, "lateral"))
+    c.update(inputs(0.01, 0.5))
+    cmd = c.update(inputs(0.3, 0.0, force={"thumb": 1.0}))
+    assert cmd.state == State.HOLD
+    held = cmd.actuator_torque["thumb"]
+    # No sensing vector after t = 0.3 s: once the 0.5 s timeout has passed, with the object
+    # slipping and stale commands around, the grip is kept and the force does not rise.
+    for k in range(81, 250):
+        cmd = c.update(Inputs(t=k * 0.01, hand=0.9, grasp="tripod", sensing_time=0.3,
+                              digit_force={"thumb": 1.0}, object_speed=0.1,
+                              wrist_rotation=1.0))
+        assert cmd.state == State.HOLD and cmd.actuator_torque["thumb"] == held
+        assert all(w == 0.0 for j, m, _, w in cmd.joints if m == "velocity")
+    assert cmd.timed_out and c.sm.grasp == "lateral"
+    # Input returns: it acts again.
+    cmd = c.update(inputs(2.6, 0.9, force={"thumb": 1.0}))
+    assert not cmd.timed_out and cmd.state == State.SQUEEZE
+
+
+def test_unknown_grasp_ignored_and_wrist_limits():
+    c = GraspController(GRASPS)
+    c.update(inputs(0.0, 0.0, "frisbee"))
+    assert c.sm.grasp == ""
+    inp = inputs(0.01, 0.0, "")
+    inp.wrist_rotation = 1.0
+    inp.joint_position = {"wrist_rotation": c.hand.joint("wrist_rotation").upper}
+    cmd = c.update(inp)
+    w = {j: v for j, m, _, v in cmd.joints if m == "velocity"}
+    assert w["wrist_rotation"] == 0.0                  # at its limit
+    inp.wrist_rotation = -0.5
+    assert {j: v for j, m, _, v in c.update(inp).joints if m == "velocity"}["wrist_rotation"] \
+        == pytest.approx(-0.5 * c.p.max_wrist_speed)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1, 1), st.sampled_from(["", "lateral", "tripod", "power", "x"]),
+                          st.booleans(), st.booleans(), st.floats(0, 0.2)), min_size=1, max_size=80))
+def test_invariants_of_the_controller(seq):
+    c = GraspController(GRASPS)
+    t = 0.0
+    for hand, grasp, touch, drop_input, obj in seq:
+        t += 0.01
+        prev_state, prev_grasp = c.sm.state, c.sm.grasp
+        cmd = c.update(Inputs(t=t, hand=hand, grasp=grasp,
+                              sensing_time=t - (1.0 if drop_input else 0.0),
+                              digit_force={d: 1.0 for d in DIGITS} if touch else {},
+                              object_speed=obj))
+        assert all(0.0 <= v <= c.p.max_torque for v in cmd.actuator_torque.values())
+        if cmd.state in (State.CLOSING, State.HOLD, State.SQUEEZE):
+            assert c.sm.grasp
+        if c.sm.grasp != prev_grasp:
+            assert prev_state in (State.NEUTRAL, State.EXTEND, State.OPENING)
+        if drop_input:
+            assert cmd.timed_out
+            assert cmd.state == prev_state or (prev_state == State.CLOSING and cmd.state == State.HOLD) \
+                or (prev_state in (State.HOLD, State.SQUEEZE) and cmd.state == State.CLOSING)
