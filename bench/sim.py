@@ -1,7 +1,7 @@
 """Simulation speed: the hand with an object and the paper's contact model at 1 kHz,
 against bare Bullet stepping of the same multibody, in one run (one core).
 
-10 simulated seconds: 1 s at rest with the box on the fingers, then the four fingers
+10 simulated seconds: 1 s at rest with the box on the palm, then the four fingers
 close on it (0.03 N m each) and hold it against the palm. The reference steps the same loaded URDF and object
 with Bullet alone (no bond graphs, no custom contact, no state read-back).
 

@@ -47,9 +47,10 @@ hook:
   closing: {index: 0.0, middle: 0.0, ring: 0.0, little: 0.0}
   hold_torque: 0.07
 point:
-  # Index point (keyboard, buttons): the other digits flexed, the index presses on close.
+  # Index point (keyboard, buttons): middle, ring and little flexed, the index stays
+  # extended; closing brings the thumb down onto the flexed fingers (or what they hold).
   preshape: {thumb_cmc_abd: 0.6, thumb_mcp_abd: 0.0, index_mcp_abd: 0.0,
              middle_mcp_abd: 0.0, ring_mcp_abd: 0.0, little_mcp_abd: 0.0}
-  flexed: [thumb, middle, ring, little]
-  closing: {index: 0.0}
+  flexed: [middle, ring, little]
+  closing: {thumb: 0.0}
   hold_torque: 0.03

@@ -6,9 +6,9 @@ hand_sim:
     real_time_factor: 1.0                   # [1] 0 = as fast as possible
     contact_model: ellipsoid                # ellipsoid (the paper's) | bullet
     object_shape: box                       # box | sphere | none
-    object_size: [0.015, 0.045, 0.012]      # [m] box half extents, or [radius]
+    object_size: [0.02, 0.025, 0.015]       # [m] box half extents, or [radius]
     object_mass: 0.05                       # [kg]
-    object_position: [0.115, 0.0, 0.022]    # [m] world
+    object_position: [0.065, 0.0, 0.028]    # [m] world: resting on the palm
     hand_length: 0.182                      # [m]
     hand_breadth: 0.081                     # [m]
     contact_stiffness: 2000.0               # [N/m]

@@ -96,9 +96,11 @@ def default_digit(digit: str, joints, lower) -> DigitBondGraph:
         r = np.array([0.010, 0.008, 0.006])[:n]
         k = np.array([0.05, 0.08, 0.10])[:n]
     theta0 = np.asarray(lower, float) - 0.2
-    # Friction decreasing distally with the phalanges' inertia: the simulator applies the
-    # R elements explicitly, stable at 1 kHz while b / J < 2 / dt for the distal phalanx.
-    b = np.array([5e-4, 3e-4, 1.5e-4])[:n]
+    # Joint friction (viscous) of the order measured for human finger joints, 0.005-0.03
+    # N m s/rad (Kamper et al. 2002, MCP): with the phalanges' small inertia it sets the
+    # closing speed (about 10 rad/s at the maximum torque), as a real finger's does.
+    b = (np.array([0.012, 0.008, 0.005]) if digit == "thumb"
+         else np.array([0.010, 0.006, 0.004]))[:n]
     return DigitBondGraph(tuple(joints), r, k, theta0, b, 0.01)
 
 

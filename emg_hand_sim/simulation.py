@@ -47,9 +47,9 @@ def _quat_from_matrix(R):
 @dataclass
 class ObjectSpec:
     shape: str = "box"                      # "box" or "sphere"
-    size: tuple = (0.015, 0.045, 0.012)     # [m] box half extents, or (radius,) for a sphere
+    size: tuple = (0.02, 0.025, 0.015)      # [m] box half extents, or (radius,) for a sphere
     mass: float = 0.05                      # [kg]
-    position: tuple = (0.115, 0.0, 0.022)   # [m] initial centre, world
+    position: tuple = (0.065, 0.0, 0.028)   # [m] initial centre, world: on the palm
     name: str = "object"
 
 
@@ -138,11 +138,22 @@ class HandSimulation:
         self.seg_bound = self.seg_radii.max(axis=1)
         # The joint each segment turns about (its parent joint), for the contact's
         # effective mass; None for segments fixed to the palm.
-        parent = {j.child: j.name for j in self.model.joints}
-        self.seg_joint = []
-        for sname in (s_.name for s_ in self.segments):
-            jn = parent.get(sname)
-            self.seg_joint.append(self.joint_names_index(jn) if jn in self.joint_index else None)
+        # For each segment: the movable joints between it and the palm, each with the
+        # segment whose frame sits on that joint's axis (for the lever to a contact).
+        parent_joint = {j.child: j for j in self.model.joints}
+        seg_idx = {s_.name: k for k, s_ in enumerate(self.segments)}
+        self.seg_chain = []
+        for s_ in self.segments:
+            chain, link = [], s_.name
+            pivot = seg_idx.get(link)
+            while link in parent_joint:
+                j = parent_joint[link]
+                if j.name in self.joint_index and not j.name.startswith("wrist"):
+                    if link in seg_idx:
+                        pivot = seg_idx[link]
+                    chain.append((self.joint_names_index(j.name), pivot))
+                link = j.parent
+            self.seg_chain.append(chain)
         self.actuator_torque = {d: 0.0 for d in DIGITS}
         # Directly driven joints hold their initial (zero) angle until commanded.
         self.targets = {j: ("position", 0.0, 0.0) for j in self.driven}
@@ -260,7 +271,7 @@ class HandSimulation:
         pos, vel, _ = self.joint_states()
         torques = np.zeros(len(self.joint_ids))
         jpos = self._jpos
-        if self._steps % 10 == 0:
+        if self._steps % 5 == 0:
             self._update_apparent_inertia(pos)
         self._steps += 1
         h = self.dt
@@ -273,7 +284,10 @@ class HandSimulation:
             damp = bg.b + h * bg.k
             explicit = (bg.r * bg.tendon_force(self.actuator_torque[d])
                         - bg.k * (pos[ids] - bg.theta0) - damp * vel[ids])
-            torques[ids] = explicit / (1.0 + h * damp / self._apparent_inertia[ids])
+            # J / 4: a safety margin for the coupling between the joints and for J's change
+            # between its updates (every 5 steps). It does not change the equilibria (the
+            # explicit torque is 0 there), only how fast they are reached.
+            torques[ids] = explicit / (1.0 + 4.0 * h * damp / self._apparent_inertia[ids])
         ids_t = list(self.joint_ids)
         p.setJointMotorControlArray(self.hand, ids_t, p.TORQUE_CONTROL, forces=list(torques),
                                     physicsClientId=c)
@@ -323,13 +337,14 @@ class HandSimulation:
         return [j.name for j in self.model.movable_joints].index(name)
 
     def _inv_mass_at(self, k: int, point: np.ndarray) -> float:
-        """1 / effective mass [1/kg] of hand segment k at a contact point: its joint's
-        apparent inertia over the squared lever (0 for segments fixed to the palm)."""
-        jk = self.seg_joint[k]
-        if jk is None:
-            return 0.0
-        lever2 = float(np.sum((point - self._frame_pos[k]) ** 2)) + 1e-8
-        return lever2 / self._apparent_inertia[jk]
+        """1 / effective mass [1/kg] of hand segment k at a contact point: the mobility
+        the joints between it and the palm give the point, sum of lever^2 / J over them
+        (J each joint's apparent inertia; 0 for segments fixed to the palm)."""
+        inv = 0.0
+        for jk, pivot in self.seg_chain[k]:
+            lever2 = float(np.sum((point - self._frame_pos[pivot]) ** 2)) + 1e-8
+            inv += lever2 / self._apparent_inertia[jk]
+        return inv
 
     def _update_apparent_inertia(self, pos):
         """1 / (M^-1)_ii: the inertia each joint 'feels' with the others free."""
@@ -431,7 +446,18 @@ class HandSimulation:
             inv_m += self._inv_mass_at(j, pb)
         h = self.dt
         scale = 1.0 / (1.0 + h * (prm.damping + h * prm.stiffness) * inv_m)
-        fn, f = fn * scale, f * scale
+        ft = f - fn * n
+        fn = fn * scale
+        # Friction: the regularised Coulomb law is a stiff damper at low slip speeds
+        # (mu F_n / v_s); it may at most stop the tangential slip within the step.
+        vt = v_rel - float(n @ v_rel) * n
+        ft_max = float(np.linalg.norm(vt)) / (h * max(inv_m, 1e-9))
+        ft_norm = float(np.linalg.norm(ft)) * scale
+        if ft_norm > ft_max:
+            ft = ft * (ft_max / max(ft_norm, 1e-300)) * scale
+        else:
+            ft = ft * scale
+        f = fn * n + ft
         p.applyExternalForce(self.hand, self.seg_links[i], list(-f), list(pa), p.WORLD_FRAME,
                              physicsClientId=c)
         if j is None:

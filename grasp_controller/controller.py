@@ -10,7 +10,7 @@ Per update (the node calls it at a fixed rate):
   is driven at a fixed closing speed (the sum of its flexion joints' velocities follows
   ``closing_speed``; an integrating speed loop sets the torque, up to ``max_torque``);
   a digit in contact stops closing and holds. ``CONTACT`` when every closing digit
-  touches the object, or some do and the rest have stopped moving.
+  touches the object (or has stopped moving), or one has touched it for ``settle_time``.
 * Hold: each closing digit at the grasp's hold torque, raised by ``slip_gain`` while slip
   is detected: the object (``object/pose``) moving faster than ``slip_speed`` relative to
   the hand, which is fixed here (a real hand would use a slip sensor). ``LOST`` when no
@@ -43,10 +43,11 @@ class ControllerParams:
     max_torque: float = 0.15          # [N m] never exceeded
     flexed_torque: float = 0.10       # [N m] digits held flexed in the preshape
     preshape_speed: float = 2.0       # [rad/s]
-    contact_force: float = 0.05       # [N] a digit touches when its contact force exceeds it
+    contact_force: float = 0.01       # [N] a digit touches when its contact force exceeds it
     stall_speed: float = 0.05         # [rad/s] a closing digit below it has stopped
     stall_time: float = 0.2           # [s]
-    loss_time: float = 0.1            # [s] no contact this long in Hold: lost
+    settle_time: float = 0.3          # [s] a closing digit touching this long: Hold
+    loss_time: float = 0.3            # [s] no contact this long in Hold: lost
     slip_speed: float = 0.01          # [m/s]
     slip_gain: float = 0.05           # [N m / s]
     max_wrist_speed: float = 1.5      # [rad/s]
@@ -88,6 +89,7 @@ class GraspController:
         self.hold = {d: 0.0 for d in DIGITS}
         self.timed_out = False
         self._stalled_since = {}
+        self._touch_since = {}
         self._contact_seen = 0.0
         self._last_t = None
         self.hand_input = 0.0
@@ -125,8 +127,14 @@ class GraspController:
             started = [d for d in closing if t - self.sm.entered_at >= g.closing[d]]
             stalled = [d for d in closing if self._stalled_since.get(d) is not None
                        and t - self._stalled_since[d] >= p.stall_time]
-            if in_c and all(d in in_c or d in stalled for d in closing) and \
-                    len(started) == len(closing):
+            for d in closing:
+                if d in in_c:
+                    self._touch_since.setdefault(d, t)
+                else:
+                    self._touch_since.pop(d, None)
+            settled = any(t - t0 >= p.settle_time for t0 in self._touch_since.values())
+            if in_c and len(started) == len(closing) and (
+                    all(d in in_c or d in stalled for d in closing) or settled):
                 changed |= self.sm.feed(Input.CONTACT, t)
         elif state in (State.HOLD, State.SQUEEZE):
             if any(d in touching for d in closing):
@@ -140,6 +148,7 @@ class GraspController:
         if changed:
             if state == State.CLOSING:
                 self._stalled_since = {}
+                self._touch_since = {}
                 for d in DIGITS:
                     if g and d in g.closing:
                         self.torque[d] = 0.0

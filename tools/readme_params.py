@@ -17,6 +17,7 @@ NODES = {
     "bag_recorder": "emg_hand_sim.nodes.bag_recorder",
     "emg_classifier": "emg_classifier.nodes.emg_classifier",
     "hand_sim": "emg_hand_sim.nodes.hand_sim",
+    "grasp_controller": "grasp_controller.nodes.grasp_controller",
 }
 
 

@@ -1,0 +1,204 @@
+"""Node ``grasp_controller``: the paper's Fig. 3 state machine between the sensing vector
+and the hand (core: grasp_controller.controller).
+
+Subscribes to ``sensing_vector`` (myo_hand/SensingVector), ``joint_states``
+(sensor_msgs/JointState), ``hand/contacts`` (myo_hand/Contacts) and ``object/pose``
+(geometry_msgs/PoseStamped); publishes ``hand/actuator_command`` (myo_hand/ActuatorCommand)
+at ``rate`` and ``grasp_controller/state`` (myo_hand/ControllerState) on every change and
+at ``state_rate``. Runs on the node's clock (simulated time with ``use_sim_time``).
+Invalid input (unknown grasp, H out of [-1, 1], NaN) is rejected with a rate-limited
+warning and changes nothing.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from emg_hand_sim.hand_model import DIGITS, HandModel
+from emg_hand_sim.nodes._ros import declare_validated, main_for, warner
+from emg_hand_sim.nodes.emg_source import default_config_dir
+from emg_hand_sim.params import Param, ParameterError
+from grasp_controller.controller import ControllerParams, GraspController, Inputs
+from grasp_controller.grasps import GraspLibraryError, load_grasps
+from grasp_controller.state_machine import State
+from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
+
+_P = ControllerParams()
+
+PARAMS = [
+    Param("grasp_file", "", "", "grasp library (relative: the package's config/); empty: "
+          "config/grasps.yaml"),
+    Param("rate", 100.0, "Hz", "actuator command rate", low=1.0, high=1000.0),
+    Param("state_rate", 2.0, "Hz", "controller state also published at this rate", low=0.1,
+          high=100.0),
+    Param("threshold", _P.threshold, "1", "|H| below which there is no signal", low=0.0,
+          high=0.9),
+    Param("closing_speed", _P.closing_speed, "rad/s", "summed flexion speed of a closing "
+          "digit", low=0.01, high=20.0),
+    Param("closing_gain", _P.closing_gain, "N m/rad", "integral gain of the closing speed loop",
+          low=0.0, high=100.0),
+    Param("max_torque", _P.max_torque, "N m", "actuator torque never exceeded", low=0.001,
+          high=5.0),
+    Param("flexed_torque", _P.flexed_torque, "N m", "torque of digits held flexed in a "
+          "preshape", low=0.0, high=5.0),
+    Param("preshape_speed", _P.preshape_speed, "rad/s", "speed of the preshape joints",
+          low=0.01, high=20.0),
+    Param("contact_force", _P.contact_force, "N", "contact force above which a digit touches",
+          low=0.0, high=100.0),
+    Param("slip_speed", _P.slip_speed, "m/s", "object speed taken as slip while holding",
+          low=0.0, high=10.0),
+    Param("slip_gain", _P.slip_gain, "N m/s", "hold torque increase rate while slipping",
+          low=0.0, high=10.0),
+    Param("max_wrist_speed", _P.max_wrist_speed, "rad/s", "wrist speed at |signal| = 1",
+          low=0.0, high=10.0),
+    Param("input_timeout", _P.input_timeout, "s", "no sensing vector this long: no new "
+          "motion, grip kept", low=0.01, high=60.0),
+]
+
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class GraspControllerNode(Node):
+    def __init__(self):
+        super().__init__("grasp_controller")
+        p = declare_validated(self, PARAMS)
+        path = Path(p["grasp_file"] or "grasps.yaml")
+        if not path.is_absolute():
+            path = default_config_dir() / path
+        try:
+            grasps = load_grasps(path, HandModel(), p["max_torque"])
+        except GraspLibraryError as exc:
+            raise ParameterError(f"parameter 'grasp_file': {exc}") from exc
+        params = ControllerParams(**{k: p[k] for k in ControllerParams.__dataclass_fields__
+                                     if k in p})
+        self.ctrl = GraspController(grasps, params)
+        self.warn = warner(self)
+        self.latest = None
+        self.sensing_time = None
+        self.joint_pos, self.joint_vel = {}, {}
+        self.digit_force = {}
+        self.object_speed = None
+        self._last_pose = None
+        self.cmd_pub = self.create_publisher(ActuatorCommand, "hand/actuator_command", QOS)
+        self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state", QOS)
+        self.create_subscription(SensingVector, "sensing_vector", self.on_sensing, QOS)
+        self.create_subscription(JointState, "joint_states", self.on_joints, QOS)
+        self.create_subscription(Contacts, "hand/contacts", self.on_contacts, QOS)
+        self.create_subscription(PoseStamped, "object/pose", self.on_pose, QOS)
+        self.timer = self.create_timer(1.0 / p["rate"], self.on_timer)
+        self.state_timer = self.create_timer(1.0 / p["state_rate"], self.publish_state)
+        self.last_cmd = None
+        self.was_timed_out = None
+        self.get_logger().info(f"grasps {', '.join(grasps)} from {path}")
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def on_sensing(self, msg: SensingVector) -> None:
+        values = (msg.hand, msg.wrist_rotation, msg.wrist_flexion)
+        if not all(math.isfinite(v) for v in values):
+            self.warn.warn("nan", "rejected sensing vector: NaN or infinite signal")
+            return
+        if any(abs(v) > 1.0 for v in values):
+            self.warn.warn("range", f"rejected sensing vector: signal {values} outside [-1, 1]")
+            return
+        if msg.grasp and msg.grasp not in self.ctrl.grasps:
+            self.warn.warn("grasp", f"rejected sensing vector: unknown grasp '{msg.grasp}'; "
+                           f"grasps: {', '.join(self.ctrl.grasps)}")
+            return
+        self.latest = msg
+        self.sensing_time = self.now()
+
+    def on_joints(self, msg: JointState) -> None:
+        if len(msg.position) != len(msg.name):
+            self.warn.warn("js", "rejected joint state: positions do not match names")
+            return
+        self.joint_pos = dict(zip(msg.name, msg.position))
+        if len(msg.velocity) == len(msg.name):
+            self.joint_vel = dict(zip(msg.name, msg.velocity))
+
+    def on_contacts(self, msg: Contacts) -> None:
+        force = {d: 0.0 for d in DIGITS}
+        for c in msg.contacts:
+            if not math.isfinite(c.normal_force):
+                continue
+            for body in (c.body_a, c.body_b):
+                d = body.split("_")[0]
+                # Contact with the object (not between the hand's own digits).
+                other = c.body_b if body == c.body_a else c.body_a
+                if d in force and other.split("_")[0] not in force:
+                    force[d] += c.normal_force
+        self.digit_force = force
+
+    def on_pose(self, msg: PoseStamped) -> None:
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        pos = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
+        if self._last_pose is not None and t > self._last_pose[0]:
+            self.object_speed = float(np.linalg.norm(pos - self._last_pose[1]) /
+                                      (t - self._last_pose[0]))
+        self._last_pose = (t, pos)
+
+    def on_timer(self) -> None:
+        t = self.now()
+        sv = self.latest
+        inp = Inputs(t=t, hand=sv.hand if sv else None, grasp=sv.grasp if sv else "",
+                     wrist_rotation=sv.wrist_rotation if sv else 0.0,
+                     wrist_flexion=sv.wrist_flexion if sv else 0.0,
+                     sensing_time=self.sensing_time, joint_position=self.joint_pos,
+                     joint_velocity=self.joint_vel, digit_force=self.digit_force,
+                     object_speed=self.object_speed)
+        cmd = self.ctrl.update(inp)
+        if cmd.timed_out != self.was_timed_out and self.sensing_time is not None:
+            if cmd.timed_out:
+                self.get_logger().warning(
+                    f"no sensing vector for {self.ctrl.p.input_timeout:g} s: starting no new "
+                    f"motion, keeping the grip")
+            elif self.was_timed_out:
+                self.get_logger().info("sensing vectors are back: resuming")
+        self.was_timed_out = cmd.timed_out
+        self.last_cmd = cmd
+        out = ActuatorCommand()
+        out.header.stamp = self.get_clock().now().to_msg()
+        out.actuator_names = list(DIGITS)
+        out.actuator_torque = [float(cmd.actuator_torque[d]) for d in DIGITS]
+        out.joint_names = [j[0] for j in cmd.joints]
+        out.joint_modes = [ActuatorCommand.MODE_POSITION if j[1] == "position"
+                           else ActuatorCommand.MODE_VELOCITY for j in cmd.joints]
+        out.joint_positions = [float(j[2]) for j in cmd.joints]
+        out.joint_velocities = [float(j[3]) for j in cmd.joints]
+        self.cmd_pub.publish(out)
+        if cmd.changed:
+            self.get_logger().info(f"{State(self.ctrl.sm.previous).title} -> "
+                                   f"{cmd.state.title} (grasp {self.ctrl.sm.grasp or '-'})")
+            self.publish_state()
+
+    def publish_state(self) -> None:
+        cmd = self.last_cmd
+        m = ControllerState()
+        m.header.stamp = self.get_clock().now().to_msg()
+        sm = self.ctrl.sm
+        m.state = int(sm.state)
+        m.state_name = State(sm.state).title
+        m.previous_state = int(sm.previous)
+        m.grasp = sm.grasp
+        m.time_in_state = max(0.0, self.now() - sm.entered_at)
+        m.hand_input = float(self.ctrl.hand_input)
+        m.actuator_names = list(DIGITS)
+        m.actuator_torque = [float(self.ctrl.torque[d]) for d in DIGITS]
+        m.digits_in_contact = cmd.in_contact if cmd else []
+        m.input_timed_out = bool(cmd.timed_out) if cmd else True
+        self.state_pub.publish(m)
+
+
+def main() -> None:
+    main_for(GraspControllerNode)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""grasp_controller with hand_sim, from their installed executables: each grasp of the
+library driven by a scripted sensing vector through Neutral, Closing and Hold on the test
+object and back to open; and the loss of input with the object still held."""
+import time
+
+import numpy as np
+import pytest
+import yaml
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from harness import ROOT, Collector, share, spin_until, wait_matched
+
+GRASPS = list(yaml.safe_load((ROOT / "config" / "grasps.yaml").read_text()))
+
+
+def drive(ros_node, pub, plan, collectors_ok=lambda: True):
+    """Publish the sensing vector of each (seconds, grasp, H) step at 20 Hz."""
+    from myo_hand.msg import SensingVector
+    import rclpy
+    for seconds, grasp, hand in plan:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            if grasp is not None:
+                pub.publish(SensingVector(grasp=grasp, hand=hand, decision="scripted",
+                                          confidence=1.0))
+            t_next = time.monotonic() + 0.05
+            while time.monotonic() < t_next:
+                rclpy.spin_once(ros_node, timeout_sec=0.01)
+            assert collectors_ok()
+
+
+def start_pair(graph, ros_node):
+    from geometry_msgs.msg import PoseStamped
+    from myo_hand.msg import ControllerState, SensingVector
+    states = Collector(ros_node, ControllerState, "/grasp_controller/state")
+    poses = Collector(ros_node, PoseStamped, "/object/pose")
+    pub = ros_node.create_publisher(SensingVector, "/sensing_vector",
+                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    sim = graph.start("hand_sim", params_files=[share("config", "hand_sim.yaml")])
+    ctl = graph.start("grasp_controller", params_files=[share("config", "grasp_controller.yaml")])
+    wait_matched(ros_node, states.sub, procs=[sim, ctl])
+    wait_matched(ros_node, poses.sub, procs=[sim, ctl])
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "controller", [sim, ctl])
+    # The controller hears the simulator (joint states) before we start.
+    spin_until(ros_node, lambda: ros_node.count_subscribers("/joint_states") >= 1 and
+               ros_node.count_publishers("/hand/actuator_command") >= 1, 20, "graph", [sim, ctl])
+    return sim, ctl, states, poses, pub
+
+
+def z_at(poses, t0, t1):
+    zs = [p.pose.position.z for p, tt in zip(poses.msgs, poses.times) if t0 <= tt <= t1]
+    return np.array(zs)
+
+
+@pytest.mark.parametrize("grasp", GRASPS)
+def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
+    sim, ctl, states, poses, pub = start_pair(graph, ros_node)
+    alive = lambda: sim.alive() and ctl.alive()
+    drive(ros_node, pub, [(1.0, grasp, 0.0), (0.3, grasp, 0.6), (2.0, grasp, 0.0)], alive)
+    t_hold_end = time.monotonic()
+    drive(ros_node, pub, [(0.3, grasp, -0.6), (0.8, grasp, 0.0)], alive)
+    names = [m.state_name for m in states.msgs]
+    runs = [n for i, n in enumerate(names) if i == 0 or names[i - 1] != n]
+    assert "Closing" in runs and "Hold" in runs, runs
+    assert runs.index("Closing") < runs.index("Hold"), runs
+    assert runs[-1] == "Neutral" and "Opening" in runs[runs.index("Hold"):], runs
+    assert all(m.grasp == grasp for m in states.msgs if m.state_name in ("Closing", "Hold"))
+    holds = [(m, t) for m, t in zip(states.msgs, states.times) if m.state_name == "Hold"]
+    assert any(m.digits_in_contact for m, _ in holds)
+    assert all(max(m.actuator_torque) <= 0.15 + 1e-9 for m in states.msgs)
+    # The object stayed in the hand during Hold (the table is 8 cm below the palm).
+    z = z_at(poses, holds[0][1], t_hold_end)
+    assert z.size and z.min() > 0.0, z.min() if z.size else None
+    assert "reset" not in sim.output()
+
+
+def test_loss_of_input_keeps_the_object_held(graph, ros_node):
+    sim, ctl, states, poses, pub = start_pair(graph, ros_node)
+    alive = lambda: sim.alive() and ctl.alive()
+    drive(ros_node, pub, [(1.0, "power", 0.0), (0.3, "power", 0.6), (1.0, "power", 0.0)], alive)
+    assert states.msgs[-1].state_name == "Hold"
+    t_lost = time.monotonic()
+    drive(ros_node, pub, [(2.0, None, 0.0)], alive)          # nothing published for 2 s
+    during = [(m, t) for m, t in zip(states.msgs, states.times) if t > t_lost + 0.6]
+    assert during and all(m.state_name == "Hold" and m.input_timed_out for m, _ in during), [(m.state_name, m.input_timed_out, round(t - t_lost, 2)) for m, t in during]
+    # The force does not rise while the input is missing (no squeeze, no slip increase).
+    first = list(during[0][0].actuator_torque)
+    assert all(list(m.actuator_torque) == first for m, _ in during)
+    assert max(first) > 0
+    z = z_at(poses, t_lost, time.monotonic())
+    assert z.min() > 0.0                                     # not dropped
+    # Input returns: an open signal opens.
+    drive(ros_node, pub, [(0.3, "power", -0.6), (0.6, "power", 0.0)], alive)
+    assert states.msgs[-1].state_name == "Neutral" and not states.msgs[-1].input_timed_out
+    graph.stop(ctl)
+    out = ctl.output()
+    assert out.count("no sensing vector for 0.5 s") == 1 and "resuming" in out
