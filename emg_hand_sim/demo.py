@@ -49,8 +49,13 @@ class Proc:
         return self.popen.returncode
 
 
-def run_graph(out: Path, scenario: str | None = None, timeout: float = 300.0) -> Path:
-    """Start the graph, run the scenario to its end, stop; return the bag path."""
+NODES = ("hand_sim", "bag_recorder", "emg_features", "emg_classifier", "grasp_controller",
+         "emg_source")
+
+
+def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0) -> Path:
+    """Start the whole graph on simulated time, run the scenario to its end, stop; return
+    the bag path. Every node is a separate process from its installed executable."""
     lib, share = install_paths()
     cfg = share / "config"
     logs = out / "logs"
@@ -59,26 +64,30 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 300.0) ->
     if bag.exists():
         shutil.rmtree(bag)
     procs = []
+    sim_time = ["-p", "use_sim_time:=true"]
 
-    def start(name, *ros_args):
-        cmd = [str(lib / name), "--ros-args", "--params-file", str(cfg / f"{name}.yaml"),
-               *ros_args]
-        p = Proc(name, cmd, logs)
+    def start(name, *ros_args, params_file=True):
+        cmd = [str(lib / name), "--ros-args"]
+        if params_file:
+            cmd += ["--params-file", str(cfg / f"{name}.yaml")]
+        p = Proc(name, cmd + list(ros_args), logs)
         procs.append(p)
         return p
 
     try:
-        rec = Proc("bag_recorder", [str(lib / "bag_recorder"), "--ros-args", "-p",
-                                    f"output:={bag}"], logs)
-        procs.append(rec)
-        start("emg_features")
-        start("emg_classifier")
-        src_args = ["-p", "exit_when_done:=true",
-                    # the scenario starts once emg_features and the recorder listen
+        # The simulator first: it publishes /clock, the time base of every other node.
+        start("hand_sim")
+        start("bag_recorder", "-p", f"output:={bag}", *sim_time, params_file=False)
+        start("emg_features", *sim_time)
+        start("emg_classifier", *sim_time)
+        start("grasp_controller", *sim_time)
+        src_args = ["-p", "exit_when_done:=true", *sim_time,
+                    # The scenario starts once every link of the pipeline and the recorder
+                    # listen (discovery between processes started together takes seconds).
                     "-p", "wait_for_subscribers:=2",
-                    # and once the recorder subscribed to the features (discovery between
-                    # processes started together can take seconds here)
-                    "-p", "wait_for_topics:=['/emg/features:2','/sensing_vector:1']"]
+                    "-p", "wait_for_topics:=['/emg/features:2','/sensing_vector:2',"
+                          "'/hand/actuator_command:2','/grasp_controller/state:1',"
+                          "'/joint_states:2']"]
         if scenario:
             src_args += ["-p", f"scenario_file:={scenario}"]
         src = start("emg_source", *src_args)
@@ -94,10 +103,14 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 300.0) ->
             raise RuntimeError(f"emg_source failed; see {src.log}")
         time.sleep(1.0)   # the last windows through the pipeline
     finally:
-        # Stop the pipeline first, the recorder last, so it records everything published.
-        for p in reversed(procs[1:]):
+        # Stop the pipeline first, then the simulator, the recorder last.
+        order = [p for p in procs if p.name not in ("bag_recorder", "hand_sim")]
+        for p in reversed(order):
             p.stop()
-        procs[0].stop()
+        for name in ("hand_sim", "bag_recorder"):
+            for p in procs:
+                if p.name == name:
+                    p.stop()
     return bag
 
 
@@ -149,11 +162,33 @@ def main(argv=None) -> int:
     bag = run_graph(out, args.scenario)
     text = summarize(bag)
     print(text)
-    from emg_hand_sim.figures import plot_emg
-    fig = plot_emg(bag, out / "emg_features.png")
-    print(f"figure: {fig}")
-    (out / "summary.txt").write_text(text + "\n")
-    return 0
+    from emg_hand_sim.figures import draw_all, grasp_summary, grasp_windows
+    for fig in draw_all(bag, out):
+        print(f"figure: {fig}")
+    summary = grasp_summary(bag)
+    lines = ["per grasp:"]
+    for g, s in summary.items():
+        lines.append(f"  {g}: states {' -> '.join(f'{n} ({t:+.2f} s)' for t, n in s['states'])}")
+        lines.append(f"    contact at {s['contact_time']} s, hold force {s['hold_force']} N, "
+                     f"object held: {'yes' if s['object_held'] else 'NO'}, close cue to "
+                     f"Closing {s['cue_to_closing']} s")
+    print("\n".join(lines))
+    # Pictures: the hand in the middle of each grasp's Hold.
+    from emg_hand_sim.recording import read_bag, stamp_sec
+    from emg_hand_sim.render import render_state, state_from_bag
+    states = [m for _, m in read_bag(bag, {"/grasp_controller/state"}).get(
+        "/grasp_controller/state", [])]
+    js = [m for _, m in read_bag(bag, {"/joint_states"}).get("/joint_states", [])]
+    t_js0 = stamp_sec(js[0].header) if js else 0.0
+    for g in grasp_windows(bag):
+        holds = [stamp_sec(m.header) for m in states if m.grasp == g and m.state_name == "Hold"]
+        if holds:
+            mid = 0.5 * (holds[0] + holds[-1]) - t_js0
+            joints, pos, orn = state_from_bag(bag, mid)
+            pic = render_state(out / f"hand_{g}.png", joints, pos, orn)
+            print(f"picture: {pic}")
+    (out / "summary.txt").write_text(text + "\n" + "\n".join(lines) + "\n")
+    return 0 if all(s["object_held"] for s in summary.values()) and summary else 1
 
 
 if __name__ == "__main__":

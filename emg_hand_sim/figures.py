@@ -65,9 +65,156 @@ def main(argv=None) -> int:
     ap.add_argument("out_dir")
     a = ap.parse_args(argv)
     out = Path(a.out_dir)
-    print(plot_emg(a.bag, out / "emg_features.png"))
+    out.mkdir(parents=True, exist_ok=True)
+    for path in draw_all(a.bag, out):
+        print(path)
     return 0
+
+
+def draw_all(bag, out: Path) -> list:
+    """Every figure the bag has data for."""
+    paths = [plot_emg(bag, out / "emg_features.png")]
+    grasps = grasp_windows(bag)
+    if "lateral" in grasps:
+        paths.append(plot_fig7(bag, out / "fig7_lateral.png", "lateral"))
+    if "tripod" in grasps:
+        paths.append(plot_fig8(bag, out / "fig8_tripod.png", "tripod"))
+    return paths
 
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+STATE_NAMES = ["Neutral", "Closing", "Hold", "Extend", "Squeeze", "Opening"]
+
+
+def grasp_windows(bag) -> dict:
+    """{grasp: (t_start, t_end)} from the controller's states, in bag stamp seconds."""
+    from emg_hand_sim.recording import read_bag, stamp_sec
+    msgs = [m for _, m in read_bag(bag, {"/grasp_controller/state"}).get(
+        "/grasp_controller/state", [])]
+    out = {}
+    for m in msgs:
+        if not m.grasp:
+            continue
+        t = stamp_sec(m.header)
+        a, b = out.get(m.grasp, (t, t))
+        out[m.grasp] = (min(a, t), max(b, t))
+    return out
+
+
+def _series(bag):
+    from emg_hand_sim.recording import read_bag, stamp_sec
+    msgs = read_bag(bag, {"/grasp_controller/state", "/sensing_vector", "/hand/contacts",
+                          "/joint_states", "/object/pose"})
+    st = [(stamp_sec(m.header), m) for _, m in msgs.get("/grasp_controller/state", [])]
+    sv = [(stamp_sec(m.header), m) for _, m in msgs.get("/sensing_vector", [])]
+    ct = [(stamp_sec(m.header), m) for _, m in msgs.get("/hand/contacts", [])]
+    js = [(stamp_sec(m.header), m) for _, m in msgs.get("/joint_states", [])]
+    po = [(stamp_sec(m.header), m) for _, m in msgs.get("/object/pose", [])]
+    return st, sv, ct, js, po
+
+
+def _digit_force(contacts_msg, digit):
+    return sum(c.normal_force for c in contacts_msg.contacts
+               if c.body_a.startswith(digit + "_") and not c.body_b.split("_")[0] in
+               ("thumb", "index", "middle", "ring", "little"))
+
+
+def plot_fig7(bag, out, grasp="lateral") -> Path:
+    """Paper's Fig. 7: control-system state over time (above); sensing-vector input and the
+    contact signal from the model (below), for one grasp."""
+    plt = _plt()
+    win = grasp_windows(bag)
+    if grasp not in win:
+        raise ValueError(f"{bag}: no '{grasp}' grasp in the controller's states")
+    st, sv, ct, _, _ = _series(bag)
+    t0, t1 = win[grasp][0] - 1.0, win[grasp][1] + 0.5
+    st = [(t, m) for t, m in st if t0 <= t <= t1]
+    sv = [(t, m) for t, m in sv if t0 <= t <= t1]
+    ct = [(t, m) for t, m in ct if t0 <= t <= t1]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    a1.step([t - t0 for t, _ in st], [m.state for _, m in st], where="post", color="k")
+    a1.set_yticks(range(6), STATE_NAMES)
+    a1.set_title(f"{grasp.capitalize()} grasp: control-system state (Fig. 7)")
+    a2.plot([t - t0 for t, _ in sv], [m.hand for _, m in sv], label="H (hand open/close)")
+    sel = [(t, 1.0 if m.decision.startswith("select_") else 0.0) for t, m in sv]
+    a2.step([t - t0 for t, _ in sel], [v for _, v in sel], where="post",
+            label="grasp selection signal", alpha=0.7)
+    # The contact signal: the grasp's closing digits touching the object, as the controller
+    # saw it (its state messages list them).
+    contact = [(t, 1.0 if m.digits_in_contact else 0.0) for t, m in st]
+    a2.step([t - t0 for t, _ in contact], [0.5 * v for _, v in contact], where="post",
+            label="contact signal (closing digits, from the model)", color="r")
+    a2.set_ylabel("sensing vector / contact")
+    a2.set_xlabel("time [s]")
+    a2.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    out = Path(out)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def plot_fig8(bag, out, grasp="tripod") -> Path:
+    """Paper's Fig. 8: the thumb's opposition angle, its IP, MCP and CMC flexion angles, and
+    the normalised total contact force on the thumb, for one grasp."""
+    plt = _plt()
+    win = grasp_windows(bag)
+    if grasp not in win:
+        raise ValueError(f"{bag}: no '{grasp}' grasp in the controller's states")
+    _, _, ct, js, _ = _series(bag)
+    t0, t1 = win[grasp][0] - 0.5, win[grasp][1] + 0.5
+    js = [(t, m) for t, m in js if t0 <= t <= t1]
+    ct = [(t, m) for t, m in ct if t0 <= t <= t1]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    series = [("thumb_cmc_abd", "opposition (CMC abduction)", "green"),
+              ("thumb_ip_flex", "IP flexion", "red"), ("thumb_mcp_flex", "MCP flexion", "orange"),
+              ("thumb_cmc_flex", "CMC flexion", "gold")]
+    for joint, label, color in series:
+        vals = [dict(zip(m.name, m.position)).get(joint, np.nan) for _, m in js]
+        ax.plot([t - t0 for t, _ in js], vals, color=color, label=f"{label} [rad]")
+    f = np.array([_digit_force(m, "thumb") for _, m in ct])
+    if f.size and f.max() > 0:
+        f = f / f.max()
+    ax.plot([t - t0 for t, _ in ct], f, color="blue", label="thumb contact force (normalised)")
+    ax.set_xlabel("time [s]")
+    ax.set_title(f"{grasp.capitalize()} grasp: thumb joints and contact force (Fig. 8)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = Path(out)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def grasp_summary(bag) -> dict:
+    """Per grasp: states visited (with times), contact time, hold force, whether the object
+    stayed held, and the delay from the close cue to Closing."""
+    from emg_hand_sim.recording import read_bag, stamp_sec
+    st, sv, ct, js, po = _series(bag)
+    cues = [(stamp_sec(m.header), m.intent) for _, m in
+            read_bag(bag, {"/emg/intent"}).get("/emg/intent", [])]
+    out = {}
+    for grasp, (a, b) in grasp_windows(bag).items():
+        seq, last = [], None
+        for t, m in st:
+            if a - 0.01 <= t <= b + 1.0 and m.state_name != last:
+                seq.append((round(t - a, 2), m.state_name))
+                last = m.state_name
+        holds = [t for t, m in st if a <= t <= b and m.state_name == "Hold"]
+        touch = [t for t, m in st if a <= t <= b and m.digits_in_contact]
+        forces = [sum(c.normal_force for c in m.contacts if c.body_b == "object")
+                  for t, m in ct if holds and holds[0] <= t <= holds[-1]]
+        z = [m.pose.position.z for t, m in po if holds and holds[0] <= t <= holds[-1]]
+        closing = [t for t, m in st if a <= t <= b and m.state_name == "Closing"]
+        close_cue = [t for t, i in cues if i == "hand_close" and a - 0.5 <= t <= b]
+        out[grasp] = {
+            "states": seq,
+            "contact_time": round(touch[0] - a, 2) if touch else None,
+            "hold_force": round(float(np.mean(forces)), 3) if forces else None,
+            "object_held": bool(z) and min(z) > 0.0,
+            "cue_to_closing": round(closing[0] - close_cue[0], 3) if closing and close_cue else None,
+        }
+    return out

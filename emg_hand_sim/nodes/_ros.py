@@ -86,10 +86,12 @@ def run(factory: Callable[[], Node], args=None) -> int:
     return code
 
 
-def run_draining(factory: Callable[[], Node], args=None, quiet_period: float = 0.3) -> int:
+def run_draining(factory: Callable[[], Node], args=None, quiet_period: float = 0.3,
+                 max_drain: float = 3.0) -> int:
     """Like :func:`run`, but on SIGINT/SIGTERM first handles every message still queued
-    (until none arrived for ``quiet_period`` s), then closes the node: for the recorder,
-    which must not lose what was already delivered to it."""
+    (until none arrived for ``quiet_period`` s, at most ``max_drain`` s when publishers
+    keep going), then closes the node: for the recorder, which must not lose what was
+    already delivered to it."""
     import time
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -105,7 +107,8 @@ def run_draining(factory: Callable[[], Node], args=None, quiet_period: float = 0
         while not stop:
             executor.spin_once(timeout_sec=0.1)
         last = time.monotonic()
-        while time.monotonic() - last < quiet_period:
+        drain_end = last + max_drain
+        while time.monotonic() - last < quiet_period and time.monotonic() < drain_end:
             before = getattr(node, "received", None)
             executor.spin_once(timeout_sec=0.02)
             if getattr(node, "received", None) != before:
