@@ -61,6 +61,16 @@ def sec_to_stamp(t: float, stamp_type):
     return stamp_type(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
+def _finish(node) -> None:
+    """Let the node close what it holds (files, simulators), destroy it, shut down."""
+    if node is not None:
+        closer = getattr(node, "close", None)
+        if closer is not None:
+            closer()
+        node.destroy_node()
+    rclpy.try_shutdown()
+
+
 def run(factory: Callable[[], Node], args=None) -> int:
     """Initialise rclpy, build the node, spin until shutdown; exit code 2 on bad parameters."""
     rclpy.init(args=args)
@@ -77,12 +87,7 @@ def run(factory: Callable[[], Node], args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
-            closer = getattr(node, "close", None)
-            if closer is not None:
-                closer()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        _finish(node)
     return code
 
 
@@ -117,12 +122,7 @@ def run_draining(factory: Callable[[], Node], args=None, quiet_period: float = 0
         rclpy.logging.get_logger("myo_hand").fatal(f"bad parameter: {exc}")
         code = 2
     finally:
-        if node is not None:
-            closer = getattr(node, "close", None)
-            if closer is not None:
-                closer()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        _finish(node)
     return code
 
 

@@ -1,0 +1,34 @@
+"""The whole graph of the main job on a ROS 2 Jazzy install:
+
+    ros2 launch myo_hand myo_hand.launch.py          # then, to record:  ros2 bag record -a -s mcap
+
+The same nodes and parameter files as `make demo` (emg_hand_sim/demo.py), on simulated time
+from hand_sim's /clock. Kept a plain list so that test/test_launch_file.py can check that
+every executable and file it names is installed.
+"""
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch_ros.actions import Node
+
+PACKAGE = "myo_hand"
+
+# (executable, parameter file in config/, extra parameters)
+NODES = [
+    ("hand_sim", "hand_sim.yaml", {}),
+    ("emg_features", "emg_features.yaml", {"use_sim_time": True}),
+    ("emg_classifier", "emg_classifier.yaml", {"use_sim_time": True}),
+    ("grasp_controller", "grasp_controller.yaml", {"use_sim_time": True}),
+    ("emg_source", "emg_source.yaml", {"use_sim_time": True, "exit_when_done": False,
+                                       "wait_for_subscribers": 1}),
+]
+
+
+def generate_launch_description():
+    config = os.path.join(get_package_share_directory(PACKAGE), "config")
+    return LaunchDescription([
+        Node(package=PACKAGE, executable=exe, name=exe, output="screen",
+             parameters=[os.path.join(config, params), extra])
+        for exe, params, extra in NODES
+    ])
