@@ -53,9 +53,12 @@ NODES = ("hand_sim", "bag_recorder", "emg_features", "emg_classifier", "grasp_co
          "emg_source")
 
 
-def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0) -> Path:
+def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
+              replay: str | None = None) -> Path:
     """Start the whole graph on simulated time, run the scenario to its end, stop; return
-    the bag path. Every node is a separate process from its installed executable."""
+    the bag path. Every node is a separate process from its installed executable. With
+    ``replay``, the raw EMG (and intent cues) of that bag come from ``emg_replay`` instead
+    of the synthetic forearm."""
     lib, share = install_paths()
     cfg = share / "config"
     logs = out / "logs"
@@ -88,9 +91,16 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0) ->
                     "-p", "wait_for_topics:=['/emg/features:2','/sensing_vector:2',"
                           "'/hand/actuator_command:2','/grasp_controller/state:1',"
                           "'/joint_states:2']"]
-        if scenario:
-            src_args += ["-p", f"scenario_file:={scenario}"]
-        src = start("emg_source", *src_args)
+        if replay:
+            # The replay source on the same contract: the rest of the graph is unchanged.
+            waits = [a for a in src_args if a.startswith("wait_for")]
+            src = start("emg_replay", "-p", f"source:={replay}", "-p", "restamp:=true",
+                        *[x for w in waits for x in ("-p", w)], *sim_time,
+                        params_file=False)
+        else:
+            if scenario:
+                src_args += ["-p", f"scenario_file:={scenario}"]
+            src = start("emg_source", *src_args)
         deadline = time.monotonic() + timeout
         while src.alive():
             for p in procs:
@@ -154,12 +164,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/demo", help="output folder")
     ap.add_argument("--scenario", default=None, help="scenario file (default: the package's)")
+    ap.add_argument("--replay", default=None, help="replay the raw EMG of this bag instead")
     args = ap.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     print(f"running the graph; output in {out}", flush=True)
-    bag = run_graph(out, args.scenario)
+    bag = run_graph(out, args.scenario, replay=args.replay)
     text = summarize(bag)
     print(text)
     from emg_hand_sim.figures import draw_all, grasp_summary, grasp_windows

@@ -46,6 +46,19 @@ def declare_validated(node: Node, specs: Iterable[Param]) -> dict:
     return values
 
 
+def parse_wait_topics(items) -> list[tuple[str, int]]:
+    """The 'topic:count' items of a wait_for_topics parameter."""
+    out = []
+    for item in items:
+        if not item:
+            continue
+        topic, _, count = item.rpartition(":")
+        if not topic or not count.isdigit():
+            raise ParameterError(f"parameter 'wait_for_topics': '{item}' is not 'topic:count'")
+        out.append((topic, int(count)))
+    return out
+
+
 def warner(node: Node, period: float = 2.0) -> RateLimitedWarner:
     """A rate-limited warning channel on the node's logger."""
     logger = node.get_logger()

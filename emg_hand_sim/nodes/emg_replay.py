@@ -16,7 +16,8 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
-from emg_hand_sim.nodes._ros import declare_validated, main_for, sec_to_stamp, stamp_to_sec
+from emg_hand_sim.nodes._ros import (declare_validated, main_for, parse_wait_topics,
+                                     sec_to_stamp, stamp_to_sec)
 from emg_hand_sim.nodes.emg_source import INTENT_QOS, RAW_QOS
 from emg_hand_sim.params import Param, ParameterError
 from emg_hand_sim.recording import iter_bag, load_samples
@@ -39,6 +40,8 @@ PARAMS = [
     Param("exit_when_done", True, "", "shut down after the last chunk"),
     Param("wait_for_subscribers", 1, "1", "start once this many listen on emg/raw",
           low=0, high=100),
+    Param("wait_for_topics", [""], "", "also wait until the graph shows these subscriptions, "
+          "each 'topic:count'; [''] for none"),
     Param("frame_id", "emg_replay", "", "frame_id for CSV / NPZ sources"),
 ]
 
@@ -65,6 +68,7 @@ class EmgReplay(Node):
             raise ParameterError(f"parameter 'source' = '{path}': {exc}") from exc
         if not any(isinstance(m, EmgRaw) for _, m in self.items):
             raise ParameterError(f"parameter 'source' = '{path}': no raw EMG in it")
+        self.wait_topics = parse_wait_topics(p["wait_for_topics"])
         self.pub = self.create_publisher(EmgRaw, "emg/raw", RAW_QOS)
         self.intent_pub = self.create_publisher(UserIntent, "emg/intent", INTENT_QOS)
         self.next = 0
@@ -120,6 +124,8 @@ class EmgReplay(Node):
         now = self.now()
         if self.t_start is None:
             if now <= 0 or self.pub.get_subscription_count() < self.p["wait_for_subscribers"]:
+                return
+            if not all(self.count_subscribers(t) >= n for t, n in self.wait_topics):
                 return
             self.t_start = now
         elapsed = (now - self.t_start) * self.p["rate"]

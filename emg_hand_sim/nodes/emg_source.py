@@ -17,7 +17,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.forearm import ForearmConfig, SyntheticForearm, all_classes
-from emg_hand_sim.nodes._ros import declare_validated, main_for, sec_to_stamp, warner
+from emg_hand_sim.nodes._ros import (declare_validated, main_for, parse_wait_topics,
+                                     sec_to_stamp, warner)
 from emg_hand_sim.params import Param, ParameterError
 from emg_hand_sim.scenario import Scenario, ScenarioError
 from myo_hand.msg import EmgRaw, UserIntent
@@ -96,14 +97,7 @@ class EmgSource(Node):
             self.get_logger().info(f"scenario '{self.scenario.name}' from {path}: "
                                    f"{len(self.scenario.steps)} steps, "
                                    f"{self.scenario.duration:g} s")
-        self.wait_topics = []
-        for item in p["wait_for_topics"]:
-            if not item:
-                continue
-            topic, _, count = item.rpartition(":")
-            if not topic or not count.isdigit():
-                raise ParameterError(f"parameter 'wait_for_topics': '{item}' is not 'topic:count'")
-            self.wait_topics.append((topic, int(count)))
+        self.wait_topics = parse_wait_topics(p["wait_for_topics"])
         self.warn = warner(self)
         self.pub = self.create_publisher(EmgRaw, "emg/raw", RAW_QOS)
         self.intent_pub = self.create_publisher(UserIntent, "emg/intent", INTENT_QOS)
