@@ -142,6 +142,15 @@ class Windower:
         self._total = 0            # samples pushed since reset
         self._next_end = self.window  # stream index (exclusive) where the next window ends
 
+    def set_phase(self, skip: int) -> None:
+        """Before the first push: let the first window end ``skip`` samples later (0 <=
+        skip < increment), so that windows sit on a grid that started before this stream."""
+        if self._total:
+            raise RuntimeError("set_phase() after samples were pushed")
+        if not 0 <= skip < self.increment:
+            raise ValueError(f"skip {skip} not in [0, increment {self.increment})")
+        self._next_end = self.window + int(skip)
+
     @property
     def samples_seen(self) -> int:
         return self._total

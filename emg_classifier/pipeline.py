@@ -151,6 +151,11 @@ class FeaturePipeline:
         # Accepted.
         x = arr.reshape(num_samples, len(names))
         start_index = self.windower.samples_seen
+        if start_index == 0:
+            # Windows on the source's grid, not on when we started listening: the stream
+            # began sequence x num_samples samples before this chunk, so a replay, or a
+            # node started late, cuts the same windows as one that saw the first chunk.
+            self.windower.set_phase(int((-sequence * num_samples) % self.increment))
         if gap:
             self._gaps.append(start_index)
         self._chunks.append((start_index, stamp))

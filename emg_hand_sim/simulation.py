@@ -190,6 +190,7 @@ class HandSimulation:
         self.applied = np.zeros(len(self.joint_ids))
         self._jpos = dict(zip(self.joint_ids, range(len(self.joint_ids))))
         self._flex_pos = {d: [self._jpos[i] for i in self.flex_ids[d]] for d in self.digits}
+        self._driven_pos = [self._jpos[self.joint_index[j]] for j in self.driven]
         self._steps = 0
         self._apparent_inertia = np.ones(len(self.joint_ids))
         self.time = 0.0
@@ -240,10 +241,15 @@ class HandSimulation:
 
     # ------------------------------------------------------------------ state
     def joint_states(self):
+        """(position [rad], velocity [rad/s], effort [N m]) of every joint: the effort of a
+        flexion joint is its bond-graph torque, of a driven joint its motor's torque."""
         st = self.p.getJointStates(self.hand, self.joint_ids, physicsClientId=self.client)
         pos = np.array([s[0] for s in st])
         vel = np.array([s[1] for s in st])
-        return pos, vel, self.applied.copy()
+        eff = self.applied.copy()
+        for k in self._driven_pos:
+            eff[k] = st[k][3]
+        return pos, vel, eff
 
     def object_pose(self):
         if self.object is None:

@@ -19,6 +19,8 @@ uint32 num_samples
 # data[s * len(channel_names) + c] is sample s of channel c. Length num_samples * channels.
 float32[] data
 
-# Chunk counter of the source: +1 for every chunk it publishes. A jump of more than one
-# tells the receiver that chunks were lost.
+# Chunk counter of the source: 0 for its first chunk, +1 for every chunk it publishes. A
+# jump of more than one tells the receiver that chunks were lost. emg_features places its
+# windows on a grid that starts at sample sequence * num_samples of the first chunk it
+# receives, so that a late start or a replay cuts the windows the source's stream had.
 uint64 sequence

@@ -99,3 +99,22 @@ def test_sequence_going_back_rejected_but_jitter_accepted():
     # A stamp a fraction of a sample late is jitter, not a gap.
     p.process(FS, NAMES, 20, np.zeros(160), 10.0 + 5 * 0.02 + 0.0002, 5)
     assert not p._gaps
+
+
+def test_late_start_cuts_the_same_windows():
+    """A pipeline that starts at chunk 7 of a stream cuts the windows (same end stamps) of
+    one that saw it from chunk 0, and after the filters' transient the same features."""
+    data = chunks(120, seed=3)
+    full = feed(FeaturePipeline(), data)
+    late = feed(FeaturePipeline(), data[7:], t0=10.0 + 7 * 20 / FS, seq0=7)
+    ends_full = {round(w.end_time * 1e6): w for w in full}
+    ends_late = [round(w.end_time * 1e6) for w in late]
+    # 7 chunks = 140 samples: without the phase the grid would be off by 140 mod 50 = 40.
+    assert ends_late and all(e in ends_full for e in ends_late)
+    assert late[0].end_time == pytest.approx(10.0 + (150 + 199) / FS)
+    # The notch filter (Q 30) rings longest: ~1.5 s to settle to 1e-5.
+    settled = [w for w in late if w.start_time > late[0].start_time + 1.5]
+    assert len(settled) > 5
+    for w in settled:
+        ref = ends_full[round(w.end_time * 1e6)]
+        assert np.allclose(w.values, ref.values, rtol=1e-4, atol=0)

@@ -12,10 +12,18 @@ def run_demo(out, *extra):
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
 
 
+def sec(stamp):
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
 def decisions(bag):
+    """{window end stamp [s]: (decision, grasp, hand)} and {raw chunk sequence: its stamp}."""
     from emg_hand_sim.recording import read_bag
-    svs = [m for _, m in read_bag(bag, {"/sensing_vector"})["/sensing_vector"]]
-    return [(m.decision, m.grasp, round(m.hand, 9)) for m in svs]
+    msgs = read_bag(bag, {"/sensing_vector", "/emg/raw"})
+    raw = {m.sequence: sec(m.header.stamp) for _, m in msgs["/emg/raw"]}
+    svs = {sec(m.header.stamp): (m.decision, m.grasp, m.hand)
+           for _, m in msgs["/sensing_vector"]}
+    return svs, raw
 
 
 def state_runs(bag):
@@ -28,12 +36,25 @@ def state_runs(bag):
 def test_replay_reproduces_decisions_and_states(tmp_path):
     run_demo(tmp_path / "live")
     run_demo(tmp_path / "replay", "--replay", str(tmp_path / "live" / "bag"))
-    live, again = decisions(tmp_path / "live" / "bag"), decisions(tmp_path / "replay" / "bag")
-    # The same EMG windows give the same decisions; the live run may hold a few more at the
-    # start (windows before its recorder subscribed are in neither).
-    n = min(len(live), len(again))
-    assert n > 200
-    tail_live, tail_again = live[-n:], again[-n:]
-    same = sum(a == b for a, b in zip(tail_live, tail_again)) / n
-    assert same >= 0.99, same
+    live, raw_live = decisions(tmp_path / "live" / "bag")
+    again, raw_again = decisions(tmp_path / "replay" / "bag")
+    # The replay restamps the recorded timeline to its own start: the shift is the same for
+    # every chunk (the same raw chunk, by its sequence number, in both bags).
+    common = sorted(set(raw_live) & set(raw_again))
+    assert len(common) > 500, (len(raw_live), len(raw_again))
+    shifts = [raw_again[s] - raw_live[s] for s in common]
+    assert max(shifts) - min(shifts) < 1e-6
+    shift = shifts[0]
+    # The same EMG windows (matched by their end stamps) give the same decisions; windows
+    # before the live recorder subscribed, or after the replay stopped, are in one bag only.
+    live_by_key = {round(t * 1e4): v for t, v in live.items()}
+    again_by_key = {round((t - shift) * 1e4): v for t, v in again.items()}
+    keys = sorted(set(live_by_key) & set(again_by_key))
+    assert len(keys) > 200, (len(live), len(again), len(keys))
+    # Identical decisions; the force agrees to 1e-6 (the filters' state goes back further
+    # in the live run than the recorded chunks do, a difference that has decayed by then).
+    differ = [(k, live_by_key[k], again_by_key[k]) for k in keys
+              if live_by_key[k][:2] != again_by_key[k][:2]
+              or abs(live_by_key[k][2] - again_by_key[k][2]) > 1e-6]
+    assert not differ, differ[:5]
     assert state_runs(tmp_path / "live" / "bag") == state_runs(tmp_path / "replay" / "bag")
