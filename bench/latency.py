@@ -2,23 +2,31 @@
 first actuator command and the first joint state that reflect it.
 
 Runs the main job's graph (every node its own process, simulated time) on
-config/scenario_latency.yaml (a grasp, then repeated close and open signals) and reads
-the bag. For every change of the published decision to hand_close or hand_open:
+config/scenario_latency.yaml (a grasp, then repeated close and open signals). A probe
+node in this process listens to the raw EMG, the sensing vector and the actuator
+commands and notes when each message arrives (wall clock); the bag gives the same on the
+simulated clock. For every change of the published decision to hand_close or hand_open
+(the deciding window: the first whose sensing vector carries the new decision):
 
-* windowing and voting: from the cue of the intent to the end of the EMG window whose
-  sensing vector first carries the new decision (the stamp of that sensing vector: the
-  time of its last EMG sample) — muscle activation, the window filling with the new
-  contraction, and the majority vote;
-* pipeline: from that EMG sample to the first actuator command that changed (the
-  recorder's receive time, on the same simulated clock) — chunking (a sample is sent
-  when its 20 ms chunk is complete), features, classifier, controller period and
-  transport;
-* to the first joint state in which the closing or opening digit moves.
+* windowing and voting: from the cue of the intent to the last EMG sample of the
+  deciding window — muscle activation, the window filling with the new contraction and
+  the majority vote (EMG time, exact);
+* chunking: from that sample to the end of its raw chunk, when the source can send it
+  (EMG time, exact; a property of the device, 20 ms chunks here);
+* pipeline (processing and transport, wall clock): from the arrival of that raw chunk to
+  the arrival of the first actuator command that changed — emg_features, emg_classifier
+  and grasp_controller, and three hops through DDS; split at the sensing vector's arrival;
+* to the first joint state in which a digit moves (simulated clock, from the bag).
+
+The wall-clock figures are those of the processes as they run on this machine: with the
+simulation slower than real time they are not scaled to simulated time.
 
 Last line: ``pipeline_overhead_p99_ms: X``.
 """
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -27,62 +35,120 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from emg_hand_sim.demo import run_graph  # noqa: E402
-from emg_hand_sim.recording import iter_bag, read_bag, stamp_sec  # noqa: E402
+from emg_hand_sim.recording import read_bag, stamp_sec  # noqa: E402
+
+
+class Probe:
+    """Arrival times (time.monotonic) of raw EMG chunks, sensing vectors and commands."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        import myo_hand.msg as M
+        rclpy.init()
+        self.rclpy = rclpy
+        self.node = rclpy.create_node("latency_probe")
+        qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
+        self.raw, self.sv, self.cmd = [], [], []
+        self.node.create_subscription(M.EmgRaw, "/emg/raw", lambda m: self.raw.append(
+            (time.monotonic(), stamp_sec(m.header), m.num_samples / m.sample_rate)), qos)
+        self.node.create_subscription(M.SensingVector, "/sensing_vector", lambda m: self.sv.append(
+            (time.monotonic(), stamp_sec(m.header), m.decision)), qos)
+        self.node.create_subscription(M.ActuatorCommand, "/hand/actuator_command",
+                                      lambda m: self.cmd.append(
+                                          (time.monotonic(), tuple(m.actuator_torque))), qos)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.shutdown()
+
+
+def decision_changes(svs):
+    """(index, decision) of every change of the decision to hand_close / hand_open."""
+    prev, out = None, []
+    for i, dec in enumerate(svs):
+        if dec != prev and dec in ("hand_close", "hand_open"):
+            out.append((i, dec))
+        prev = dec
+    return out
+
+
+def first_changed(cmds, t):
+    """Time of the first command after t whose torques differ from the last before t."""
+    before = [c for w, c in cmds if w <= t]
+    last = before[-1] if before else None
+    return next((w for w, c in cmds if w > t and c != last), None)
 
 
 def main() -> None:
-    with tempfile.TemporaryDirectory() as tmp:
-        bag = run_graph(Path(tmp), str(ROOT / "config" / "scenario_latency.yaml"))
-        msgs = read_bag(bag, {"/emg/intent", "/sensing_vector", "/hand/actuator_command",
-                              "/joint_states"})
+    probe = Probe()
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            bag = run_graph(Path(tmp), str(ROOT / "config" / "scenario_latency.yaml"))
+            msgs = read_bag(bag, {"/emg/intent", "/sensing_vector", "/hand/actuator_command",
+                                  "/joint_states"})
+    finally:
+        time.sleep(0.5)
+        probe.close()
     cues = [(stamp_sec(m.header), m.intent) for _, m in msgs["/emg/intent"]]
+    # Simulated clock (bag): windowing and voting, total delay, first joint motion.
     svs = [(t * 1e-9, m) for t, m in msgs["/sensing_vector"]]
-    cmds = [(t * 1e-9, m) for t, m in msgs["/hand/actuator_command"]]
-    js = [(t * 1e-9, m) for t, m in msgs["/joint_states"]]
-    rows = []
-    prev = None
-    for log_t, sv in svs:
-        dec = sv.decision
-        if dec != prev and dec in ("hand_close", "hand_open"):
-            t_emg = stamp_sec(sv.header)
-            cue = [t for t, i in cues if i == dec and t <= t_emg]
-            # The first command after it whose torques differ from the previous command.
-            t_cmd = None
-            before = [m for t, m in cmds if t <= log_t]
-            last = list(before[-1].actuator_torque) if before else None
-            for t, m in cmds:
-                if t > log_t and list(m.actuator_torque) != last:
-                    t_cmd = t
-                    break
-            t_js = None
-            if t_cmd is not None:
-                j0 = [m for t, m in js if t <= t_cmd]
-                base = np.array(j0[-1].position) if j0 else None
-                for t, m in js:
-                    if t > t_cmd and base is not None and \
-                            np.max(np.abs(np.array(m.position) - base)) > 0.01:
-                        t_js = t
-                        break
-            if cue and t_cmd is not None:
-                rows.append((dec, t_emg - cue[-1], t_cmd - t_emg,
-                             None if t_js is None else t_js - t_emg, t_cmd - cue[-1]))
-        prev = dec
-    if not rows:
-        raise SystemExit("no sensing-vector changes found")
-    wv = np.array([r[1] for r in rows]) * 1e3
-    pipe = np.array([r[2] for r in rows]) * 1e3
-    js_d = np.array([r[3] for r in rows if r[3] is not None]) * 1e3
-    total = np.array([r[4] for r in rows]) * 1e3
-    print(f"{len(rows)} decision changes (hand_close / hand_open)")
+    cmds = [(t * 1e-9, tuple(m.actuator_torque)) for t, m in msgs["/hand/actuator_command"]]
+    js = [(t * 1e-9, np.array(m.position)) for t, m in msgs["/joint_states"]]
+    sim_rows = []
+    for i, dec in decision_changes([m.decision for _, m in svs]):
+        log_t, sv = svs[i]
+        t_emg = stamp_sec(sv.header)
+        cue = [t for t, c in cues if c == dec and t <= t_emg]
+        t_cmd = first_changed(cmds, log_t)
+        if not cue or t_cmd is None:
+            continue
+        base = [q for t, q in js if t <= t_cmd]
+        t_js = next((t for t, q in js if t > t_cmd and base and
+                     np.max(np.abs(q - base[-1])) > 0.01), None)
+        sim_rows.append((t_emg - cue[-1], t_cmd - cue[-1],
+                         None if t_js is None else t_js - t_emg))
+    # Wall clock (probe): chunking, and the pipeline's processing and transport.
+    wall_rows = []
+    for i, dec in decision_changes([d for _, _, d in probe.sv]):
+        w_sv, t_emg, _ = probe.sv[i]
+        chunk = [(w, s, d) for w, s, d in probe.raw if s <= t_emg + 1e-9 < s + d]
+        w_cmd = first_changed(probe.cmd, w_sv)
+        if not chunk or w_cmd is None:
+            continue
+        w_raw, s, d = chunk[0]
+        wall_rows.append((s + d - t_emg, w_sv - w_raw, w_cmd - w_sv, w_cmd - w_raw))
+    if not sim_rows or not wall_rows:
+        raise SystemExit(f"no sensing-vector changes found (bag {len(sim_rows)}, "
+                         f"probe {len(wall_rows)})")
+    ms = lambda rows, k: np.array([r[k] for r in rows if r[k] is not None]) * 1e3  # noqa: E731
+    wv, total, js_d = ms(sim_rows, 0), ms(sim_rows, 1), ms(sim_rows, 2)
+    chunking, to_sv, to_cmd, pipe = (ms(wall_rows, k) for k in range(4))
+    print(f"{len(sim_rows)} decision changes in the bag, {len(wall_rows)} seen by the probe "
+          f"(hand_close / hand_open)")
     print(f"windowing and voting (cue -> last EMG sample of the deciding window): "
           f"median {np.median(wv):.1f} ms, max {wv.max():.1f} ms")
-    print(f"pipeline (that EMG sample -> first actuator command): median {np.median(pipe):.1f} ms,"
-          f" p99 {np.percentile(pipe, 99):.1f} ms")
+    print(f"chunking (that sample -> end of its raw chunk): median {np.median(chunking):.1f} ms,"
+          f" max {chunking.max():.1f} ms")
+    print(f"pipeline, wall clock (raw chunk arrives -> first changed actuator command arrives):"
+          f" median {np.median(pipe):.2f} ms, p99 {np.percentile(pipe, 99):.2f} ms, max "
+          f"{pipe.max():.2f} ms")
+    print(f"  of which features + classifier (-> sensing vector): median "
+          f"{np.median(to_sv):.2f} ms, p99 {np.percentile(to_sv, 99):.2f} ms; controller "
+          f"(-> command): median {np.median(to_cmd):.2f} ms, p99 "
+          f"{np.percentile(to_cmd, 99):.2f} ms")
     if js_d.size:
-        print(f"EMG sample -> first joint state that moves: median {np.median(js_d):.1f} ms")
-    print(f"total controller delay (cue -> first actuator command): median "
-          f"{np.median(total):.1f} ms, max {total.max():.1f} ms (bound of Farrell and Weir "
-          f"2007: 125 ms)")
+        print(f"EMG sample -> first joint state that moves (simulated clock): median "
+              f"{np.median(js_d):.1f} ms")
+    print(f"total controller delay (cue -> first changed actuator command, simulated clock): "
+          f"median {np.median(total):.1f} ms, max {total.max():.1f} ms (bound of Farrell and "
+          f"Weir 2007: 125 ms)")
     print(f"pipeline_overhead_p99_ms: {np.percentile(pipe, 99):.2f}")
 
 

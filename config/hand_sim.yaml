@@ -16,4 +16,5 @@ hand_sim:
     friction: 0.8                           # [1]
     gravity: 9.81                           # [m/s^2]
     publish_clock: true
+    clock_rate: 200.0                       # [Hz] /clock messages per simulated second
     urdf_dir: ""

@@ -5,7 +5,7 @@ digits' bond graphs (flexion actuators) and the joint motors (preshape and wrist
 publishes ``joint_states`` (sensor_msgs/JointState, every joint: position [rad],
 velocity [rad/s], effort [N m]), ``hand/contacts`` (myo_hand/Contacts) and
 ``object/pose`` (geometry_msgs/PoseStamped) at ``publish_rate``, and ``/clock`` (simulated
-time) at every step batch, so that the other nodes can run on simulated time
+time) at ``clock_rate``, so that the other nodes can run on simulated time
 (``use_sim_time``). ``real_time_factor`` 1 follows the wall clock, 0 runs as fast as it
 can. A non-finite or exploding state is caught: the node says so, resets to the initial
 pose and keeps serving.
@@ -56,6 +56,8 @@ PARAMS = [
     Param("friction", _C.friction, "1", "Coulomb friction coefficient", low=0.0, high=3.0),
     Param("gravity", 9.81, "m/s^2", "gravity (along -z)", low=0.0, high=100.0),
     Param("publish_clock", True, "", "publish /clock (simulated time)"),
+    Param("clock_rate", 200.0, "Hz", "/clock messages per simulated second (at most "
+          "physics_rate)", low=1.0, high=100000.0),
     Param("urdf_dir", "", "", "also write the hand's URDF here (for RViz / Foxglove)"),
 ]
 
@@ -83,9 +85,11 @@ class HandSimNode(Node):
         self.contact_pub = self.create_publisher(Contacts, "hand/contacts", QOS)
         self.pose_pub = self.create_publisher(PoseStamped, "object/pose", QOS)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if p["publish_clock"] else None
+        self._clock_msg = Clock()
         self.sub = self.create_subscription(ActuatorCommand, "hand/actuator_command",
                                             self.on_command, QOS)
         self.steps_per_publish = max(1, int(round(p["physics_rate"] / p["publish_rate"])))
+        self.steps_per_clock = max(1, int(round(p["physics_rate"] / p["clock_rate"])))
         self.wall_start = None
         self.sim_start = 0.0
         self.timer = self.create_timer(0.005, self.on_timer)
@@ -131,20 +135,23 @@ class HandSimNode(Node):
         if rtf > 0:
             target = self.sim_start + (now - self.wall_start) * rtf
             n = int((target - self.sim.time) / self.sim.dt)
-            n = min(n, int(0.1 / self.sim.dt))      # never more than 0.1 s in one go
+            # At most one publish period per call: commands that came in meanwhile are
+            # applied before the next steps, also when the simulation falls behind.
+            n = min(n, self.steps_per_publish)
         else:
-            n = self.steps_per_publish * 5
+            n = self.steps_per_publish
         for _ in range(max(0, n)):
             if not self.sim.step():
                 self.warn.warn("reset", "the simulation's state became non-finite or exploded:"
                                " reset to the initial pose")
             self.sim_steps = getattr(self, "sim_steps", 0) + 1
+            if self.clock_pub is not None and self.sim_steps % self.steps_per_clock == 0:
+                # /clock at clock_rate, also while the simulation is behind: the other
+                # nodes' timers and stamps follow it in steps of 1 / clock_rate.
+                self._clock_msg.clock = sec_to_stamp(self.sim.time, type(self._clock_msg.clock))
+                self.clock_pub.publish(self._clock_msg)
             if self.sim_steps % self.steps_per_publish == 0:
                 self.publish()
-        if n > 0 and self.clock_pub is not None:
-            c = Clock()
-            c.clock = sec_to_stamp(self.sim.time, type(c.clock))
-            self.clock_pub.publish(c)
 
     def publish(self) -> None:
         stamp = sec_to_stamp(self.sim.time, JointState().header.stamp.__class__)

@@ -4,8 +4,8 @@ and the hand (core: grasp_controller.controller).
 Subscribes to ``sensing_vector`` (myo_hand/SensingVector), ``joint_states``
 (sensor_msgs/JointState), ``hand/contacts`` (myo_hand/Contacts) and ``object/pose``
 (geometry_msgs/PoseStamped); publishes ``hand/actuator_command`` (myo_hand/ActuatorCommand)
-at ``rate`` and ``grasp_controller/state`` (myo_hand/ControllerState) on every change and
-at ``state_rate``. Runs on the node's clock (simulated time with ``use_sim_time``).
+at ``rate`` and at once on every accepted sensing vector, and ``grasp_controller/state``
+(myo_hand/ControllerState) on every change and at ``state_rate``. Runs on the node's clock (simulated time with ``use_sim_time``).
 Invalid input (unknown grasp, H out of [-1, 1], NaN) is rejected with a rate-limited
 warning and changes nothing.
 """
@@ -114,6 +114,9 @@ class GraspControllerNode(Node):
             return
         self.latest = msg
         self.sensing_time = self.now()
+        # React at once, not at the next tick: a new sensing vector reaches the actuators
+        # after its own processing only (the timer keeps the commands going in between).
+        self.on_timer()
 
     def on_joints(self, msg: JointState) -> None:
         if len(msg.position) != len(msg.name):
