@@ -116,10 +116,18 @@ def _series(bag):
     return st, sv, ct, js, po
 
 
+_HAND = None
+
+
 def _digit_force(contacts_msg, digit):
+    """Normal force [N] of the digit on the object: contacts of the segments it moves
+    (not the palm's) with bodies that are not the hand's."""
+    global _HAND
+    if _HAND is None:
+        from emg_hand_sim.hand_model import HandModel
+        _HAND = HandModel()
     return sum(c.normal_force for c in contacts_msg.contacts
-               if c.body_a.startswith(digit + "_") and not c.body_b.split("_")[0] in
-               ("thumb", "index", "middle", "ring", "little"))
+               if _HAND.digit_moving(c.body_a) == digit and c.body_b not in _HAND.segments)
 
 
 def plot_fig7(bag, out, grasp="lateral") -> Path:

@@ -232,6 +232,21 @@ class HandModel:
         """The flexion joints the digit's actuator drives, proximal to distal."""
         return [j.name for j in self.joints if j.digit == digit and j.kind == "flexion"]
 
+    def digit_moving(self, segment: str) -> str | None:
+        """The digit whose flexion moves ``segment``; None for the palm's segments (the
+        finger metacarpals, the thumb's carpal) and for names that are not segments.
+        A digit touches an object only through segments it moves."""
+        parent = {j.child: j for j in self.joints}
+        link = segment
+        if link not in self.segments:
+            return None
+        while link in parent:
+            j = parent[link]
+            if j.kind == "flexion" and j.digit in DIGITS:
+                return j.digit
+            link = j.parent
+        return None
+
     def preshape_joints(self) -> list[str]:
         return [j.name for j in self.joints if j.kind in ("abduction", "wrist")]
 

@@ -79,6 +79,12 @@ class SimConfig:
     hand_length: float = 0.182
     hand_breadth: float = 0.081
     self_contact: bool = True
+    # Let the joints' implicit integration hold gravity's and the contacts' torques over
+    # the step (exact equilibria under load). Off by default: without it the implicit
+    # scaling weakens the tendon against gravity and contact by 1 + 4 h D / J (up to ~40
+    # on the distal phalanges), and the grasp scene (object on the palm, hold torques of
+    # config/grasps.yaml) is tuned to that; see README, "Known limits".
+    balance_external: bool = False
     table_height: float = -0.08             # [m] a table under the hand catches a dropped
                                             # object (Bullet's contact; the hand ignores it)
 
@@ -193,6 +199,28 @@ class HandSimulation:
         self._driven_pos = [self._jpos[self.joint_index[j]] for j in self.driven]
         self._steps = 0
         self._apparent_inertia = np.ones(len(self.joint_ids))
+        # Bullet's degrees of freedom in joint-index order, as positions into ours.
+        self._dof_order = np.argsort(self.joint_ids)
+        # Joint axes in their child links' frames, for the contacts' joint torques.
+        self._axis_local = np.array([p.getJointInfo(self.hand, i, physicsClientId=c)[13]
+                                     for i in self.joint_ids], dtype=float)
+        self._joint_frames = None
+        # For gravity: every link's mass, and which links lie beyond each joint.
+        n_links = p.getNumJoints(self.hand, physicsClientId=c)
+        self._all_links = list(range(n_links))
+        self._link_mass = np.array([p.getDynamicsInfo(self.hand, i, physicsClientId=c)[0]
+                                    for i in self._all_links])
+        parent = [p.getJointInfo(self.hand, i, physicsClientId=c)[16] for i in self._all_links]
+        self._subtree = np.zeros((len(self.joint_ids), n_links))
+        for k, ji in enumerate(self.joint_ids):
+            for li in self._all_links:
+                a = li
+                while a >= 0 and a != ji:
+                    a = parent[a]
+                self._subtree[k, li] = a == ji
+        self._joint_row = list(self.joint_ids)      # joint k's child link = its row
+        self._gravity_torque = np.zeros(len(self.joint_ids))
+        self._contact_torque = np.zeros(len(self.joint_ids))
         self.time = 0.0
         self.resets = 0
         self.last_reset_reason = ""
@@ -281,19 +309,30 @@ class HandSimulation:
             self._update_apparent_inertia(pos)
         self._steps += 1
         h = self.dt
+        # The paper's contact first: its forces on the phalanges enter the joints' balance.
+        if self.cfg.contact_model == "ellipsoid":
+            self._apply_contacts()
+        else:
+            self._read_bullet_contacts()
+        other = self._gravity_torque + self._contact_torque if self.cfg.balance_external \
+            else 0.0 * self._contact_torque
         for d, bg in self.digits.items():
             ids = self._flex_pos[d]
             # The joints' C and R elements are stiff against the phalanges' small inertia:
-            # integrate them implicitly (backward Euler, per joint with its apparent
-            # inertia J): the 1-junction's torque becomes
-            # (r F - k (theta - theta0) - (b + h k) w) / (1 + h (b + h k) / J).
+            # integrate them implicitly (backward Euler per joint, with its apparent
+            # inertia J and the torque G of gravity and the contacts held over the step):
+            #   J (w+ - w) / h = T - D w+ + G,  T = r F - k (theta - theta0),  D = b + h k,
+            # which Bullet's explicit step reproduces with the applied torque
+            #   tau = (T - D w - a G) / (1 + a),  a = h D / J.
+            # At rest (tau = -G) that is T = -G: the equilibria are the bond graph's own;
+            # a only sets how fast they are reached. J / 4 (a with a factor 4): a safety
+            # margin for the coupling between the joints, which G leaves out, and for J's
+            # change between its updates (every 5 steps).
             damp = bg.b + h * bg.k
             explicit = (bg.r * bg.tendon_force(self.actuator_torque[d])
                         - bg.k * (pos[ids] - bg.theta0) - damp * vel[ids])
-            # J / 4: a safety margin for the coupling between the joints and for J's change
-            # between its updates (every 5 steps). It does not change the equilibria (the
-            # explicit torque is 0 there), only how fast they are reached.
-            torques[ids] = explicit / (1.0 + 4.0 * h * damp / self._apparent_inertia[ids])
+            a = 4.0 * h * damp / self._apparent_inertia[ids]
+            torques[ids] = (explicit - a * other[ids]) / (1.0 + a)
         ids_t = list(self.joint_ids)
         p.setJointMotorControlArray(self.hand, ids_t, p.TORQUE_CONTROL, forces=list(torques),
                                     physicsClientId=c)
@@ -314,10 +353,6 @@ class HandSimulation:
                     or (pos[k] >= jl.upper and w < 0) else 0.0
                 p.setJointMotorControl2(self.hand, ji, p.VELOCITY_CONTROL, targetVelocity=w_eff,
                                         force=limit, physicsClientId=c)
-        if self.cfg.contact_model == "ellipsoid":
-            self._apply_contacts()
-        else:
-            self._read_bullet_contacts()
         p.stepSimulation(physicsClientId=c)
         self.time += self.dt
         pos, vel, _ = self.joint_states()
@@ -353,10 +388,25 @@ class HandSimulation:
         return inv
 
     def _update_apparent_inertia(self, pos):
-        """1 / (M^-1)_ii: the inertia each joint 'feels' with the others free."""
-        M = np.array(self.p.calculateMassMatrix(self.hand, list(map(float, pos)),
-                                                physicsClientId=self.client))
-        self._apparent_inertia = 1.0 / np.diag(np.linalg.inv(M))
+        """1 / (M^-1)_ii: the inertia each joint 'feels' with the others free; and the
+        gravity torque on every joint at this pose."""
+        q = [float(x) for x in pos[self._dof_order]]
+        M = np.array(self.p.calculateMassMatrix(self.hand, q, physicsClientId=self.client))
+        inv_diag = np.diag(np.linalg.inv(M))
+        self._apparent_inertia = np.empty(len(pos))
+        self._apparent_inertia[self._dof_order] = 1.0 / inv_diag
+        if not self.cfg.balance_external:
+            return
+        # Gravity: axis_k . ((sum over the links beyond joint k of m_l c_l - M_k o_k) x g).
+        st = self.p.getLinkStates(self.hand, self._all_links, physicsClientId=self.client)
+        com = np.array([s_[0] for s_ in st])
+        origin = np.array([st[r][4] for r in self._joint_row])
+        R = _quats_to_matrices(np.array([st[r][1] for r in self._joint_row]))
+        axis = np.einsum("kij,kj->ki", R, self._axis_local)
+        moment = self._subtree @ (self._link_mass[:, None] * com) \
+            - (self._subtree @ self._link_mass)[:, None] * origin
+        g = np.array([0.0, 0.0, -self.cfg.gravity])
+        self._gravity_torque = np.einsum("ki,ki->k", axis, np.cross(moment, g))
 
     def _link_frames(self):
         states = self.p.getLinkStates(self.hand, self.seg_links, computeLinkVelocity=1,
@@ -376,6 +426,8 @@ class HandSimulation:
         p, c = self.p, self.client
         prm = self.cfg.contact
         self.contacts = []
+        self._contact_torque = np.zeros(len(self.joint_ids))
+        self._joint_frames = None
         centres, R, lin, ang, com = self._link_frames()
         if self.object is not None:
             opos, oquat = p.getBasePositionAndOrientation(self.object, physicsClientId=c)
@@ -466,6 +518,10 @@ class HandSimulation:
         f = fn * n + ft
         p.applyExternalForce(self.hand, self.seg_links[i], list(-f), list(pa), p.WORLD_FRAME,
                              physicsClientId=c)
+        if self.cfg.balance_external:
+            self._add_joint_torques(i, pa, -f)
+            if j is not None:
+                self._add_joint_torques(j, pb, f)
         if j is None:
             p.applyExternalForce(vb_body, -1, list(f), list(pb), p.WORLD_FRAME, physicsClientId=c)
             name_b = self.obj_spec.name
@@ -475,6 +531,18 @@ class HandSimulation:
             name_b = self.segments[j].name
         self.contacts.append(ContactRecord(self.segments[i].name, name_b, pa, pb, n, float(delta),
                                            fn, f))
+
+    def _add_joint_torques(self, k: int, point: np.ndarray, force: np.ndarray) -> None:
+        """Add the torques [N m] of ``force`` at ``point`` on segment k to the joints
+        between it and the palm: axis . ((point - joint origin) x force)."""
+        if self._joint_frames is None:
+            st = self.p.getLinkStates(self.hand, self.joint_ids, physicsClientId=self.client)
+            origin = np.array([s_[4] for s_ in st])
+            R = _quats_to_matrices(np.array([s_[1] for s_ in st]))
+            self._joint_frames = origin, np.einsum("kij,kj->ki", R, self._axis_local)
+        origin, axis = self._joint_frames
+        for jk, _ in self.seg_chain[k]:
+            self._contact_torque[jk] += float(axis[jk] @ _cross(point - origin[jk], force))
 
     def _read_bullet_contacts(self):
         self.contacts = []
@@ -489,12 +557,13 @@ class HandSimulation:
                                                np.array(cp[5]), np.array(cp[6]), n, cp[8], fn, f))
 
     def digit_contact_force(self) -> dict:
-        """Total normal contact force [N] per digit (against the object and other digits)."""
+        """Total normal contact force [N] per digit (against the object and other digits)
+        on the segments the digit moves (not the palm's)."""
         out = {d: 0.0 for d in DIGITS}
         for cr in self.contacts:
             for name in (cr.body_a, cr.body_b):
-                d = name.split("_")[0]
-                if d in out:
+                d = self.model.digit_moving(name)
+                if d is not None:
                     out[d] += cr.normal_force
         return out
 

@@ -113,3 +113,17 @@ def test_urdf_matches_the_model_and_loads_in_pybullet(tmp_path):
         assert set(revolute) == set(h.joint_names) and len(revolute) == 23
     finally:
         p.disconnect(physicsClientId=c)
+
+
+def test_digit_moving_excludes_the_palm():
+    """Contacts count for a digit only on segments its flexion moves: the finger
+    metacarpals and the thumb's carpal are the palm; the thumb's metacarpal moves (CMC)."""
+    from emg_hand_sim.hand_model import DIGITS, HandModel
+    m = HandModel()
+    assert m.digit_moving("thumb_metacarpal") == "thumb"
+    assert m.digit_moving("thumb_carpal") is None
+    for d in DIGITS[1:]:
+        assert m.digit_moving(f"{d}_metacarpal") is None
+        for bone in ("proximal", "intermediate", "distal"):
+            assert m.digit_moving(f"{d}_{bone}") == d
+    assert m.digit_moving("object") is None

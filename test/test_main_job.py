@@ -1,34 +1,133 @@
 """The main job end to end (make demo): synthetic EMG through features, classifier and
 controller to the simulator, every node its own installed process, on simulated time;
-the paper's lateral then tripod grasps; bag, figures, pictures, summary."""
+the paper's lateral then tripod grasps; bag, figures, pictures, summary.
+
+The graph runs once for the module; each grasp has its own test of what the paper's
+Section IV shows for it."""
 import subprocess
 import sys
 
+import numpy as np
+import pytest
+
 from harness import ROOT
 
+TOPICS = ("/emg/raw", "/emg/intent", "/emg/features", "/sensing_vector",
+          "/grasp_controller/state", "/hand/actuator_command", "/joint_states",
+          "/hand/contacts", "/object/pose", "/clock")
+DIGITS = ("thumb", "index", "middle", "ring", "little")
 
-def test_main_job_performs_both_grasps(tmp_path):
-    out = tmp_path / "demo"
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
     run = subprocess.run([sys.executable, "-m", "emg_hand_sim.demo", "--out", str(out)],
                          capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
-    from emg_hand_sim.figures import grasp_summary
+    from emg_hand_sim.figures import grasp_summary, grasp_windows
     from emg_hand_sim.recording import read_bag
     bag = out / "bag"
-    msgs = read_bag(bag)
-    for topic in ("/emg/raw", "/emg/intent", "/emg/features", "/sensing_vector",
-                  "/grasp_controller/state", "/hand/actuator_command", "/joint_states",
-                  "/hand/contacts", "/object/pose", "/clock"):
+    return {"out": out, "stdout": run.stdout, "msgs": read_bag(bag),
+            "summary": grasp_summary(bag), "windows": grasp_windows(bag)}
+
+
+def sec(header):
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def test_outputs_and_a_complete_bag(demo):
+    out, msgs = demo["out"], demo["msgs"]
+    for topic in TOPICS:
         assert msgs.get(topic), topic
-    summary = grasp_summary(bag)
-    assert set(summary) == {"lateral", "tripod"}
-    for grasp, s in summary.items():
-        names = [n for _, n in s["states"]]
-        assert names[0] == "Neutral" and names[-1] == "Neutral", (grasp, names)
-        assert names.index("Closing") < names.index("Hold") < names.index("Opening"), names
-        assert s["object_held"] and s["hold_force"] > 0.1
-        assert s["cue_to_closing"] is not None and 0 < s["cue_to_closing"] < 0.6
+    assert set(demo["summary"]) == {"lateral", "tripod"}
     for name in ("fig7_lateral.png", "fig8_tripod.png", "hand_lateral.png", "hand_tripod.png",
                  "emg_features.png", "summary.txt"):
         assert (out / name).stat().st_size > 1000, name
-    assert "object held: yes" in run.stdout
+    assert demo["stdout"].count("object held: yes") == 2
+    # Nothing lost at the graph's full rate once the recorder listened: raw chunks and
+    # feature windows are numbered, joint states come every 10 ms of simulated time.
+    seqs = [m.sequence for _, m in msgs["/emg/raw"]]
+    assert seqs == list(range(seqs[0], seqs[0] + len(seqs))) and len(seqs) > 500
+    windows = [m.window_index for _, m in msgs["/emg/features"]]
+    assert windows == list(range(windows[0], windows[0] + len(windows)))
+    stamps = np.array([sec(m.header) for _, m in msgs["/joint_states"]])
+    assert np.allclose(np.diff(stamps), 0.01, atol=1e-6), np.diff(stamps).max()
+    # Every feature window, once the classifier listened, got its sensing vector.
+    svs = [sec(m.header) for _, m in msgs["/sensing_vector"]]
+    later = [sec(m.header) for _, m in msgs["/emg/features"] if sec(m.header) >= svs[0]]
+    assert np.allclose(svs, later)
+
+
+def closing_digits(grasp):
+    from emg_hand_sim.hand_model import HandModel
+    from grasp_controller.grasps import load_grasps
+    return list(load_grasps(ROOT / "config" / "grasps.yaml", HandModel())[grasp].closing)
+
+
+@pytest.mark.parametrize("grasp", ["lateral", "tripod"])
+def test_grasp_as_in_the_paper(demo, grasp):
+    from emg_hand_sim.bond_graph import default_digit
+    from emg_hand_sim.hand_model import HandModel
+    msgs, summary = demo["msgs"], demo["summary"][grasp]
+    a, b = demo["windows"][grasp]
+    states = [(sec(m.header), m) for _, m in msgs["/grasp_controller/state"]
+              if a - 0.01 <= sec(m.header) <= b + 1.0]
+    names = [n for _, n in summary["states"]]
+    # Neutral, Closing, Hold and back (Squeeze on the way while the close signal outlasts
+    # the contact: the force follows |H| until the user relaxes).
+    assert names[0] == "Neutral" and names[-1] == "Neutral", names
+    assert names.index("Closing") < names.index("Hold") < names.index("Opening"), names
+    t_closing = next(t for t, m in states if m.state_name == "Closing")
+    left = next((t, m) for t, m in states if t > t_closing and m.state_name != "Closing")
+    hold = [t for t, m in states if m.state_name == "Hold"]
+    t_hold0, t_hold1 = hold[0], hold[-1]
+    # Contact detected, and it is what ended Closing.
+    assert left[1].digits_in_contact, (left[1].state_name, left[1].digits_in_contact)
+    assert left[1].state_name in ("Hold", "Squeeze")
+    # The object is held during Hold: pressed by the thumb against an opposing surface
+    # (a finger, or the palm the fingers press it onto) in (almost) every contact
+    # message, not fallen, not carried off (less than 2 cm over the Hold).
+    from emg_hand_sim.hand_model import HandModel
+    hand = HandModel()
+    held = []
+    for _, m in msgs["/hand/contacts"]:
+        if t_hold0 <= sec(m.header) <= t_hold1:
+            touching = {hand.digit_moving(c.body_a) or "palm" for c in m.contacts
+                        if c.body_b == "object"}
+            held.append("thumb" in touching and len(touching) > 1)
+    assert len(held) > 50 and np.mean(held) > 0.9, (len(held), np.mean(held))
+    z = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
+                  for _, m in msgs["/object/pose"] if t_hold0 <= sec(m.header) <= t_hold1])
+    assert summary["object_held"] and z[:, 2].min() > 0.0
+    assert np.linalg.norm(z - z[0], axis=1).max() < 0.02
+    assert summary["hold_force"] > 0.1
+    # The thumb's joints flex in sequence (the order its bond graph implies) and settle
+    # after the impact; the closing digits stop closing.
+    js = [(sec(m.header), m) for _, m in msgs["/joint_states"]]
+    joint_names = list(js[0][1].name)
+    t = np.array([s for s, _ in js])
+    q = np.array([m.position for _, m in js])
+    model = HandModel()
+    for d in closing_digits(grasp):
+        joints = model.flexion_joints(d)
+        expected = default_digit(d, joints, [model.joint(j).lower for j in joints]) \
+            .onset_order([model.joint(j).lower for j in joints])
+        sel = (t >= t_closing - 0.02) & (t <= t_hold1)
+        onset = {}
+        for j in joints:
+            k = joint_names.index(j)
+            qj = q[sel, k]
+            assert qj.max() > qj[0] + 0.1, (d, j, "does not flex")
+            onset[j] = t[sel][np.argmax(qj > qj[0] + 0.02)]
+        if d == "thumb":
+            assert sorted(joints, key=lambda j: onset[j]) == expected, onset
+        late = (t >= t_hold1 - 0.3) & (t <= t_hold1)
+        for j in joints:
+            k = joint_names.index(j)
+            assert np.ptp(q[late, k]) < 0.02, (d, j, np.ptp(q[late, k]))
+    # Opening on the open signal: not before the open cue, soon after it.
+    cues = [sec(m.header) for _, m in msgs["/emg/intent"]
+            if m.intent == "hand_open" and a <= sec(m.header) <= b]
+    t_open = next(t for t, m in states if m.state_name == "Opening")
+    assert cues and cues[0] < t_open < cues[0] + 0.6, (cues, t_open)
+    assert summary["cue_to_closing"] is not None and 0 < summary["cue_to_closing"] < 0.6

@@ -39,6 +39,57 @@ def test_free_digit_reaches_the_bond_graph_equilibrium_proximal_first():
         sim.close()
 
 
+def potential_energy_gradient(sim, joints, h=1e-5):
+    """dV/dtheta of the hand's gravitational potential V = sum m g z_com by central
+    differences, each joint moved in a copy of the hand (brute force, independent of the
+    simulator's own gravity torques)."""
+    import pybullet as pb
+    c = pb.connect(pb.DIRECT)
+    try:
+        body = pb.loadURDF(str(sim.urdf), [0, 0, 0], pb.getBasePositionAndOrientation(
+            sim.hand, physicsClientId=sim.client)[1], useFixedBase=True,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        pos, _, _ = sim.joint_states()
+        n = pb.getNumJoints(body, physicsClientId=c)
+        mass = [pb.getDynamicsInfo(body, i, physicsClientId=c)[0] for i in range(n)]
+
+        def energy(q):
+            for ji, x in zip(sim.joint_ids, q):
+                pb.resetJointState(body, ji, x, physicsClientId=c)
+            z = [pb.getLinkState(body, i, physicsClientId=c)[0][2] for i in range(n)]
+            return sim.cfg.gravity * float(np.dot(mass, z))
+
+        grad = []
+        for name in joints:
+            k = sim.joint_names.index(name)
+            up, down = pos.copy(), pos.copy()
+            up[k] += h
+            down[k] -= h
+            grad.append((energy(up) - energy(down)) / (2 * h))
+        return np.array(grad)
+    finally:
+        pb.disconnect(c)
+
+
+def test_free_digit_under_gravity_balances_tendon_spring_and_weight():
+    """With gravity (and balance_external), a constant actuator torque settles where the
+    bond graph's joint torques r F - k (theta - theta0) balance the digit's weight,
+    -dV/dtheta (the joints' implicit integration must not scale one against the other)."""
+    sim = HandSimulation(SimConfig(balance_external=True), obj=None)
+    try:
+        bg = sim.digits["index"]
+        sim.set_actuator_torque("index", 0.05)
+        run(sim, 2.5)
+        theta = angles(sim, bg.joints)
+        assert np.all(theta > 0.05), theta          # off the extension stops: a balance
+        tendon = bg.r * bg.tendon_force(0.05) - bg.k * (theta - bg.theta0)
+        weight = -potential_energy_gradient(sim, bg.joints)
+        assert np.max(np.abs(weight)) > 1e-3         # the weight matters here
+        assert np.allclose(tendon + weight, 0.0, atol=2e-4), (tendon, weight)
+    finally:
+        sim.close()
+
+
 @pytest.mark.parametrize("model", ["ellipsoid", "bullet"])
 def test_digit_closes_around_a_fixed_object(model):
     # A static bar just above the index finger's proximal phalanx (palm up: +z is palmar).

@@ -68,11 +68,12 @@ class GraspControllerNode(Node):
     def __init__(self):
         super().__init__("grasp_controller")
         p = declare_validated(self, PARAMS)
+        self.hand_model = HandModel()
         path = Path(p["grasp_file"] or "grasps.yaml")
         if not path.is_absolute():
             path = default_config_dir() / path
         try:
-            grasps = load_grasps(path, HandModel(), p["max_torque"])
+            grasps = load_grasps(path, self.hand_model, p["max_torque"])
         except GraspLibraryError as exc:
             raise ParameterError(f"parameter 'grasp_file': {exc}") from exc
         params = ControllerParams(**{k: p[k] for k in ControllerParams.__dataclass_fields__
@@ -132,10 +133,11 @@ class GraspControllerNode(Node):
             if not math.isfinite(c.normal_force):
                 continue
             for body in (c.body_a, c.body_b):
-                d = body.split("_")[0]
-                # Contact with the object (not between the hand's own digits).
+                # Contact of a segment the digit moves (not the palm) with the object
+                # (not with the hand itself).
+                d = self.hand_model.digit_moving(body)
                 other = c.body_b if body == c.body_a else c.body_a
-                if d in force and other.split("_")[0] not in force:
+                if d is not None and other not in self.hand_model.segments:
                     force[d] += c.normal_force
         self.digit_force = force
 
