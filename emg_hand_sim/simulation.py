@@ -83,7 +83,7 @@ class SimConfig:
     # the step (exact equilibria under load). Off by default: without it the implicit
     # scaling weakens the tendon against gravity and contact by 1 + 4 h D / J (up to ~40
     # on the distal phalanges), and the grasp scene (object on the palm, hold torques of
-    # config/grasps.yaml) is tuned to that; see README, "Known limits".
+    # config/grasps.yaml) is tuned to that; see README, the hand simulator's known limit.
     balance_external: bool = False
     table_height: float = -0.08             # [m] a table under the hand catches a dropped
                                             # object (Bullet's contact; the hand ignores it)
@@ -218,7 +218,6 @@ class HandSimulation:
                 while a >= 0 and a != ji:
                     a = parent[a]
                 self._subtree[k, li] = a == ji
-        self._joint_row = list(self.joint_ids)      # joint k's child link = its row
         self._gravity_torque = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
         self.time = 0.0
@@ -314,8 +313,10 @@ class HandSimulation:
             self._apply_contacts()
         else:
             self._read_bullet_contacts()
-        other = self._gravity_torque + self._contact_torque if self.cfg.balance_external \
-            else 0.0 * self._contact_torque
+        if self.cfg.balance_external:
+            other = self._gravity_torque + self._contact_torque
+        else:
+            other = np.zeros(len(self.joint_ids))
         for d, bg in self.digits.items():
             ids = self._flex_pos[d]
             # The joints' C and R elements are stiff against the phalanges' small inertia:
@@ -325,9 +326,11 @@ class HandSimulation:
             # which Bullet's explicit step reproduces with the applied torque
             #   tau = (T - D w - a G) / (1 + a),  a = h D / J.
             # At rest (tau = -G) that is T = -G: the equilibria are the bond graph's own;
-            # a only sets how fast they are reached. J / 4 (a with a factor 4): a safety
-            # margin for the coupling between the joints, which G leaves out, and for J's
-            # change between its updates (every 5 steps).
+            # a only sets how fast they are reached. Without balance_external G is taken
+            # as 0, and under load the tendon is weaker by 1 + a than the bond graph says
+            # (README, the hand simulator's known limit). J / 4 (a with a factor 4): a
+            # safety margin for the coupling between the joints, which G leaves out, and
+            # for J's change between its updates (every 5 steps).
             damp = bg.b + h * bg.k
             explicit = (bg.r * bg.tendon_force(self.actuator_torque[d])
                         - bg.k * (pos[ids] - bg.theta0) - damp * vel[ids])
@@ -400,8 +403,9 @@ class HandSimulation:
         # Gravity: axis_k . ((sum over the links beyond joint k of m_l c_l - M_k o_k) x g).
         st = self.p.getLinkStates(self.hand, self._all_links, physicsClientId=self.client)
         com = np.array([s_[0] for s_ in st])
-        origin = np.array([st[r][4] for r in self._joint_row])
-        R = _quats_to_matrices(np.array([st[r][1] for r in self._joint_row]))
+        # Joint k's frame is that of its child link, Bullet's link joint_ids[k].
+        origin = np.array([st[r][4] for r in self.joint_ids])
+        R = _quats_to_matrices(np.array([st[r][1] for r in self.joint_ids]))
         axis = np.einsum("kij,kj->ki", R, self._axis_local)
         moment = self._subtree @ (self._link_mass[:, None] * com) \
             - (self._subtree @ self._link_mass)[:, None] * origin

@@ -54,10 +54,19 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     assert list(m0.channel_names) == [f"ch{i}" for i in range(8)]
     assert m0.window_length == pytest.approx(0.2) and m0.window_increment == pytest.approx(0.05)
     # One features message per increment of the EMG published, none lost once we listen.
+    # The 3 s scenario alone gives (3 - 0.2) / 0.05 + 1 = 57 windows, one fewer when the
+    # windows' grid (the source's samples from its first chunk) starts the first one later.
     n = len(feats.msgs)
-    assert n >= 57, n          # the 3 s scenario alone gives (3 - 0.2) / 0.05 + 1 windows
+    assert n >= 56, n
     idx = [m.window_index for m in feats.msgs]
     assert idx == list(range(idx[0], idx[0] + n))
+    # On the grid: every window starts a whole number of increments after the source's
+    # first sample (raw chunk 0: its stamp minus sequence x num_samples samples).
+    r = raws.msgs[0]
+    t0 = r.header.stamp.sec + r.header.stamp.nanosec * 1e-9 - r.sequence * r.num_samples / 1000
+    first = feats.msgs[0].window_start
+    k = (first.sec + first.nanosec * 1e-9 - t0) / 0.05
+    assert abs(k - round(k)) < 1e-3, k
     # Stamps: the end of each window, 50 ms apart, and window_start 0.2 s - 1 sample before.
     ends = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in feats.msgs])
     starts = np.array([m.window_start.sec + m.window_start.nanosec * 1e-9 for m in feats.msgs])

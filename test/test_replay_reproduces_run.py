@@ -27,9 +27,13 @@ def decisions(bag):
 
 
 def state_runs(bag):
+    """The runs of (state, grasp), with Squeeze counted as Hold: whether the contact comes
+    while the close signal still lasts (Squeeze) or just after (Hold) is a race between the
+    physics and the EMG stream, whose relative timing differs between runs by up to a step
+    of the simulated clock; every other transition follows the user's signals."""
     from emg_hand_sim.recording import read_bag
     st = [m for _, m in read_bag(bag, {"/grasp_controller/state"})["/grasp_controller/state"]]
-    names = [(m.state_name, m.grasp) for m in st]
+    names = [("Hold" if m.state_name == "Squeeze" else m.state_name, m.grasp) for m in st]
     return [n for i, n in enumerate(names) if i == 0 or names[i - 1] != n]
 
 

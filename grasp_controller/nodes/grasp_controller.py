@@ -5,7 +5,8 @@ Subscribes to ``sensing_vector`` (myo_hand/SensingVector), ``joint_states``
 (sensor_msgs/JointState), ``hand/contacts`` (myo_hand/Contacts) and ``object/pose``
 (geometry_msgs/PoseStamped); publishes ``hand/actuator_command`` (myo_hand/ActuatorCommand)
 at ``rate`` and at once on every accepted sensing vector, and ``grasp_controller/state``
-(myo_hand/ControllerState) on every change and at ``state_rate``. Runs on the node's clock (simulated time with ``use_sim_time``).
+(myo_hand/ControllerState) on every change and at ``state_rate``. Runs on the node's clock
+(simulated time with ``use_sim_time``).
 Invalid input (unknown grasp, H out of [-1, 1], NaN) is rejected with a rate-limited
 warning and changes nothing.
 """
