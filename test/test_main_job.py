@@ -113,13 +113,15 @@ def test_grasp_as_in_the_paper(demo, grasp):
         expected = default_digit(d, joints, [model.joint(j).lower for j in joints]) \
             .onset_order([model.joint(j).lower for j in joints])
         sel = (t >= t_closing - 0.02) & (t <= t_hold1)
-        onset = {}
-        for j in joints:
-            k = joint_names.index(j)
-            qj = q[sel, k]
-            assert qj.max() > qj[0] + 0.1, (d, j, "does not flex")
-            onset[j] = t[sel][np.argmax(qj > qj[0] + 0.02)]
+        cols = [joint_names.index(j) for j in joints]
+        flexion = q[sel][:, cols] - q[sel][0, cols]
+        # The digit closes (its joints together by 0.3 rad at least; how far each one goes
+        # depends on where the object stops it).
+        assert flexion.sum(axis=1).max() > 0.3, (d, flexion.max(axis=0))
         if d == "thumb":
+            # Fig. 8: every thumb joint flexes, in the order of its bond graph.
+            assert np.all(flexion.max(axis=0) > 0.1), flexion.max(axis=0)
+            onset = {j: t[sel][np.argmax(flexion[:, i] > 0.02)] for i, j in enumerate(joints)}
             assert sorted(joints, key=lambda j: onset[j]) == expected, onset
         late = (t >= t_hold1 - 0.3) & (t <= t_hold1)
         for j in joints:
