@@ -37,6 +37,10 @@ sys.path.insert(0, str(ROOT))
 from emg_hand_sim.demo import run_graph  # noqa: E402
 from emg_hand_sim.recording import read_bag, stamp_sec  # noqa: E402
 
+# A command that changes in answer to a sensing vector does so in the controller's callback
+# for it (a few ms); a change this much later is not an answer to that decision.
+RESPONSE_WINDOW = 0.1    # [s]
+
 
 class Probe:
     """Arrival times (time.monotonic) of raw EMG chunks, sensing vectors and commands."""
@@ -57,7 +61,7 @@ class Probe:
             (time.monotonic(), stamp_sec(m.header), m.decision)), qos)
         self.node.create_subscription(M.ActuatorCommand, "/hand/actuator_command",
                                       lambda m: self.cmd.append(
-                                          (time.monotonic(), tuple(m.actuator_torque))), qos)
+                                          (time.monotonic(), command_key(m))), qos)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -79,11 +83,19 @@ def decision_changes(svs):
     return out
 
 
-def first_changed(cmds, t):
-    """Time of the first command after t whose torques differ from the last before t."""
+def command_key(m):
+    """What a command asks for: torques, joint modes and targets."""
+    return (tuple(m.actuator_torque), tuple(m.joint_modes), tuple(m.joint_positions),
+            tuple(m.joint_velocities))
+
+
+def first_changed(cmds, t, within):
+    """Time of the first command in (t, t + within] that differs from the last one before
+    t; None if the controller changed nothing in that time (the decision changed nothing:
+    e.g. a close signal while the hand is already closing)."""
     before = [c for w, c in cmds if w <= t]
     last = before[-1] if before else None
-    return next((w for w, c in cmds if w > t and c != last), None)
+    return next((w for w, c in cmds if t < w <= t + within and c != last), None)
 
 
 def main() -> None:
@@ -99,14 +111,16 @@ def main() -> None:
     cues = [(stamp_sec(m.header), m.intent) for _, m in msgs["/emg/intent"]]
     # Simulated clock (bag): windowing and voting, total delay, first joint motion.
     svs = [(t * 1e-9, m) for t, m in msgs["/sensing_vector"]]
-    cmds = [(t * 1e-9, tuple(m.actuator_torque)) for t, m in msgs["/hand/actuator_command"]]
+    cmds = [(t * 1e-9, command_key(m)) for t, m in msgs["/hand/actuator_command"]]
     js = [(t * 1e-9, np.array(m.position)) for t, m in msgs["/joint_states"]]
     sim_rows = []
     for i, dec in decision_changes([m.decision for _, m in svs]):
         log_t, sv = svs[i]
         t_emg = stamp_sec(sv.header)
         cue = [t for t, c in cues if c == dec and t <= t_emg]
-        t_cmd = first_changed(cmds, log_t)
+        # The recorder may get the controller's answer before the sensing vector itself
+        # (they travel in parallel): look from 20 ms before (windows are 50 ms apart).
+        t_cmd = first_changed(cmds, log_t - 0.02, RESPONSE_WINDOW)
         if not cue or t_cmd is None:
             continue
         base = [q for t, q in js if t <= t_cmd]
@@ -115,12 +129,16 @@ def main() -> None:
         sim_rows.append((t_emg - cue[-1], t_cmd - cue[-1],
                          None if t_js is None else t_js - t_emg))
     # Wall clock (probe): chunking, and the pipeline's processing and transport.
-    wall_rows = []
-    for i, dec in decision_changes([d for _, _, d in probe.sv]):
+    wall_rows, unanswered = [], 0
+    changes = decision_changes([d for _, _, d in probe.sv])
+    for i, dec in changes:
         w_sv, t_emg, _ = probe.sv[i]
         chunk = [(w, s, d) for w, s, d in probe.raw if s <= t_emg + 1e-9 < s + d]
-        w_cmd = first_changed(probe.cmd, w_sv)
-        if not chunk or w_cmd is None:
+        w_cmd = first_changed(probe.cmd, w_sv, RESPONSE_WINDOW)
+        if not chunk:
+            continue
+        if w_cmd is None:
+            unanswered += 1
             continue
         w_raw, s, d = chunk[0]
         wall_rows.append((s + d - t_emg, w_sv - w_raw, w_cmd - w_sv, w_cmd - w_raw))
@@ -130,8 +148,10 @@ def main() -> None:
     ms = lambda rows, k: np.array([r[k] for r in rows if r[k] is not None]) * 1e3  # noqa: E731
     wv, total, js_d = ms(sim_rows, 0), ms(sim_rows, 1), ms(sim_rows, 2)
     chunking, to_sv, to_cmd, pipe = (ms(wall_rows, k) for k in range(4))
-    print(f"{len(sim_rows)} decision changes in the bag, {len(wall_rows)} seen by the probe "
-          f"(hand_close / hand_open)")
+    print(f"{len(changes)} changes of the decision to hand_close / hand_open seen by the "
+          f"probe: {len(wall_rows)} changed the actuator command, {unanswered} changed nothing "
+          f"within {RESPONSE_WINDOW * 1e3:.0f} ms (the controller had nothing to do); "
+          f"{len(sim_rows)} in the bag")
     print(f"windowing and voting (cue -> last EMG sample of the deciding window): "
           f"median {np.median(wv):.1f} ms, max {wv.max():.1f} ms")
     print(f"chunking (that sample -> end of its raw chunk): median {np.median(chunking):.1f} ms,"

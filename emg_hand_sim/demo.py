@@ -27,12 +27,13 @@ def install_paths():
 
 
 class Proc:
-    def __init__(self, name, cmd, log_dir: Path):
+    def __init__(self, name, cmd, log_dir: Path, nice: int = 0):
         self.name = name
         self.log = log_dir / f"{name}.log"
         self.fh = open(self.log, "wb")
         self.popen = subprocess.Popen(cmd, stdout=self.fh, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, start_new_session=True)
+                                      stdin=subprocess.DEVNULL, start_new_session=True,
+                                      preexec_fn=(lambda: os.nice(nice)) if nice else None)
 
     def alive(self):
         return self.popen.poll() is None
@@ -54,7 +55,7 @@ NODES = ("hand_sim", "bag_recorder", "emg_features", "emg_classifier", "grasp_co
 
 
 def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
-              replay: str | None = None) -> Path:
+              replay: str | None = None, sim_nice: int = 10) -> Path:
     """Start the whole graph on simulated time, run the scenario to its end, stop; return
     the bag path. Every node is a separate process from its installed executable. With
     ``replay``, the raw EMG (and intent cues) of that bag come from ``emg_replay`` instead
@@ -69,17 +70,20 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
     procs = []
     sim_time = ["-p", "use_sim_time:=true"]
 
-    def start(name, *ros_args, params_file=True):
+    def start(name, *ros_args, params_file=True, nice=0):
         cmd = [str(lib / name), "--ros-args"]
         if params_file:
             cmd += ["--params-file", str(cfg / f"{name}.yaml")]
-        p = Proc(name, cmd + list(ros_args), logs)
+        p = Proc(name, cmd + list(ros_args), logs, nice)
         procs.append(p)
         return p
 
     try:
-        # The simulator first: it publishes /clock, the time base of every other node.
-        start("hand_sim")
+        # The simulator first: it publishes /clock, the time base of every other node. It
+        # runs at a lower CPU priority: on two cores it would otherwise take the time of
+        # the pipeline under test (which on a prosthesis runs without it); when it falls
+        # behind, simulated time slows down for every node alike.
+        start("hand_sim", nice=sim_nice)
         start("bag_recorder", "-p", f"output:={bag}", *sim_time, params_file=False)
         start("emg_features", *sim_time)
         start("emg_classifier", *sim_time)
