@@ -68,6 +68,7 @@ def closing_digits(grasp):
 def test_grasp_as_in_the_paper(demo, grasp):
     from emg_hand_sim.bond_graph import default_digit
     from emg_hand_sim.hand_model import HandModel
+    model = HandModel()
     msgs, summary = demo["msgs"], demo["summary"][grasp]
     a, b = demo["windows"][grasp]
     states = [(sec(m.header), m) for _, m in msgs["/grasp_controller/state"]
@@ -87,12 +88,10 @@ def test_grasp_as_in_the_paper(demo, grasp):
     # The object is held during Hold: pressed by the thumb against an opposing surface
     # (a finger, or the palm the fingers press it onto) in (almost) every contact
     # message, not fallen, not carried off (less than 2 cm over the Hold).
-    from emg_hand_sim.hand_model import HandModel
-    hand = HandModel()
     held = []
     for _, m in msgs["/hand/contacts"]:
         if t_hold0 <= sec(m.header) <= t_hold1:
-            touching = {hand.digit_moving(c.body_a) or "palm" for c in m.contacts
+            touching = {model.digit_moving(c.body_a) or "palm" for c in m.contacts
                         if c.body_b == "object"}
             held.append("thumb" in touching and len(touching) > 1)
     assert len(held) > 50 and np.mean(held) > 0.9, (len(held), np.mean(held))
@@ -107,7 +106,6 @@ def test_grasp_as_in_the_paper(demo, grasp):
     joint_names = list(js[0][1].name)
     t = np.array([s for s, _ in js])
     q = np.array([m.position for _, m in js])
-    model = HandModel()
     for d in closing_digits(grasp):
         joints = model.flexion_joints(d)
         expected = default_digit(d, joints, [model.joint(j).lower for j in joints]) \
