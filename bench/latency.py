@@ -18,6 +18,10 @@ simulated clock. For every change of the published decision to hand_close or han
   and grasp_controller, and three hops through DDS; split at the sensing vector's arrival;
 * to the first joint state in which a digit moves (simulated clock, from the bag).
 
+The first command that changes after a decision change is taken as its answer; in this
+scenario every such change comes while the commands are steady (Neutral, Hold), not while
+the Closing torque ramps at every controller tick.
+
 The wall-clock figures are those of the processes as they run on this machine: with the
 simulation slower than real time they are not scaled to simulated time.
 
