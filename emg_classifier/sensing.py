@@ -46,7 +46,7 @@ class SensingVector:
 
 
 class SensingVectorBuilder:
-    def __init__(self, model: ClassifierModel, vote_window: int = 1,
+    def __init__(self, model: ClassifierModel, vote_window: int = 3,
                  rejection_threshold: float = 0.0, initial_grasp: str = "",
                  grasp_confirm: int = 1):
         if vote_window < 1 or grasp_confirm < 1:
