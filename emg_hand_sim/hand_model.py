@@ -131,6 +131,7 @@ class HandModel:
                              f"mass {self.body_mass} kg outside [0.1, 0.3] / [0.05, 0.15] / "
                              f"[20, 200]")
         self._build()
+        self._digit_moving = {s: self._find_digit_moving(s) for s in self.segments}
 
     # ------------------------------------------------------------------ segments
     def radii(self, digit: str, bone: str) -> tuple[float, float, float]:
@@ -236,10 +237,12 @@ class HandModel:
         """The digit whose flexion moves ``segment``; None for the palm's segments (the
         finger metacarpals, the thumb's carpal) and for names that are not segments.
         A digit touches an object only through segments it moves."""
+        return self._digit_moving.get(segment)
+
+    def _find_digit_moving(self, segment: str) -> str | None:
+        """The first flexion joint on the way from ``segment`` to the palm names the digit."""
         parent = {j.child: j for j in self.joints}
         link = segment
-        if link not in self.segments:
-            return None
         while link in parent:
             j = parent[link]
             if j.kind == "flexion" and j.digit in DIGITS:

@@ -221,6 +221,7 @@ class HandSimulation:
                 self._subtree[k, li] = a == ji
         self._gravity_torque = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
+        self._no_torque = np.zeros(len(self.joint_ids))
         self.time = 0.0
         self.resets = 0
         self.last_reset_reason = ""
@@ -314,10 +315,8 @@ class HandSimulation:
             self._apply_contacts()
         else:
             self._read_bullet_contacts()
-        if self.cfg.balance_external:
-            other = self._gravity_torque + self._contact_torque
-        else:
-            other = np.zeros(len(self.joint_ids))
+        other = self._gravity_torque + self._contact_torque if self.cfg.balance_external \
+            else self._no_torque
         for d, bg in self.digits.items():
             ids = self._flex_pos[d]
             # The joints' C and R elements are stiff against the phalanges' small inertia:
@@ -404,10 +403,7 @@ class HandSimulation:
         # Gravity: axis_k . ((sum over the links beyond joint k of m_l c_l - M_k o_k) x g).
         st = self.p.getLinkStates(self.hand, self._all_links, physicsClientId=self.client)
         com = np.array([s_[0] for s_ in st])
-        # Joint k's frame is that of its child link, Bullet's link joint_ids[k].
-        origin = np.array([st[r][4] for r in self.joint_ids])
-        R = _quats_to_matrices(np.array([st[r][1] for r in self.joint_ids]))
-        axis = np.einsum("kij,kj->ki", R, self._axis_local)
+        origin, axis = self._joint_axes([st[r] for r in self.joint_ids])
         moment = self._subtree @ (self._link_mass[:, None] * com) \
             - (self._subtree @ self._link_mass)[:, None] * origin
         g = np.array([0.0, 0.0, -self.cfg.gravity])
@@ -537,14 +533,19 @@ class HandSimulation:
         self.contacts.append(ContactRecord(self.segments[i].name, name_b, pa, pb, n, float(delta),
                                            fn, f))
 
+    def _joint_axes(self, states) -> tuple[np.ndarray, np.ndarray]:
+        """World origin (K, 3) and axis (K, 3) of every joint from the link states of the
+        joints' child links (joint k's frame is that of Bullet's link joint_ids[k])."""
+        origin = np.array([s_[4] for s_ in states])
+        R = _quats_to_matrices(np.array([s_[1] for s_ in states]))
+        return origin, np.einsum("kij,kj->ki", R, self._axis_local)
+
     def _add_joint_torques(self, k: int, point: np.ndarray, force: np.ndarray) -> None:
         """Add the torques [N m] of ``force`` at ``point`` on segment k to the joints
         between it and the palm: axis . ((point - joint origin) x force)."""
         if self._joint_frames is None:
-            st = self.p.getLinkStates(self.hand, self.joint_ids, physicsClientId=self.client)
-            origin = np.array([s_[4] for s_ in st])
-            R = _quats_to_matrices(np.array([s_[1] for s_ in st]))
-            self._joint_frames = origin, np.einsum("kij,kj->ki", R, self._axis_local)
+            self._joint_frames = self._joint_axes(
+                self.p.getLinkStates(self.hand, self.joint_ids, physicsClientId=self.client))
         origin, axis = self._joint_frames
         for jk, _ in self.seg_chain[k]:
             self._contact_torque[jk] += float(axis[jk] @ _cross(point - origin[jk], force))
