@@ -32,12 +32,17 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     m = js.msgs[-1]
     assert len(m.position) == len(m.velocity) == len(m.effort) == 23
     cmd = ActuatorCommand(actuator_names=["index"], actuator_torque=[0.06])
-    # A bad command first: rejected, nothing changes.
-    pub.publish(ActuatorCommand(actuator_names=["pinky"], actuator_torque=[1.0]))
-    pub.publish(ActuatorCommand(actuator_names=["index"], actuator_torque=[math.nan]))
-    pub.publish(cmd)
-    t_cmd = js.msgs[-1].header.stamp.sec + js.msgs[-1].header.stamp.nanosec * 1e-9
+    # Bad commands first: rejected, nothing changes. One at a time: hand_sim keeps only the
+    # newest command, so each has to reach it before the next is sent.
     stamp = lambda h: h.stamp.sec + h.stamp.nanosec * 1e-9
+    for bad in (ActuatorCommand(actuator_names=["pinky"], actuator_torque=[1.0]),
+                ActuatorCommand(actuator_names=["index"], actuator_torque=[math.nan])):
+        pub.publish(bad)
+        t_bad = stamp(js.msgs[-1].header)
+        spin_until(ros_node, lambda: stamp(js.msgs[-1].header) > t_bad + 0.05, 10,
+                   "50 ms of simulated time", [sim])
+    pub.publish(cmd)
+    t_cmd = stamp(js.msgs[-1].header)
     spin_until(ros_node, lambda: stamp(js.msgs[-1].header) > t_cmd + 1.5, 20,
                "1.5 s of simulated time", [sim])
     last = dict(zip(js.msgs[-1].name, js.msgs[-1].position))
@@ -52,3 +57,44 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     graph.stop(sim)
     out = sim.output()
     assert "unknown name(s) ['pinky']" in out and "NaN" in out
+
+
+def test_the_newest_command_applies_within_a_publish_period(graph, ros_node):
+    """Commands coming faster than the simulator handles messages (here 1 kHz) do not queue
+    up: a change of torque is applied within 50 ms of simulated time (a message waits for
+    the timer call stepping the physics, at most 10 steps, sometimes two; and the test's
+    /clock is 5 ms coarse). With a deep command queue it was applied after the whole
+    backlog (130 ms here; 0.85 s in a main-job run)."""
+    import time
+    import rclpy
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from myo_hand.msg import ActuatorCommand
+    js = Collector(ros_node, JointState, "/joint_states")
+    clock = Collector(ros_node, Clock, "/clock", QoSProfile(depth=10))
+    pub = ros_node.create_publisher(ActuatorCommand, "/hand/actuator_command",
+                                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    sim = graph.start("hand_sim", params_files=[share("config", "hand_sim.yaml")],
+                      node_name="hand_sim")
+    wait_matched(ros_node, js.sub, procs=[sim])
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "hand_sim", [sim])
+    spin_until(ros_node, lambda: len(js.msgs) > 5 and clock.msgs, 10, "joint states", [sim])
+    stamp = lambda s: s.sec + s.nanosec * 1e-9
+
+    def flood(torque, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            pub.publish(ActuatorCommand(actuator_names=["thumb"], actuator_torque=[torque]))
+            rclpy.spin_once(ros_node, timeout_sec=0.001)
+
+    flood(0.0, 2.0)
+    k = list(js.msgs[-1].name).index("thumb_cmc_flex")
+    assert js.msgs[-1].effort[k] < 0.0                    # the spring's pre-load alone
+    t_step = stamp(clock.msgs[-1].clock)                  # the simulated time of the step
+    n0 = len(js.msgs)
+    flood(0.15, 1.0)
+    after = [m for m in js.msgs[n0:] if m.effort[k] > 0.01]
+    assert after, "the new torque was never applied"
+    lag = stamp(after[0].header.stamp) - t_step
+    assert lag < 0.05, f"applied {lag * 1e3:.0f} ms of simulated time after the command"
+    graph.stop(sim)

@@ -52,10 +52,15 @@ def test_outputs_and_a_complete_bag(demo):
     assert windows == list(range(windows[0], windows[0] + len(windows)))
     stamps = np.array([sec(m.header) for _, m in msgs["/joint_states"]])
     assert np.allclose(np.diff(stamps), 0.01, atol=1e-6), np.diff(stamps).max()
-    # Every feature window, once the classifier listened, got its sensing vector.
+    # Every feature window got its sensing vector, from when the recorder had both topics
+    # (it subscribes to each on its own, so either may start first) to the end.
     svs = [sec(m.header) for _, m in msgs["/sensing_vector"]]
-    later = [sec(m.header) for _, m in msgs["/emg/features"] if sec(m.header) >= svs[0]]
-    assert np.allclose(svs, later)
+    feats = [sec(m.header) for _, m in msgs["/emg/features"]]
+    t0 = max(svs[0], feats[0])
+    both_sv = [t for t in svs if t >= t0]
+    both_f = [t for t in feats if t >= t0]
+    assert len(both_f) > 250 and len(both_sv) == len(both_f), (len(both_sv), len(both_f))
+    assert np.allclose(both_sv, both_f)
 
 
 def closing_digits(grasp):

@@ -62,6 +62,10 @@ PARAMS = [
 ]
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+# Actuator commands: only the newest one counts. With a deeper queue the commands that pile
+# up while a timer call steps the physics are applied one per executor round, each late by
+# the whole backlog (seen: 0.85 s behind the controller, the closing digits still at rest).
+COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class HandSimNode(Node):
@@ -87,7 +91,7 @@ class HandSimNode(Node):
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if p["publish_clock"] else None
         self._clock_msg = Clock()
         self.sub = self.create_subscription(ActuatorCommand, "hand/actuator_command",
-                                            self.on_command, QOS)
+                                            self.on_command, COMMAND_QOS)
         self.steps_per_publish = max(1, int(round(p["physics_rate"] / p["publish_rate"])))
         self.steps_per_clock = max(1, int(round(p["physics_rate"] / p["clock_rate"])))
         self.wall_start = None

@@ -63,6 +63,9 @@ PARAMS = [
 ]
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+# The hand's state (joints, contacts, object pose): only the newest message counts; a
+# backlog would make the controller act on where the hand was (hand_sim's commands alike).
+LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class GraspControllerNode(Node):
@@ -90,9 +93,9 @@ class GraspControllerNode(Node):
         self.cmd_pub = self.create_publisher(ActuatorCommand, "hand/actuator_command", QOS)
         self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state", QOS)
         self.create_subscription(SensingVector, "sensing_vector", self.on_sensing, QOS)
-        self.create_subscription(JointState, "joint_states", self.on_joints, QOS)
-        self.create_subscription(Contacts, "hand/contacts", self.on_contacts, QOS)
-        self.create_subscription(PoseStamped, "object/pose", self.on_pose, QOS)
+        self.create_subscription(JointState, "joint_states", self.on_joints, LATEST_QOS)
+        self.create_subscription(Contacts, "hand/contacts", self.on_contacts, LATEST_QOS)
+        self.create_subscription(PoseStamped, "object/pose", self.on_pose, LATEST_QOS)
         self.timer = self.create_timer(1.0 / p["rate"], self.on_timer)
         self.state_timer = self.create_timer(1.0 / p["state_rate"], self.publish_state)
         self.last_cmd = None
