@@ -1,7 +1,9 @@
 # The grasp library (grasp_controller). Joint targets in rad (hand-model joint names),
 # actuator torques in N m (actuators: thumb, index, middle, ring, little), delays in s.
 # Each grasp: its preshape (directly driven joints), the digits held flexed in the
-# preshape, the actuators that close (with their relative timing) and the hold torque.
+# preshape, the actuators that close (with their relative timing) and the hold torque: the
+# grip each closing actuator adds in Hold to the torque that holds its digit's springs at
+# the digit's posture (the controller computes that from the digit's bond graph).
 lateral:
   # Peerdeman et al., Section IV: minimal thumb opposition, all fingers fully flexed; the
   # thumb closes onto the object held against the side of the index finger.

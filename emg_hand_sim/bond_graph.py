@@ -61,6 +61,14 @@ class DigitBondGraph:
         omega = np.asarray(omega, float)
         return self.r * self.tendon_force(tau_a) - self.k * (theta - self.theta0) - self.b * omega
 
+    def holding_torque(self, theta) -> float:
+        """The smallest actuator torque [N m] at which no joint's spring pulls it open from
+        the posture ``theta``: r_a max_i k_i (theta_i - theta0_i) / r_i. With it, every
+        joint's share of the tendon force at least balances its spring; what the actuator
+        adds beyond it presses the digit onto what it touches."""
+        spring = self.k * (np.asarray(theta, float) - self.theta0)
+        return self.r_actuator * max(0.0, float(np.max(spring / self.r)))
+
     def actuator_velocity(self, omega) -> float:
         """Motor velocity [rad/s]: the tendon velocity sum_i r_i w_i through TF(1/r_a)."""
         return float(np.dot(self.r, omega)) / self.r_actuator

@@ -80,12 +80,10 @@ class SimConfig:
     hand_breadth: float = 0.081
     self_contact: bool = True
     # Let the joints' implicit integration hold gravity's and the contacts' torques over
-    # the step (exact equilibria under load). Off by default: without it the implicit
-    # scaling weakens the tendon against gravity and contact by 1 + 4 h D / J (about 7
-    # at an index MCP, 200 at its DIP), and the grasp scene (object on the palm, hold
-    # torques of config/grasps.yaml) is tuned to that; see README, the hand simulator's
-    # known limit.
-    balance_external: bool = False
+    # the step, so that the equilibria under load are the bond graph's own. Without it
+    # (False) the implicit scaling weakens the tendon against gravity and contact by
+    # 1 + 4 h D / J (about 7 at an index MCP, 200 at its DIP): kept only to compare.
+    balance_external: bool = True
     table_height: float = -0.08             # [m] a table under the hand catches a dropped
                                             # object (Bullet's contact; the hand ignores it)
 

@@ -11,11 +11,14 @@ Per update (the node calls it at a fixed rate):
   ``closing_speed``; an integrating speed loop sets the torque, up to ``max_torque``);
   a digit in contact stops closing and holds. ``CONTACT`` when every closing digit
   touches the object (or has stopped moving), or one has touched it for ``settle_time``.
-* Hold: each closing digit at the grasp's hold torque, raised by ``slip_gain`` while slip
-  is detected: the object (``object/pose``) moving faster than ``slip_speed`` relative to
+* Hold: each closing digit at the torque that holds its springs at its current posture
+  (its bond graph's :meth:`~emg_hand_sim.bond_graph.DigitBondGraph.holding_torque`, from
+  the measured joint angles) plus the grasp's hold torque, the grip; the grip is raised
+  by ``slip_gain`` while slip is detected: the object (``object/pose``) moving faster than ``slip_speed`` relative to
   the hand, which is fixed here (a real hand would use a slip sensor). ``LOST`` when no
   closing digit has touched the object for ``loss_time``.
-* Squeeze: hold torque + |H| x (``max_torque`` - hold torque).
+* Squeeze: Hold's torque + |H| x (``max_torque`` - Hold's torque).
+* A closing digit that touches the object before ``CONTACT`` gets Hold's torque.
 * Neutral, Extend, Opening: closing digits at 0 torque (their springs open them).
 * Wrist: velocity commands, sensing vector x ``max_wrist_speed``, 0 at a joint limit in
   the direction of motion.
@@ -30,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from emg_hand_sim.bond_graph import default_digit
 from emg_hand_sim.hand_model import DIGITS, HandModel
 from grasp_controller.grasps import Grasp
 from grasp_controller.state_machine import GraspStateMachine, Input, State, classify
@@ -85,8 +89,14 @@ class GraspController:
         self.p = params
         self.hand = hand or HandModel()
         self.sm = GraspStateMachine()
+        # The digits' bond graphs (those of the simulated hand): their springs' pull.
+        self.bond_graph = {d: default_digit(d, self.hand.flexion_joints(d),
+                                            [self.hand.joint(j).lower
+                                             for j in self.hand.flexion_joints(d)])
+                           for d in DIGITS}
         self.torque = {d: 0.0 for d in DIGITS}
         self.hold = {d: 0.0 for d in DIGITS}
+        self.spring = {d: 0.0 for d in DIGITS}   # [N m] holding its springs, per digit
         self.timed_out = False
         self._stalled_since = {}
         self._touch_since = {}
@@ -97,6 +107,12 @@ class GraspController:
     @property
     def grasp(self) -> Grasp | None:
         return self.grasps.get(self.sm.grasp)
+
+    def spring_torque(self, d: str, inp: Inputs) -> float:
+        """The actuator torque [N m] that holds digit d's springs at its measured posture."""
+        bg = self.bond_graph[d]
+        theta = [inp.joint_position.get(j, lo) for j, lo in zip(bg.joints, bg.theta0 + 0.2)]
+        return bg.holding_torque(theta)
 
     def digit_speed(self, d: str, inp: Inputs) -> float:
         return sum(inp.joint_velocity.get(j, 0.0) for j in self.hand.flexion_joints(d))
@@ -152,6 +168,13 @@ class GraspController:
                 for d in DIGITS:
                     if g and d in g.closing:
                         self.torque[d] = 0.0
+                        self.spring[d] = 0.0
+            if state == State.HOLD:
+                # The springs' share at the posture Hold starts from (after Closing or a
+                # Squeeze), fixed for the Hold: recomputed as the digit flexes, it would
+                # feed back on itself and creep.
+                for d in closing:
+                    self.spring[d] = self.spring_torque(d, inp)
             if state == State.HOLD and self.sm.previous == State.CLOSING:
                 self._contact_seen = t
                 for d in closing:
@@ -172,9 +195,10 @@ class GraspController:
                 if t - self.sm.entered_at < g.closing[d]:
                     tq[d] = 0.0
                 elif d in touching:
-                    tq[d] = max(min(tq[d], g.hold_torque), 0.0) if tq[d] > g.hold_torque \
-                        else g.hold_torque
+                    if self._touch_since.get(d) == t or self.spring[d] == 0.0:
+                        self.spring[d] = self.spring_torque(d, inp)    # at the first touch
                     self.hold[d] = g.hold_torque
+                    tq[d] = self.spring[d] + self.hold[d]
                 else:
                     err = p.closing_speed - self.digit_speed(d, inp)
                     tq[d] = tq[d] + p.closing_gain * err * dt
@@ -184,10 +208,11 @@ class GraspController:
                 slipping = inp.object_speed is not None and inp.object_speed > p.slip_speed
                 if slipping and not timed_out:
                     self.hold[d] += p.slip_gain * dt
-                tq[d] = self.hold[d]
+                if not timed_out:
+                    tq[d] = self.spring[d] + self.hold[d]
             elif state == State.SQUEEZE:
                 if not timed_out:
-                    base = max(self.hold[d], g.hold_torque)
+                    base = min(self.spring[d] + max(self.hold[d], g.hold_torque), p.max_torque)
                     tq[d] = base + abs(self.hand_input) * (p.max_torque - base)
             else:
                 tq[d] = 0.0

@@ -20,7 +20,7 @@ class Grasp:
     preshape: dict          # joint -> target [rad]
     flexed: tuple           # actuators held flexed in the preshape
     closing: dict           # actuator -> delay [s] after entering Closing
-    hold_torque: float      # [N m] per closing actuator in Hold
+    hold_torque: float      # [N m] per closing actuator in Hold, beyond its springs
 
 
 def load_grasps(path, hand: HandModel | None = None, max_torque: float = math.inf) -> dict:

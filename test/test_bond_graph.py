@@ -56,6 +56,26 @@ def test_blocked_phalanx_others_keep_wrapping():
     assert np.all(more[-1, 1:] > blocked[-1, 1:] + 0.05)
 
 
+@pytest.mark.parametrize("name,blocked", [("index", {}), ("thumb", {}), ("index", {0: 0.3}),
+                                          ("thumb", {1: 0.1})])
+def test_holding_torque_is_the_torque_that_made_the_posture(name, blocked):
+    """The posture a constant torque settles to (integrated, free or with a phalanx
+    blocked by an object) is held by exactly that torque: holding_torque gives it back,
+    every joint's spring is balanced or pulled further, and 5 % less lets a joint open."""
+    bg, lower, upper, J = digit(name)
+    tau = 0.06
+    th = simulate_chain(bg, lambda t: tau, J, 3.0, lower, upper, blocked=blocked)[1][-1]
+    assert np.all(th < np.array(upper) - 0.05)         # no joint on its flexion stop
+    held = bg.holding_torque(th)
+    assert held == pytest.approx(tau, rel=2e-3)
+    at_rest = bg.joint_torques(held, th, np.zeros(3))
+    assert at_rest.min() > -1e-4 * tau and at_rest.min() < 1e-3 * tau
+    assert bg.joint_torques(0.95 * held, th, np.zeros(3)).min() < 0
+    # On the extension stops the springs' pre-load alone needs holding.
+    assert bg.holding_torque(lower) == pytest.approx(
+        bg.r_actuator * max(bg.k * 0.2 / bg.r))
+
+
 @pytest.mark.parametrize("torque", [lambda t: 0.04, lambda t: 0.04 * np.sin(3 * t) + 0.02])
 def test_power_balance(torque):
     bg, lower, upper, J = digit("middle")

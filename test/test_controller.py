@@ -47,9 +47,11 @@ def test_library_validation_names_what_is_wrong(tmp_path, text, msg):
         load_grasps(f)
 
 
-def inputs(t, hand=0.0, grasp="lateral", force=None, vel=None, sensing_time=None, obj=None):
+def inputs(t, hand=0.0, grasp="lateral", force=None, vel=None, sensing_time=None, obj=None,
+           pos=None):
     return Inputs(t=t, hand=hand, grasp=grasp, sensing_time=t if sensing_time is None else sensing_time,
-                  digit_force=force or {}, joint_velocity=vel or {}, object_speed=obj)
+                  digit_force=force or {}, joint_velocity=vel or {}, object_speed=obj,
+                  joint_position=pos or {})
 
 
 def test_lateral_sequence_torques():
@@ -64,13 +66,23 @@ def test_lateral_sequence_torques():
     for k in range(2, 40):                  # no thumb motion: the speed loop raises torque
         tq.append(c.update(inputs(k * 0.01, 0.0)).actuator_torque["thumb"])
     assert np.all(np.diff(tq) >= 0) and tq[-1] > 0
-    cmd = c.update(inputs(0.4, 0.0, force={"thumb": 0.5}))
-    assert cmd.state == State.HOLD and cmd.actuator_torque["thumb"] == GRASPS["lateral"].hold_torque
-    cmd = c.update(inputs(0.41, 0.8, force={"thumb": 0.5}))
+    # Hold: the torque that holds the thumb's springs at its posture, plus the grip. At
+    # this posture the thumb's IP spring pulls hardest: k (theta - theta0) / r, from the
+    # bond graph's parameters (k 0.12 N m/rad, r 7 mm, pre-load 0.2 rad; motor pulley 1 cm).
+    posture = {"thumb_cmc_flex": 0.3, "thumb_mcp_flex": 0.2, "thumb_ip_flex": 0.1}
+    springs = 0.01 * (0.12 * (0.1 + 0.2) / 0.007)
+    grip = GRASPS["lateral"].hold_torque
+    cmd = c.update(inputs(0.4, 0.0, force={"thumb": 0.5}, pos=posture))
+    assert cmd.state == State.HOLD
+    assert cmd.actuator_torque["thumb"] == pytest.approx(springs + grip)
+    cmd = c.update(inputs(0.41, 0.8, force={"thumb": 0.5}, pos=posture))
     assert cmd.state == State.SQUEEZE
-    assert cmd.actuator_torque["thumb"] == pytest.approx(0.05 + 0.8 * (0.15 - 0.05))
+    base = springs + grip
+    assert cmd.actuator_torque["thumb"] == pytest.approx(base + 0.8 * (0.15 - base))
+    # Back in Hold on the extension stops: the springs' pre-load only (IP: 0.12 x 0.2 / 7 mm).
     cmd = c.update(inputs(0.42, 0.0, force={"thumb": 0.5}))
     assert cmd.state == State.HOLD
+    assert cmd.actuator_torque["thumb"] == pytest.approx(0.01 * 0.12 * 0.2 / 0.007 + grip)
     cmd = c.update(inputs(0.43, -0.5, force={"thumb": 0.5}))
     assert cmd.state == State.OPENING and cmd.actuator_torque["thumb"] == 0.0
     cmd = c.update(inputs(0.44, 0.0))

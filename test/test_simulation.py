@@ -72,10 +72,10 @@ def potential_energy_gradient(sim, joints, h=1e-5):
 
 
 def test_free_digit_under_gravity_balances_tendon_spring_and_weight():
-    """With gravity (and balance_external), a constant actuator torque settles where the
+    """With gravity (balance_external, the default), a constant actuator torque settles where the
     bond graph's joint torques r F - k (theta - theta0) balance the digit's weight,
     -dV/dtheta (the joints' implicit integration must not scale one against the other)."""
-    sim = HandSimulation(SimConfig(balance_external=True), obj=None)
+    sim = HandSimulation(SimConfig(), obj=None)
     try:
         bg = sim.digits["index"]
         sim.set_actuator_torque("index", 0.05)
