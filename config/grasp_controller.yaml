@@ -6,7 +6,7 @@ grasp_controller:
     state_rate: 2.0           # [Hz] controller state (also on every change)
     threshold: 0.1            # [1] |H| below which there is no signal
     closing_speed: 2.0        # [rad/s]
-    closing_gain: 0.5         # [N m/rad]
+    closing_gain: 0.1         # [N m/rad]
     max_torque: 0.15          # [N m]
     flexed_torque: 0.1        # [N m]
     preshape_speed: 2.0       # [rad/s]

@@ -8,13 +8,17 @@ Per update (the node calls it at a fixed rate):
   fingers spread); the digits the grasp holds flexed get ``flexed_torque``.
 * Closing: each closing actuator starts after its delay (the grasp's relative timing) and
   is driven at a fixed closing speed (the sum of its flexion joints' velocities follows
-  ``closing_speed``; an integrating speed loop sets the torque, up to ``max_torque``);
-  a digit in contact stops closing and holds. ``CONTACT`` when every closing digit
-  touches the object (or has stopped moving), or one has touched it for ``settle_time``.
-* Hold: each closing digit at the torque that holds its springs at its current posture
-  (its bond graph's :meth:`~emg_hand_sim.bond_graph.DigitBondGraph.holding_torque`, from
-  the measured joint angles) plus the grasp's hold torque, the grip; the grip is raised
-  by ``slip_gain`` while slip is detected: the object (``object/pose``) moving faster than ``slip_speed`` relative to
+  ``closing_speed``): the torque that holds its springs at its posture, fed forward, plus
+  an integrating speed loop, within [0, ``max_torque``];
+  a digit in contact stops closing and holds. ``CONTACT`` once a touching closing digit
+  has stopped moving (below ``stall_speed`` for ``stall_time``: the object stops it), and
+  every closing digit touches the object or has stopped, or one has touched it for
+  ``settle_time``.
+* Hold: each closing digit at the torque that holds its springs at the posture where it
+  first touched the object (its bond graph's
+  :meth:`~emg_hand_sim.bond_graph.DigitBondGraph.holding_torque`, from the measured joint
+  angles; where it stopped, for a digit that touches nothing) plus the grasp's hold
+  torque, the grip; the grip is raised by ``slip_gain`` while slip is detected: the object (``object/pose``) moving faster than ``slip_speed`` relative to
   the hand, which is fixed here (a real hand would use a slip sensor). ``LOST`` when no
   closing digit has touched the object for ``loss_time``.
 * Squeeze: Hold's torque + |H| x (``max_torque`` - Hold's torque).
@@ -43,7 +47,7 @@ from grasp_controller.state_machine import GraspStateMachine, Input, State, clas
 class ControllerParams:
     threshold: float = 0.1            # [1] |H| below which there is no signal
     closing_speed: float = 2.0        # [rad/s] summed flexion speed of a closing digit
-    closing_gain: float = 0.5         # [N m / rad] integral gain of the speed loop
+    closing_gain: float = 0.1         # [N m / rad] integral gain of the speed loop
     max_torque: float = 0.15          # [N m] never exceeded
     flexed_torque: float = 0.10       # [N m] digits held flexed in the preshape
     preshape_speed: float = 2.0       # [rad/s]
@@ -97,6 +101,7 @@ class GraspController:
         self.torque = {d: 0.0 for d in DIGITS}
         self.hold = {d: 0.0 for d in DIGITS}
         self.spring = {d: 0.0 for d in DIGITS}   # [N m] holding its springs, per digit
+        self.integral = {d: 0.0 for d in DIGITS}  # [N m] the speed loop's integral
         self.timed_out = False
         self._stalled_since = {}
         self._touch_since = {}
@@ -148,8 +153,12 @@ class GraspController:
                     self._touch_since.setdefault(d, t)
                 else:
                     self._touch_since.pop(d, None)
-            settled = any(t - t0 >= p.settle_time for t0 in self._touch_since.values())
-            if in_c and len(started) == len(closing) and (
+            # Contact is a touch the closing has made firm: the object stops the digit. A
+            # digit that already rested against the object (the thumb's metacarpal on the
+            # box before the lateral grasp closes) does not end Closing by that touch.
+            counted = [d for d in in_c if d in stalled]
+            settled = any(t - self._touch_since[d] >= p.settle_time for d in counted)
+            if counted and len(started) == len(closing) and (
                     all(d in in_c or d in stalled for d in closing) or settled):
                 changed |= self.sm.feed(Input.CONTACT, t)
         elif state in (State.HOLD, State.SQUEEZE):
@@ -169,16 +178,18 @@ class GraspController:
                     if g and d in g.closing:
                         self.torque[d] = 0.0
                         self.spring[d] = 0.0
-            if state == State.HOLD:
-                # The springs' share at the posture Hold starts from (after Closing or a
-                # Squeeze), fixed for the Hold: recomputed as the digit flexes, it would
-                # feed back on itself and creep.
-                for d in closing:
-                    self.spring[d] = self.spring_torque(d, inp)
+                        self.integral[d] = 0.0
             if state == State.HOLD and self.sm.previous == State.CLOSING:
                 self._contact_seen = t
                 for d in closing:
                     self.hold[d] = g.hold_torque
+                    # The springs' share at the posture where the digit first touched the
+                    # object (its torque since, in equilibrium with the object), or, for a
+                    # digit that touches nothing, where it stopped. Fixed for the Hold and
+                    # after a Squeeze: recomputed as the digit flexes further, it would feed
+                    # back on itself, and the digit would wrap on and push the object away.
+                    if self.spring[d] == 0.0:
+                        self.spring[d] = self.spring_torque(d, inp)
         # Torques.
         tq = dict(self.torque)
         for d in DIGITS:
@@ -200,8 +211,13 @@ class GraspController:
                     self.hold[d] = g.hold_torque
                     tq[d] = self.spring[d] + self.hold[d]
                 else:
+                    # The springs' pull at the current posture fed forward; the integral
+                    # supplies the rest (friction at speed, weight), within [0, max_torque].
+                    ff = self.spring_torque(d, inp)
                     err = p.closing_speed - self.digit_speed(d, inp)
-                    tq[d] = tq[d] + p.closing_gain * err * dt
+                    self.integral[d] = float(np.clip(self.integral[d] + p.closing_gain * err * dt,
+                                                     -ff, p.max_torque - ff))
+                    tq[d] = ff + self.integral[d]
             elif state == State.HOLD:
                 if self.hold[d] <= 0:
                     self.hold[d] = g.hold_torque

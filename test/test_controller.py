@@ -79,14 +79,36 @@ def test_lateral_sequence_torques():
     assert cmd.state == State.SQUEEZE
     base = springs + grip
     assert cmd.actuator_torque["thumb"] == pytest.approx(base + 0.8 * (0.15 - base))
-    # Back in Hold on the extension stops: the springs' pre-load only (IP: 0.12 x 0.2 / 7 mm).
-    cmd = c.update(inputs(0.42, 0.0, force={"thumb": 0.5}))
+    # Back in Hold, wherever the Squeeze took the thumb: the torque of before, in balance
+    # with the object where the thumb first touched it.
+    cmd = c.update(inputs(0.42, 0.0, force={"thumb": 0.5},
+                          pos={"thumb_cmc_flex": 0.6, "thumb_mcp_flex": 0.5, "thumb_ip_flex": 0.4}))
     assert cmd.state == State.HOLD
-    assert cmd.actuator_torque["thumb"] == pytest.approx(0.01 * 0.12 * 0.2 / 0.007 + grip)
+    assert cmd.actuator_torque["thumb"] == pytest.approx(springs + grip)
     cmd = c.update(inputs(0.43, -0.5, force={"thumb": 0.5}))
     assert cmd.state == State.OPENING and cmd.actuator_torque["thumb"] == 0.0
     cmd = c.update(inputs(0.44, 0.0))
     assert cmd.state == State.NEUTRAL
+
+
+def test_contact_ends_closing_only_once_the_object_stops_the_digit():
+    """A closing digit that touches the object while it still moves (resting against it
+    when Closing began, or sliding along it) is not yet contact; stopped by it, it is."""
+    c = GraspController(GRASPS)
+    c.update(inputs(0.0, 0.0, "lateral", force={"thumb": 0.5}))
+    c.update(inputs(0.01, 0.5, force={"thumb": 0.5}))
+    moving = {"thumb_cmc_flex": 1.0, "thumb_mcp_flex": 0.5}
+    t = 0.02
+    while t < 0.6:
+        cmd = c.update(inputs(t, 0.0, force={"thumb": 0.5}, vel=moving))
+        assert cmd.state == State.CLOSING, t
+        t += 0.01
+    t_stop = t
+    while cmd.state == State.CLOSING and t < 2.0:
+        cmd = c.update(inputs(t, 0.0, force={"thumb": 0.5}))
+        t += 0.01
+    assert cmd.state == State.HOLD
+    assert t - t_stop == pytest.approx(c.p.stall_time, abs=0.015)
 
 
 def test_slip_raises_the_hold_torque_up_to_the_maximum():
@@ -108,7 +130,8 @@ def test_loss_of_input_keeps_the_grip_and_starts_nothing():
     c = GraspController(GRASPS)
     c.update(inputs(0.0, 0.0, "lateral"))
     c.update(inputs(0.01, 0.5))
-    cmd = c.update(inputs(0.3, 0.0, force={"thumb": 1.0}))
+    for k in range(2, 31):                  # the thumb on the object, stopped by it
+        cmd = c.update(inputs(k * 0.01, 0.0, force={"thumb": 1.0}))
     assert cmd.state == State.HOLD
     held = cmd.actuator_torque["thumb"]
     # No sensing vector after t = 0.3 s: once the 0.5 s timeout has passed, with the object

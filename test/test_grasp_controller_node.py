@@ -29,14 +29,23 @@ def drive(ros_node, pub, plan, collectors_ok=lambda: True):
             assert collectors_ok()
 
 
-def start_pair(graph, ros_node):
+# The test object per grasp: the box on the palm of the main job (config/hand_sim.yaml),
+# or, for the grasps that wrap the fingers around what they hold, a bar across the palm
+# at the fingers' roots (the fingers sweep past the box's top, which lies under the
+# palm's middle, and a thumb pressing the box is then all that holds it, or not).
+BAR = {"object_size": [0.012, 0.045, 0.012], "object_position": [0.075, 0.0, 0.024]}
+OBJECT = {"power": BAR, "hook": BAR, "spherical": BAR}
+
+
+def start_pair(graph, ros_node, grasp=""):
     from geometry_msgs.msg import PoseStamped
     from myo_hand.msg import ControllerState, SensingVector
     states = Collector(ros_node, ControllerState, "/grasp_controller/state")
     poses = Collector(ros_node, PoseStamped, "/object/pose")
     pub = ros_node.create_publisher(SensingVector, "/sensing_vector",
                                     QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-    sim = graph.start("hand_sim", params_files=[share("config", "hand_sim.yaml")])
+    sim = graph.start("hand_sim", params_files=[share("config", "hand_sim.yaml")],
+                      params=OBJECT.get(grasp, {}))
     ctl = graph.start("grasp_controller", params_files=[share("config", "grasp_controller.yaml")])
     wait_matched(ros_node, states.sub, procs=[sim, ctl])
     wait_matched(ros_node, poses.sub, procs=[sim, ctl])
@@ -54,7 +63,7 @@ def z_at(poses, t0, t1):
 
 @pytest.mark.parametrize("grasp", GRASPS)
 def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
-    sim, ctl, states, poses, pub = start_pair(graph, ros_node)
+    sim, ctl, states, poses, pub = start_pair(graph, ros_node, grasp)
     alive = lambda: sim.alive() and ctl.alive()
     drive(ros_node, pub, [(1.0, grasp, 0.0), (0.3, grasp, 0.6), (2.0, grasp, 0.0)], alive)
     t_hold_end = time.monotonic()
@@ -75,9 +84,14 @@ def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
 
 
 def test_loss_of_input_keeps_the_object_held(graph, ros_node):
-    sim, ctl, states, poses, pub = start_pair(graph, ros_node)
+    sim, ctl, states, poses, pub = start_pair(graph, ros_node, "power")
     alive = lambda: sim.alive() and ctl.alive()
-    drive(ros_node, pub, [(1.0, "power", 0.0), (0.3, "power", 0.6), (1.0, "power", 0.0)], alive)
+    drive(ros_node, pub, [(1.0, "power", 0.0), (0.3, "power", 0.6)], alive)
+    for _ in range(40):                      # closing until the fingers are stopped: <= 4 s
+        drive(ros_node, pub, [(0.1, "power", 0.0)], alive)
+        if states.msgs[-1].state_name == "Hold":
+            break
+    drive(ros_node, pub, [(0.5, "power", 0.0)], alive)
     assert states.msgs[-1].state_name == "Hold"
     t_lost = time.monotonic()
     drive(ros_node, pub, [(2.0, None, 0.0)], alive)          # nothing published for 2 s
