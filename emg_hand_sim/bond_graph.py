@@ -42,6 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from emg_hand_sim.hand_model import DIGITS
+
 
 @dataclass(frozen=True)
 class DigitBondGraph:
@@ -110,6 +112,16 @@ def default_digit(digit: str, joints, lower) -> DigitBondGraph:
     b = (np.array([0.012, 0.008, 0.005]) if digit == "thumb"
          else np.array([0.010, 0.006, 0.004]))[:n]
     return DigitBondGraph(tuple(joints), r, k, theta0, b, 0.01)
+
+
+def hand_bond_graphs(model) -> dict[str, DigitBondGraph]:
+    """The default bond graph of every digit of a hand model (``HandModel``): its flexion
+    joints, proximal to distal, with their extension stops."""
+    out = {}
+    for d in DIGITS:
+        joints = model.flexion_joints(d)
+        out[d] = default_digit(d, joints, [model.joint(j).lower for j in joints])
+    return out
 
 
 def simulate_chain(bg: DigitBondGraph, tau_a, inertia, t_end: float, lower=None, upper=None,

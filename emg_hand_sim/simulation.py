@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from emg_hand_sim.bond_graph import DigitBondGraph, default_digit
+from emg_hand_sim.bond_graph import hand_bond_graphs
 from emg_hand_sim.contact import ContactParameters
 from emg_hand_sim.hand_model import DIGITS, HandModel
 from emg_hand_sim.urdf import write_urdf
@@ -130,11 +130,7 @@ class HandSimulation:
             p.changeDynamics(self.hand, i, linearDamping=0.0, angularDamping=0.0,
                              jointDamping=0.0, physicsClientId=c)
         # Digits and their bond graphs.
-        self.digits = {}
-        for d in DIGITS:
-            joints = self.model.flexion_joints(d)
-            lower = [self.model.joint(j).lower for j in joints]
-            self.digits[d] = default_digit(d, joints, lower)
+        self.digits = hand_bond_graphs(self.model)
         self.flex_ids = {d: [self.joint_index[j] for j in bg.joints] for d, bg in self.digits.items()}
         self.driven = [j for j in self.model.preshape_joints()]
         self.segments = list(self.model.segments.values())

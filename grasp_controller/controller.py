@@ -18,8 +18,9 @@ Per update (the node calls it at a fixed rate):
   first touched the object (its bond graph's
   :meth:`~emg_hand_sim.bond_graph.DigitBondGraph.holding_torque`, from the measured joint
   angles; where it stopped, for a digit that touches nothing) plus the grasp's hold
-  torque, the grip; the grip is raised by ``slip_gain`` while slip is detected: the object (``object/pose``) moving faster than ``slip_speed`` relative to
-  the hand, which is fixed here (a real hand would use a slip sensor). ``LOST`` when no
+  torque, the grip; the grip is raised by ``slip_gain`` while slip is detected: the
+  object (``object/pose``) moving faster than ``slip_speed`` relative to the hand, which
+  is fixed here (a real hand would use a slip sensor). ``LOST`` when no
   closing digit has touched the object for ``loss_time``.
 * Squeeze: Hold's torque + |H| x (``max_torque`` - Hold's torque).
 * A closing digit that touches the object before ``CONTACT`` gets Hold's torque.
@@ -37,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from emg_hand_sim.bond_graph import default_digit
+from emg_hand_sim.bond_graph import hand_bond_graphs
 from emg_hand_sim.hand_model import DIGITS, HandModel
 from grasp_controller.grasps import Grasp
 from grasp_controller.state_machine import GraspStateMachine, Input, State, classify
@@ -94,10 +95,7 @@ class GraspController:
         self.hand = hand or HandModel()
         self.sm = GraspStateMachine()
         # The digits' bond graphs (those of the simulated hand): their springs' pull.
-        self.bond_graph = {d: default_digit(d, self.hand.flexion_joints(d),
-                                            [self.hand.joint(j).lower
-                                             for j in self.hand.flexion_joints(d)])
-                           for d in DIGITS}
+        self.bond_graph = hand_bond_graphs(self.hand)
         self.torque = {d: 0.0 for d in DIGITS}
         self.hold = {d: 0.0 for d in DIGITS}
         self.spring = {d: 0.0 for d in DIGITS}   # [N m] holding its springs, per digit
@@ -116,7 +114,7 @@ class GraspController:
     def spring_torque(self, d: str, inp: Inputs) -> float:
         """The actuator torque [N m] that holds digit d's springs at its measured posture."""
         bg = self.bond_graph[d]
-        theta = [inp.joint_position.get(j, lo) for j, lo in zip(bg.joints, bg.theta0 + 0.2)]
+        theta = [inp.joint_position.get(j, self.hand.joint(j).lower) for j in bg.joints]
         return bg.holding_torque(theta)
 
     def digit_speed(self, d: str, inp: Inputs) -> float:
