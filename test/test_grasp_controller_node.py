@@ -56,6 +56,15 @@ def start_pair(graph, ros_node, grasp=""):
     return sim, ctl, states, poses, pub
 
 
+def wait_for_hold(ros_node, pub, states, grasp, alive, limit=5.0):
+    """Keep publishing 'no signal' until the controller holds, at most ``limit`` s: Closing
+    lasts until the object stops the digits (about 1-1.5 s; longer in wall time when the
+    simulator runs behind real time on a loaded machine)."""
+    end = time.monotonic() + limit
+    while time.monotonic() < end and states.msgs[-1].state_name != "Hold":
+        drive(ros_node, pub, [(0.1, grasp, 0.0)], alive)
+
+
 def z_at(poses, t0, t1):
     zs = [p.pose.position.z for p, tt in zip(poses.msgs, poses.times) if t0 <= tt <= t1]
     return np.array(zs)
@@ -65,7 +74,9 @@ def z_at(poses, t0, t1):
 def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
     sim, ctl, states, poses, pub = start_pair(graph, ros_node, grasp)
     alive = lambda: sim.alive() and ctl.alive()
-    drive(ros_node, pub, [(1.0, grasp, 0.0), (0.3, grasp, 0.6), (2.0, grasp, 0.0)], alive)
+    drive(ros_node, pub, [(1.0, grasp, 0.0), (0.3, grasp, 0.6)], alive)
+    wait_for_hold(ros_node, pub, states, grasp, alive)
+    drive(ros_node, pub, [(1.0, grasp, 0.0)], alive)
     t_hold_end = time.monotonic()
     drive(ros_node, pub, [(0.3, grasp, -0.6), (0.8, grasp, 0.0)], alive)
     names = [m.state_name for m in states.msgs]
@@ -87,10 +98,7 @@ def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     sim, ctl, states, poses, pub = start_pair(graph, ros_node, "power")
     alive = lambda: sim.alive() and ctl.alive()
     drive(ros_node, pub, [(1.0, "power", 0.0), (0.3, "power", 0.6)], alive)
-    for _ in range(40):                      # closing until the fingers are stopped: <= 4 s
-        drive(ros_node, pub, [(0.1, "power", 0.0)], alive)
-        if states.msgs[-1].state_name == "Hold":
-            break
+    wait_for_hold(ros_node, pub, states, "power", alive)
     drive(ros_node, pub, [(0.5, "power", 0.0)], alive)
     assert states.msgs[-1].state_name == "Hold"
     t_lost = time.monotonic()
