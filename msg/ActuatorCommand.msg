@@ -1,5 +1,7 @@
 # Commands from the grasp controller to the hand (simulated or real).
-# Topic /hand/actuator_command, at the controller's fixed rate.
+# Topic /hand/actuator_command, at the controller's fixed rate. hand_sim keeps only the
+# newest command (a command is superseded by the next): send in one command everything
+# that must take effect together; names a command leaves out keep their last value.
 
 std_msgs/Header header
 
