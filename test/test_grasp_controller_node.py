@@ -31,8 +31,8 @@ def drive(ros_node, pub, plan, collectors_ok=lambda: True):
 
 # The test object per grasp: the box on the palm of the main job (config/hand_sim.yaml),
 # or, for the grasps that wrap the fingers around what they hold, a bar across the palm
-# at the fingers' roots (the fingers sweep past the box's top, which lies under the
-# palm's middle, and a thumb pressing the box is then all that holds it, or not).
+# at the fingers' roots. Over the box their fingers curl past its top, and only the
+# thumb, if it meets the box, holds it.
 BAR = {"object_size": [0.012, 0.045, 0.012], "object_position": [0.075, 0.0, 0.024]}
 OBJECT = {"power": BAR, "hook": BAR, "spherical": BAR}
 

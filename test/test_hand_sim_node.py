@@ -59,8 +59,8 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     assert "unknown name(s) ['pinky']" in out and "NaN" in out
 
 
-def test_the_newest_command_applies_within_a_publish_period(graph, ros_node):
-    """Commands coming faster than the simulator handles messages (here 1 kHz) do not queue
+def test_the_newest_command_applies_within_50_ms(graph, ros_node):
+    """Commands coming faster than the simulator handles messages (up to 1 kHz) do not queue
     up: a change of torque is applied within 50 ms of simulated time (a message waits for
     the timer call stepping the physics, at most 10 steps, sometimes two; and the test's
     /clock is 5 ms coarse). With a deep command queue it was applied after the whole
