@@ -26,7 +26,7 @@ from myo_hand.msg import EmgFeatures, SensingVector
 PARAMS = [
     Param("model_file", "", "", "classifier model (JSON from emg-train); relative paths: "
           "the package's config/; empty: config/default_model.json"),
-    Param("vote_window", 3, "1", "majority vote over this many decisions", low=1, high=50),
+    Param("vote_window", 1, "1", "majority vote over this many decisions", low=1, high=50),
     Param("rejection_threshold", 0.6, "1", "posterior below which a decision is rejected "
           "(no motion)", low=0.0, high=1.0),
     Param("grasp_confirm", 4, "1", "consecutive decisions of one grasp selection needed to "
