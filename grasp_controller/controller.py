@@ -11,9 +11,9 @@ Per update (the node calls it at a fixed rate):
   ``closing_speed``): the torque that holds its springs at its posture, fed forward, plus
   an integrating speed loop, within [0, ``max_torque``];
   a digit in contact stops closing and holds. ``CONTACT`` once a touching closing digit
-  has stopped moving (below ``stall_speed`` for ``stall_time``: the object stops it), and
-  every closing digit touches the object or has stopped, or one has touched it for
-  ``settle_time``.
+  has stopped moving (below ``stall_speed`` for ``stall_time``: the object stops it) or
+  has touched for ``contact_time`` (a contact that chatters), and every closing digit
+  touches the object or has stopped, or one has touched it for ``settle_time``.
 * Hold: each closing digit at the torque that holds its springs at the posture where it
   first touched the object (its bond graph's
   :meth:`~emg_hand_sim.bond_graph.DigitBondGraph.holding_torque`, from the measured joint
@@ -56,6 +56,8 @@ class ControllerParams:
     stall_speed: float = 0.05         # [rad/s] a closing digit below it has stopped
     stall_time: float = 0.2           # [s]
     settle_time: float = 0.3          # [s] a closing digit touching this long: Hold
+    contact_time: float = 1.0         # [s] a closing digit touching this long is in
+                                      # contact, stopped or not (contact that chatters)
     loss_time: float = 0.3            # [s] no contact this long in Hold: lost
     slip_speed: float = 0.01          # [m/s]
     slip_gain: float = 0.05           # [N m / s]
@@ -154,7 +156,8 @@ class GraspController:
             # Contact is a touch the closing has made firm: the object stops the digit. A
             # digit that already rested against the object (the thumb's metacarpal on the
             # box before the lateral grasp closes) does not end Closing by that touch.
-            counted = [d for d in in_c if d in stalled]
+            counted = [d for d in in_c if d in stalled
+                       or t - self._touch_since[d] >= p.contact_time]
             settled = any(t - self._touch_since[d] >= p.settle_time for d in counted)
             if counted and len(started) == len(closing) and (
                     all(d in in_c or d in stalled for d in closing) or settled):

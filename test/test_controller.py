@@ -104,11 +104,24 @@ def test_contact_ends_closing_only_once_the_object_stops_the_digit():
         assert cmd.state == State.CLOSING, t
         t += 0.01
     t_stop = t
+    # (Touching and moving for contact_time is contact too: a contact that chatters.)
+    assert t_stop < c.p.contact_time
     while cmd.state == State.CLOSING and t < 2.0:
         cmd = c.update(inputs(t, 0.0, force={"thumb": 0.5}))
         t += 0.01
     assert cmd.state == State.HOLD
     assert t - t_stop == pytest.approx(c.p.stall_time, abs=0.015)
+    # Touching and never still (chattering): contact after contact_time of touch.
+    c = GraspController(GRASPS)
+    c.update(inputs(0.0, 0.0, "lateral"))
+    c.update(inputs(0.01, 0.5))
+    t, k = 0.02, 0
+    while c.sm.state == State.CLOSING and t < 3.0:
+        wobble = {"thumb_cmc_flex": 0.5 if k % 2 else -0.5}
+        c.update(inputs(t, 0.0, force={"thumb": 0.5}, vel=wobble))
+        t, k = t + 0.01, k + 1
+    assert c.sm.state == State.HOLD
+    assert t - 0.02 == pytest.approx(c.p.contact_time, abs=0.015)
 
 
 def test_slip_raises_the_hold_torque_up_to_the_maximum():
