@@ -15,9 +15,17 @@ import rclpy.executors
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.params import Param, ParameterError, check
 from emg_hand_sim.ratelimit import RateLimitedWarner
+
+# For subscriptions where only the newest message counts (hand_sim's actuator commands,
+# the controller's view of the hand: joint states, contacts, object pose): a command or a
+# state is superseded by the next. With a deep queue the messages that pile up while a
+# callback runs are taken one per executor round, each late by the whole backlog (seen:
+# hand_sim 0.85 s behind the controller, the closing digits still at rest).
+LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def declare_validated(node: Node, specs: Iterable[Param]) -> dict:

@@ -24,7 +24,8 @@ from sensor_msgs.msg import JointState
 
 from emg_hand_sim.contact import ContactParameters
 from emg_hand_sim.hand_model import DIGITS
-from emg_hand_sim.nodes._ros import declare_validated, main_for, sec_to_stamp, warner
+from emg_hand_sim.nodes._ros import (LATEST_QOS, declare_validated, main_for, sec_to_stamp,
+                                     warner)
 from emg_hand_sim.params import Param, ParameterError
 from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
 from myo_hand.msg import ActuatorCommand, Contact, Contacts
@@ -62,10 +63,6 @@ PARAMS = [
 ]
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-# Actuator commands: only the newest one counts. With a deeper queue the commands that pile
-# up while a timer call steps the physics are applied one per executor round, each late by
-# the whole backlog (seen: 0.85 s behind the controller, the closing digits still at rest).
-COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class HandSimNode(Node):
@@ -91,7 +88,7 @@ class HandSimNode(Node):
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if p["publish_clock"] else None
         self._clock_msg = Clock()
         self.sub = self.create_subscription(ActuatorCommand, "hand/actuator_command",
-                                            self.on_command, COMMAND_QOS)
+                                            self.on_command, LATEST_QOS)
         self.steps_per_publish = max(1, int(round(p["physics_rate"] / p["publish_rate"])))
         self.steps_per_clock = max(1, int(round(p["physics_rate"] / p["clock_rate"])))
         self.wall_start = None

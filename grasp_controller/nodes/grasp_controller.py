@@ -22,7 +22,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from emg_hand_sim.hand_model import DIGITS, HandModel
-from emg_hand_sim.nodes._ros import declare_validated, main_for, warner
+from emg_hand_sim.nodes._ros import LATEST_QOS, declare_validated, main_for, warner
 from emg_hand_sim.nodes.emg_source import default_config_dir
 from emg_hand_sim.params import Param, ParameterError
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
@@ -63,9 +63,6 @@ PARAMS = [
 ]
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-# The hand's state (joints, contacts, object pose): only the newest message counts; a
-# backlog would make the controller act on where the hand was (hand_sim's commands alike).
-LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class GraspControllerNode(Node):
