@@ -6,7 +6,8 @@ config/scenario_latency.yaml (a grasp, then repeated close and open signals). A 
 node in this process listens to the raw EMG, the sensing vector and the actuator
 commands and notes when each message arrives (wall clock); the bag gives the same on the
 simulated clock. For every change of the published decision to hand_close or hand_open
-(the deciding window: the first whose sensing vector carries the new decision):
+(the deciding window: the first whose sensing vector carries the new decision with a hand
+signal above the controller's threshold, the first the controller acts on):
 
 * windowing and voting: from the cue of the intent to the last EMG sample of the
   deciding window — muscle activation, the window filling with the new contraction and
@@ -59,13 +60,23 @@ class Probe:
         self.node = rclpy.create_node("latency_probe")
         qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
         self.raw, self.sv, self.cmd = [], [], []
-        self.node.create_subscription(M.EmgRaw, "/emg/raw", lambda m: self.raw.append(
-            (time.monotonic(), stamp_sec(m.header), m.num_samples / m.sample_rate)), qos)
-        self.node.create_subscription(M.SensingVector, "/sensing_vector", lambda m: self.sv.append(
-            (time.monotonic(), stamp_sec(m.header), m.decision)), qos)
+        self.late = []      # the probe's own delay: its callback's time - the arrival
+
+        def arrival(info):
+            # When the middleware received the message (system clock), not when this
+            # probe's executor got round to the callback: the probe's own delays (a few
+            # ms at times on two busy cores) stay out of the figures.
+            t = info["received_timestamp"] * 1e-9
+            self.late.append(time.time() - t)
+            return t
+
+        self.node.create_subscription(M.EmgRaw, "/emg/raw", lambda m, i: self.raw.append(
+            (arrival(i), stamp_sec(m.header), m.num_samples / m.sample_rate)), qos)
+        self.node.create_subscription(M.SensingVector, "/sensing_vector", lambda m, i: self.sv.append(
+            (arrival(i), stamp_sec(m.header), m.decision, m.hand)), qos)
         self.node.create_subscription(M.ActuatorCommand, "/hand/actuator_command",
-                                      lambda m: self.cmd.append(
-                                          (time.monotonic(), command_key(m))), qos)
+                                      lambda m, i: self.cmd.append(
+                                          (arrival(i), command_key(m))), qos)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -77,14 +88,27 @@ class Probe:
         self.rclpy.shutdown()
 
 
-def decision_changes(svs):
-    """(index, decision) of every change of the decision to hand_close / hand_open."""
-    prev, out = None, []
-    for i, dec in enumerate(svs):
-        if dec != prev and dec in ("hand_close", "hand_open"):
-            out.append((i, dec))
+def decision_changes(svs, threshold):
+    """(index, decision) of every change of the decision to hand_close / hand_open: the
+    index of its deciding window, the first of the new decision whose hand signal |H| is
+    above the controller's threshold (the controller does nothing below it: a window that
+    has just begun to fill with the contraction may carry the decision at a level below
+    it). ``svs``: (decision, H) per sensing vector."""
+    out, prev, pending = [], None, None
+    for i, (dec, hand) in enumerate(svs):
+        if dec != prev:
+            pending = dec if dec in ("hand_close", "hand_open") else None
+        if pending is not None and abs(hand) > threshold:
+            out.append((i, pending))
+            pending = None
         prev = dec
     return out
+
+
+def controller_threshold() -> float:
+    import yaml
+    cfg = yaml.safe_load((ROOT / "config" / "grasp_controller.yaml").read_text())
+    return float(cfg["grasp_controller"]["ros__parameters"]["threshold"])
 
 
 def command_key(m):
@@ -118,7 +142,8 @@ def main() -> None:
     cmds = [(t * 1e-9, command_key(m)) for t, m in msgs["/hand/actuator_command"]]
     js = [(t * 1e-9, np.array(m.position)) for t, m in msgs["/joint_states"]]
     sim_rows = []
-    for i, dec in decision_changes([m.decision for _, m in svs]):
+    threshold = controller_threshold()
+    for i, dec in decision_changes([(m.decision, m.hand) for _, m in svs], threshold):
         log_t, sv = svs[i]
         t_emg = stamp_sec(sv.header)
         cue = [t for t, c in cues if c == dec and t <= t_emg]
@@ -134,9 +159,9 @@ def main() -> None:
                          None if t_js is None else t_js - t_emg))
     # Wall clock (probe): chunking, and the pipeline's processing and transport.
     wall_rows, unanswered = [], 0
-    changes = decision_changes([d for _, _, d in probe.sv])
+    changes = decision_changes([(d, h) for _, _, d, h in probe.sv], threshold)
     for i, dec in changes:
-        w_sv, t_emg, _ = probe.sv[i]
+        w_sv, t_emg, _, _ = probe.sv[i]
         chunk = [(w, s, d) for w, s, d in probe.raw if s <= t_emg + 1e-9 < s + d]
         w_cmd = first_changed(probe.cmd, w_sv, RESPONSE_WINDOW)
         if not chunk:
@@ -167,12 +192,17 @@ def main() -> None:
           f"{np.median(to_sv):.2f} ms, p99 {np.percentile(to_sv, 99):.2f} ms; controller "
           f"(-> command): median {np.median(to_cmd):.2f} ms, p99 "
           f"{np.percentile(to_cmd, 99):.2f} ms")
+    print("  per change, in order (features + classifier / controller, ms): " + ", ".join(
+        f"{a:.1f}/{b:.1f}" for a, b in zip(to_sv, to_cmd)))
     if js_d.size:
         print(f"EMG sample -> first joint state that moves (simulated clock): median "
               f"{np.median(js_d):.1f} ms")
     print(f"total controller delay (cue -> first changed actuator command, simulated clock): "
           f"median {np.median(total):.1f} ms, max {total.max():.1f} ms (bound of Farrell and "
           f"Weir 2007: 125 ms)")
+    late = np.array(probe.late) * 1e3
+    print(f"(arrival times from the middleware's receive stamps; the probe's callbacks ran "
+          f"a median {np.median(late):.2f} ms, p99 {np.percentile(late, 99):.2f} ms later)")
     print(f"pipeline_overhead_p99_ms: {np.percentile(pipe, 99):.2f}")
 
 

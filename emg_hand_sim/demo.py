@@ -85,8 +85,11 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
         # behind, simulated time slows down for every node alike.
         start("hand_sim", nice=sim_nice)
         start("bag_recorder", "-p", f"output:={bag}", *sim_time, params_file=False)
-        start("emg_features", *sim_time)
-        start("emg_classifier", *sim_time)
+        # Features and classifier answer messages only and stamp their output with the
+        # EMG's own stamps: they need no clock (and so no /clock subscription to wake them
+        # 200 times a second).
+        start("emg_features")
+        start("emg_classifier")
         start("grasp_controller", *sim_time)
         src_args = ["-p", "exit_when_done:=true", *sim_time,
                     # The scenario starts once every link of the pipeline and the recorder

@@ -3,7 +3,7 @@
     ros2 launch myo_hand myo_hand.launch.py          # then, to record:  ros2 bag record -a -s mcap
 
 The same nodes and parameter files as `make demo` (emg_hand_sim/demo.py), on simulated time
-from hand_sim's /clock. Kept a plain list so that test/test_launch_file.py can check that
+from hand_sim's /clock where a node keeps time (source, controller). Kept a plain list so that test/test_launch_file.py can check that
 every executable and file it names is installed.
 """
 import os
@@ -17,8 +17,9 @@ PACKAGE = "myo_hand"
 # (executable, parameter file in config/, extra parameters)
 NODES = [
     ("hand_sim", "hand_sim.yaml", {}),
-    ("emg_features", "emg_features.yaml", {"use_sim_time": True}),
-    ("emg_classifier", "emg_classifier.yaml", {"use_sim_time": True}),
+    # Features and classifier need no clock: they stamp their output with the EMG's stamps.
+    ("emg_features", "emg_features.yaml", {}),
+    ("emg_classifier", "emg_classifier.yaml", {}),
     ("grasp_controller", "grasp_controller.yaml", {"use_sim_time": True}),
     ("emg_source", "emg_source.yaml", {"use_sim_time": True, "exit_when_done": False,
                                        "wait_for_subscribers": 1}),
