@@ -48,7 +48,8 @@ RESPONSE_WINDOW = 0.1    # [s]
 
 
 class Probe:
-    """Arrival times (time.monotonic) of raw EMG chunks, sensing vectors and commands."""
+    """Arrival times (system clock, the middleware's receive stamps) of raw EMG chunks,
+    sensing vectors and commands."""
 
     def __init__(self):
         import rclpy
@@ -61,22 +62,24 @@ class Probe:
         qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
         self.raw, self.sv, self.cmd = [], [], []
         self.late = []      # the probe's own delay: its callback's time - the arrival
+        self.delivery = []  # the middleware's: received - published (source stamp)
 
-        def arrival(info):
+        def arrival(info, topic):
             # When the middleware received the message (system clock), not when this
             # probe's executor got round to the callback: the probe's own delays (a few
             # ms at times on two busy cores) stay out of the figures.
             t = info["received_timestamp"] * 1e-9
             self.late.append(time.time() - t)
+            self.delivery.append((topic, t, t - info["source_timestamp"] * 1e-9))
             return t
 
         self.node.create_subscription(M.EmgRaw, "/emg/raw", lambda m, i: self.raw.append(
-            (arrival(i), stamp_sec(m.header), m.num_samples / m.sample_rate)), qos)
+            (arrival(i, "/emg/raw"), stamp_sec(m.header), m.num_samples / m.sample_rate)), qos)
         self.node.create_subscription(M.SensingVector, "/sensing_vector", lambda m, i: self.sv.append(
-            (arrival(i), stamp_sec(m.header), m.decision, m.hand)), qos)
+            (arrival(i, "/sensing_vector"), stamp_sec(m.header), m.decision, m.hand)), qos)
         self.node.create_subscription(M.ActuatorCommand, "/hand/actuator_command",
                                       lambda m, i: self.cmd.append(
-                                          (arrival(i), command_key(m))), qos)
+                                          (arrival(i, "/hand/actuator_command"), command_key(m))), qos)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -200,6 +203,18 @@ def main() -> None:
     print(f"total controller delay (cue -> first changed actuator command, simulated clock): "
           f"median {np.median(total):.1f} ms, max {total.max():.1f} ms (bound of Farrell and "
           f"Weir 2007: 125 ms)")
+    # From the scenario's first raw chunk on (before it, while discovery completes, a
+    # late-matched reader gets a writer's queued messages in one batch).
+    t_start = probe.raw[0][0] if probe.raw else 0.0
+    running = [(tp, t, d) for tp, t, d in probe.delivery if t >= t_start]
+    deliv = np.array([d for _, _, d in running]) * 1e3
+    print(f"delivery to the probe (publisher's source stamp -> receive stamp), all "
+          f"{deliv.size} raw chunks, sensing vectors and commands of the scenario: median "
+          f"{np.median(deliv):.2f} ms, p99 {np.percentile(deliv, 99):.2f} ms, max "
+          f"{deliv.max():.1f} ms; {int((deliv > 50).sum())} took longer than 50 ms")
+    for topic in sorted({tp for tp, _, d in running if d > 0.05}):
+        late_t = [(t - t_start, d) for tp, t, d in running if tp == topic and d > 0.05]
+        print(f"  {topic}: " + ", ".join(f"{d * 1e3:.0f} ms at {t:.2f} s" for t, d in late_t))
     late = np.array(probe.late) * 1e3
     print(f"(arrival times from the middleware's receive stamps; the probe's callbacks ran "
           f"a median {np.median(late):.2f} ms, p99 {np.percentile(late, 99):.2f} ms later)")
