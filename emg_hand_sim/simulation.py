@@ -130,6 +130,11 @@ class HandSimulation:
         for i in range(-1, n):
             p.changeDynamics(self.hand, i, linearDamping=0.0, angularDamping=0.0,
                              jointDamping=0.0, physicsClientId=c)
+            # The links' rotations are read from their inertial frames (_link_states):
+            # those must not be rotated against the URDF frames.
+            orn = p.getDynamicsInfo(self.hand, i, physicsClientId=c)[4]
+            if max(abs(a - b) for a, b in zip(orn, (0.0, 0.0, 0.0, 1.0))) > 1e-12:
+                raise ValueError(f"link {i}: inertial frame rotated against its URDF frame")
         # Digits and their bond graphs.
         self.digits = hand_bond_graphs(self.model)
         self.flex_ids = {d: [self.joint_index[j] for j in bg.joints] for d, bg in self.digits.items()}
@@ -188,6 +193,7 @@ class HandSimulation:
         self._pair_i = np.array([a for a, _ in self.self_pairs], dtype=int)
         self._pair_j = np.array([b for _, b in self.self_pairs], dtype=int)
         self._pair_active = np.zeros(len(self.self_pairs), dtype=bool)
+        self._pair_bound = self.seg_bound[self._pair_i] + self.seg_bound[self._pair_j]
         self._obj_track = {}
         self._contact_rows, self._contacts = [], []
         self.applied = np.zeros(len(self.joint_ids))
@@ -407,7 +413,11 @@ class HandSimulation:
     def _link_states(self) -> np.ndarray:
         """Every link's state from one Bullet call, a row of 27 per link: centre of mass
         [0:3], its orientation [3:7], the link (URDF) frame's origin [14:17] and
-        orientation [17:21], linear [21:24] and angular [24:27] velocity."""
+        orientation [17:21], linear [21:24] and angular [24:27] velocity.
+
+        The rotations are taken from [3:7]: the inertial frames are not rotated against
+        the URDF frames (urdf.py writes rpy 0), and Bullet derives [17:21] from them with
+        errors of ~1e-7 (its quaternions are off unit length by that), [3:7] to 1e-16."""
         st = self.p.getLinkStates(self.hand, self._all_links, computeLinkVelocity=1,
                                   physicsClientId=self.client)
         return np.fromiter(chain.from_iterable(chain.from_iterable(st)), float,
@@ -434,11 +444,12 @@ class HandSimulation:
         g = np.array([0.0, 0.0, -self.cfg.gravity])
         self._gravity_torque = np.einsum("ki,ki->k", axis, _cross_rows(moment, g))
 
-    def _joint_axes(self, links) -> tuple[np.ndarray, np.ndarray]:
-        """World origin (K, 3) and axis (K, 3) of every joint from the link states (joint
-        k's frame is that of Bullet's link joint_ids[k], its child link)."""
+    def _joint_axes(self, links, R_links=None) -> tuple[np.ndarray, np.ndarray]:
+        """World origin (K, 3) and axis (K, 3) of every joint from the link states: joint
+        k's frame is the URDF frame of Bullet's link joint_ids[k], its child link; the
+        rotation matrices of all links, ``R_links``, are computed here if not given."""
         rows = links[self.joint_ids]
-        R = _quats_to_matrices(rows[:, 3:7])
+        R = _quats_to_matrices(rows[:, 3:7]) if R_links is None else R_links[self.joint_ids]
         return rows[:, 14:17], np.einsum("kij,kj->ki", R, self._axis_local)
 
     def _apply_contacts(self, links):
@@ -450,7 +461,8 @@ class HandSimulation:
         self._contact_rows, self._contacts = [], None
         self._contact_torque = np.zeros(len(self.joint_ids))
         seg = links[self.seg_links]
-        R = _quats_to_matrices(seg[:, 17:21])
+        R_links = _quats_to_matrices(links[:, 3:7])      # every link's rotation
+        R = R_links[self.seg_links]
         centres = seg[:, 14:17] + R[:, :, 2] * self.seg_radii[:, 2:3]
         M = (R * self._seg_r2[:, None, :]) @ R.transpose(0, 2, 1)     # R diag(r^2) R^T
         found = []      # (segment a, segment b or -1 for the object, pa, pb, n, Δ)
@@ -486,9 +498,15 @@ class HandSimulation:
             I, J = self._pair_i, self._pair_j
             d = centres[J] - centres[I]
             dn = np.sqrt(np.einsum("pi,pi->p", d, d))
-            u = d / dn[:, None]
-            lb = dn - np.sqrt(np.einsum("pi,pij,pj->p", u, M[I], u)) \
-                - np.sqrt(np.einsum("pi,pij,pj->p", u, M[J], u))
+            # Pairs whose bounding spheres are more than 2 mm apart are out of reach (their
+            # lower bound below is larger still); the bound is computed for the others.
+            lb = dn - self._pair_bound
+            maybe = np.flatnonzero(lb < 0.002)
+            if maybe.size:
+                u = d[maybe] / dn[maybe, None]
+                lb[maybe] = dn[maybe] \
+                    - np.sqrt(np.einsum("pi,pij,pj->p", u, M[I[maybe]], u)) \
+                    - np.sqrt(np.einsum("pi,pij,pj->p", u, M[J[maybe]], u))
             for q in np.flatnonzero((lb < 0.002) | self._pair_active):
                 i, j = int(I[q]), int(J[q])
                 tr = self._pair_track[(i, j)]
@@ -503,9 +521,9 @@ class HandSimulation:
                     found.append((i, j, g.point_a.tolist(), g.point_b.tolist(),
                                   g.normal.tolist(), float(g.delta)))
         if found:
-            self._apply_forces(found, seg, obj_state, links)
+            self._apply_forces(found, seg, obj_state, links, R_links)
 
-    def _apply_forces(self, found, seg, obj_state, links):
+    def _apply_forces(self, found, seg, obj_state, links, R_links):
         """The viscoelastic force of each contact (:func:`contact.viscoelastic_force`),
         applied to both bodies at their contact points."""
         from emg_hand_sim.contact import viscoelastic_force
@@ -518,7 +536,7 @@ class HandSimulation:
         balance = self.cfg.balance_external and any(
             self.seg_chain[i] or (j >= 0 and self.seg_chain[j]) for i, j, *_ in found)
         if balance:
-            origin, axis = (x.tolist() for x in self._joint_axes(links))
+            origin, axis = (x.tolist() for x in self._joint_axes(links, R_links))
             torque = [0.0] * len(self.joint_ids)
         for i, j, pa, pb, n, delta in found:
             va = _add3(lin[i], _cross3(ang[i], _sub3(pa, com[i])))
