@@ -104,6 +104,32 @@ def ellipsoid_box(e: Ellipsoid, box: Box) -> ContactGeometry:
     return best
 
 
+def ellipsoids_box(centres, M, box: Box):
+    """:func:`ellipsoid_box` for K ellipsoids at once (the simulator's path, every step):
+    ``centres`` (K, 3) and ``M`` (K, 3, 3), each ellipsoid's R diag(a^2, b^2, c^2) R^T.
+    Returns Δ (K,), the points on the ellipsoids (K, 3), on the box (K, 3) and the normals
+    from ellipsoid to box (K, 3), as ellipsoid_box's.
+
+    The faces come in pairs ±e_f (the box's axes e_f, half extents h_f); with
+    n = ±e_f the ellipsoid's deepest point is ``x = c - M n / sqrt(n M n)``, so
+    ``Δ = ±e_f.(c - b) - sqrt(e_f M e_f) - h_f``: of a pair the face the centre lies
+    beyond is the larger, ``Δ_f = |e_f.(c - b)| - sqrt(e_f M e_f) - h_f``, and the box's
+    Δ is the largest over f (on ties the first: +x before -x before +y ...)."""
+    centres = np.asarray(centres, float)
+    R = np.asarray(box.rotation, float)
+    proj = (centres - np.asarray(box.center, float)) @ R      # e_f.(c - b), (K, 3)
+    MR = np.asarray(M, float) @ R                              # column f: M e_f
+    sigma = np.sqrt(np.einsum("if,kif->kf", R, MR))           # sqrt(e_f M e_f)
+    deltas = np.abs(proj) - sigma - np.asarray(box.half_extents, float)
+    k = np.arange(len(centres))
+    f = np.argmax(deltas, axis=1)
+    sign = np.where(proj[k, f] >= 0, 1.0, -1.0)
+    n = sign[:, None] * R[:, f].T                             # the face's outward normal
+    pa = centres - (sign / sigma[k, f])[:, None] * MR[k, :, f]
+    d = deltas[k, f]
+    return d, pa, pa - d[:, None] * n, -n
+
+
 def _cross(a, b):
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])

@@ -476,8 +476,9 @@ class HandSimulation:
             if near.size:
                 Ro = np.array(p.getMatrixFromQuaternion(oquat)).reshape(3, 3)
                 if self.obj_spec.shape == "box":
-                    delta, pa, pb, n = _ellipsoids_vs_box(centres[near], M[near],
-                                                          np.array(opos), Ro, self.object_half)
+                    from emg_hand_sim.contact import Box, ellipsoids_box
+                    delta, pa, pb, n = ellipsoids_box(centres[near], M[near],
+                                                      Box(opos, Ro, self.object_half))
                     for q in np.flatnonzero(delta < 0):
                         found.append((int(near[q]), -1, pa[q].tolist(), pb[q].tolist(),
                                       n[q].tolist(), float(delta[q])))
@@ -701,23 +702,3 @@ def _quats_to_matrices(q: np.ndarray) -> np.ndarray:
     prod = (q[:, :, None] * q[:, None, :]).reshape(len(q), 16)    # q_a q_b
     R = _Q_C0 + _Q_C1 * (prod[:, _Q_AB] + _Q_SIGN * prod[:, _Q_CD])
     return R.reshape(len(q), 3, 3)
-
-
-def _ellipsoids_vs_box(centres, M, box_c, box_R, half):
-    """Vectorised ellipsoid-box contact (see :func:`emg_hand_sim.contact.ellipsoid_box`):
-    for each ellipsoid (centres (K, 3), M = R diag(r^2) R^T (K, 3, 3)), the face with the
-    largest signed distance. Returns Δ (K,), the ellipsoid's deepest point pa (K, 3), its
-    projection pb on that face and the normal n from the ellipsoid into the box (K, 3)."""
-    normals = np.concatenate([box_R.T, -box_R.T])            # (6, 3): +x, +y, +z, -x, -y, -z
-    offsets = normals @ box_c + np.concatenate([half, half])  # n.y = d
-    # Support point in direction -n: x = c - M n / sqrt(n M n).
-    Mn = np.einsum("kij,fj->kfi", M, normals)                 # (K, 6, 3)
-    s = np.sqrt(np.einsum("kfi,fi->kf", Mn, normals))
-    x = centres[:, None, :] - Mn / s[:, :, None]
-    delta = np.einsum("kfi,fi->kf", x, normals) - offsets[None, :]
-    best = np.argmax(delta, axis=1)
-    rows = np.arange(len(best))
-    d = delta[rows, best]
-    pa = x[rows, best]
-    n = normals[best]
-    return d, pa, pa - d[:, None] * n, -n

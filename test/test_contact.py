@@ -8,7 +8,7 @@ from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
 from emg_hand_sim.contact import (Box, ContactParameters, Ellipsoid, EllipsoidPair,
-                                  contact_force, ellipsoid_box, ellipsoid_plane)
+                                  contact_force, ellipsoid_box, ellipsoid_plane, ellipsoids_box)
 
 RNG = np.random.default_rng(2026)
 
@@ -117,6 +117,26 @@ def test_box_contact_on_a_face():
     assert np.allclose(g.normal, [0, 0, -1])
     e.center = np.array([0.0, 0.0, 0.049])
     assert ellipsoid_box(e, box).delta == pytest.approx(-0.003)
+
+
+def test_vectorised_box_contact_equals_the_face_by_face_one():
+    # The simulator's path (all ellipsoids at once, the closed form per face pair) against
+    # ellipsoid_box (each of the six planes, tested against brute force above), for
+    # ellipsoids around, touching and deep inside a rotated box.
+    box = Box(RNG.normal(0, 0.01, 3), Rotation.random(random_state=RNG).as_matrix(),
+              np.array([0.02, 0.025, 0.015]))
+    es = [random_ellipsoid(0.03) for _ in range(300)]
+    for e in es:
+        e.center = e.center + box.center
+    delta, pa, pb, n = ellipsoids_box(np.array([e.center for e in es]),
+                                      np.array([e.matrix() for e in es]), box)
+    assert (delta < 0).sum() > 50 and (delta > 0).sum() > 50     # both cases covered
+    for k, e in enumerate(es):
+        g = ellipsoid_box(e, box)
+        assert delta[k] == pytest.approx(g.delta, abs=1e-12)
+        assert np.allclose(pa[k], g.point_a, atol=1e-12)
+        assert np.allclose(pb[k], g.point_b, atol=1e-12)
+        assert np.allclose(n[k], g.normal, atol=1e-12)
 
 
 def test_viscoelastic_force_and_friction():
