@@ -24,14 +24,15 @@ A non-finite or exploding state resets the simulation to its initial pose.
 from __future__ import annotations
 
 import math
-from itertools import chain
 from dataclasses import dataclass, field
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
 
 from emg_hand_sim.bond_graph import hand_bond_graphs
-from emg_hand_sim.contact import ContactParameters
+from emg_hand_sim.contact import (Box, ContactParameters, Ellipsoid, EllipsoidPair,
+                                  ellipsoids_box, viscoelastic_force)
 from emg_hand_sim.hand_model import DIGITS, HandModel
 from emg_hand_sim.urdf import write_urdf
 
@@ -178,7 +179,6 @@ class HandSimulation:
             for i in range(-1, p.getNumJoints(self.hand, physicsClientId=c)):
                 p.setCollisionFilterPair(self.hand, self.table, i, -1, 0, physicsClientId=c)
         # Self contact: tip and middle phalanges of neighbouring digits, and thumb vs index.
-        from emg_hand_sim.contact import EllipsoidPair
         pairs = []
         names = [s.name for s in self.segments]
         def idx(n):
@@ -297,6 +297,7 @@ class HandSimulation:
         return pos, vel, eff
 
     def _positions_velocities(self):
+        """Joint positions [rad] and velocities [rad/s], for the step."""
         st = self.p.getJointStates(self.hand, self.joint_ids, physicsClientId=self.client)
         return np.array([s[0] for s in st]), np.array([s[1] for s in st])
 
@@ -476,14 +477,12 @@ class HandSimulation:
             if near.size:
                 Ro = np.array(p.getMatrixFromQuaternion(oquat)).reshape(3, 3)
                 if self.obj_spec.shape == "box":
-                    from emg_hand_sim.contact import Box, ellipsoids_box
                     delta, pa, pb, n = ellipsoids_box(centres[near], M[near],
                                                       Box(opos, Ro, self.object_half))
                     for q in np.flatnonzero(delta < 0):
                         found.append((int(near[q]), -1, pa[q].tolist(), pb[q].tolist(),
                                       n[q].tolist(), float(delta[q])))
                 else:
-                    from emg_hand_sim.contact import Ellipsoid, EllipsoidPair
                     sph = Ellipsoid(np.array(opos), Ro, np.full(3, self.object_half[0]))
                     for k in near:
                         g = self._obj_track.setdefault(k, EllipsoidPair()).solve(
@@ -495,7 +494,6 @@ class HandSimulation:
         # centres first (Δ >= |d| - sqrt(u M_i u) - sqrt(u M_j u)); the closest points
         # are solved (and then tracked) only for pairs that may be within 2 mm.
         if self.self_pairs:
-            from emg_hand_sim.contact import Ellipsoid
             I, J = self._pair_i, self._pair_j
             d = centres[J] - centres[I]
             dn = np.sqrt(np.einsum("pi,pi->p", d, d))
@@ -527,7 +525,6 @@ class HandSimulation:
     def _apply_forces(self, found, seg, obj_state, links, R_links):
         """The viscoelastic force of each contact (:func:`contact.viscoelastic_force`),
         applied to both bodies at their contact points."""
-        from emg_hand_sim.contact import viscoelastic_force
         p, c, prm, h = self.p, self.client, self.cfg.contact, self.dt
         frame, com = seg[:, 14:17].tolist(), seg[:, 0:3].tolist()
         lin, ang = seg[:, 21:24].tolist(), seg[:, 24:27].tolist()

@@ -3,8 +3,9 @@
     ros2 launch myo_hand myo_hand.launch.py          # then, to record:  ros2 bag record -a -s mcap
 
 The same nodes and parameter files as `make demo` (emg_hand_sim/demo.py), on simulated time
-from hand_sim's /clock where a node keeps time (source, controller). Kept a plain list so that test/test_launch_file.py can check that
-every executable and file it names is installed.
+from hand_sim's /clock where a node keeps time (source, controller). Kept a plain list so
+that test/test_launch_file.py can check that every executable and file it names is
+installed.
 """
 import os
 
