@@ -203,18 +203,31 @@ def main() -> None:
     print(f"total controller delay (cue -> first changed actuator command, simulated clock): "
           f"median {np.median(total):.1f} ms, max {total.max():.1f} ms (bound of Farrell and "
           f"Weir 2007: 125 ms)")
-    # From the scenario's first raw chunk on (before it, while discovery completes, a
-    # late-matched reader gets a writer's queued messages in one batch).
-    t_start = probe.raw[0][0] if probe.raw else 0.0
+    # From 1 s after the scenario's first raw chunk on: until then discovery is still
+    # settling, and a reader matched late gets a writer's queued messages in one batch.
+    t_start = (probe.raw[0][0] if probe.raw else 0.0) + 1.0
     running = [(tp, t, d) for tp, t, d in probe.delivery if t >= t_start]
     deliv = np.array([d for _, _, d in running]) * 1e3
-    print(f"delivery to the probe (publisher's source stamp -> receive stamp), all "
-          f"{deliv.size} raw chunks, sensing vectors and commands of the scenario: median "
-          f"{np.median(deliv):.2f} ms, p99 {np.percentile(deliv, 99):.2f} ms, max "
-          f"{deliv.max():.1f} ms; {int((deliv > 50).sum())} took longer than 50 ms")
-    for topic in sorted({tp for tp, _, d in running if d > 0.05}):
-        late_t = [(t - t_start, d) for tp, t, d in running if tp == topic and d > 0.05]
-        print(f"  {topic}: " + ", ".join(f"{d * 1e3:.0f} ms at {t:.2f} s" for t, d in late_t))
+    print(f"delivery to the probe (publisher's source stamp -> receive stamp) of all "
+          f"{deliv.size} raw chunks, sensing vectors and commands from 1 s into the "
+          f"scenario: median {np.median(deliv):.2f} ms, p99 {np.percentile(deliv, 99):.2f} "
+          f"ms, max {deliv.max():.1f} ms; {int((deliv > 50).sum())} took longer than 50 ms")
+    # Late deliveries that arrive together (within 10 ms) are one burst: the probe got
+    # nothing for a while, then everything at once.
+    bursts = []
+    for tp, t, d in sorted((r for r in running if r[2] > 0.05), key=lambda r: r[1]):
+        if bursts and t - bursts[-1]["t"] < 0.01:
+            b = bursts[-1]
+            b["n"] += 1
+            b["topics"].add(tp)
+            b["worst"] = max(b["worst"], d)
+        else:
+            bursts.append({"t": t, "n": 1, "topics": {tp}, "worst": d})
+    for b in bursts[:10]:
+        print(f"  at {b['t'] - t_start:.2f} s: {b['n']} message(s) at once, up to "
+              f"{b['worst'] * 1e3:.0f} ms late ({', '.join(sorted(b['topics']))})")
+    if len(bursts) > 10:
+        print(f"  ... and {len(bursts) - 10} more bursts")
     late = np.array(probe.late) * 1e3
     print(f"(arrival times from the middleware's receive stamps; the probe's callbacks ran "
           f"a median {np.median(late):.2f} ms, p99 {np.percentile(late, 99):.2f} ms later)")
