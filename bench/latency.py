@@ -73,13 +73,16 @@ class Probe:
             self.delivery.append((topic, t, t - info["source_timestamp"] * 1e-9))
             return t
 
-        self.node.create_subscription(M.EmgRaw, "/emg/raw", lambda m, i: self.raw.append(
-            (arrival(i, "/emg/raw"), stamp_sec(m.header), m.num_samples / m.sample_rate)), qos)
-        self.node.create_subscription(M.SensingVector, "/sensing_vector", lambda m, i: self.sv.append(
-            (arrival(i, "/sensing_vector"), stamp_sec(m.header), m.decision, m.hand)), qos)
-        self.node.create_subscription(M.ActuatorCommand, "/hand/actuator_command",
-                                      lambda m, i: self.cmd.append(
-                                          (arrival(i, "/hand/actuator_command"), command_key(m))), qos)
+        self.node.create_subscription(
+            M.EmgRaw, "/emg/raw", lambda m, i: self.raw.append(
+                (arrival(i, "/emg/raw"), stamp_sec(m.header), m.num_samples / m.sample_rate)),
+            qos)
+        self.node.create_subscription(
+            M.SensingVector, "/sensing_vector", lambda m, i: self.sv.append(
+                (arrival(i, "/sensing_vector"), stamp_sec(m.header), m.decision, m.hand)), qos)
+        self.node.create_subscription(
+            M.ActuatorCommand, "/hand/actuator_command", lambda m, i: self.cmd.append(
+                (arrival(i, "/hand/actuator_command"), command_key(m))), qos)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -207,7 +210,7 @@ def main() -> None:
     # settling, and a reader matched late gets a writer's queued messages in one batch.
     t_start = (probe.raw[0][0] if probe.raw else 0.0) + 1.0
     running = [(tp, t, d) for tp, t, d in probe.delivery if t >= t_start]
-    deliv = np.array([d for _, _, d in running]) * 1e3
+    deliv = np.array([d for _, _, d in running] or [0.0]) * 1e3
     print(f"delivery to the probe (publisher's source stamp -> receive stamp) of all "
           f"{deliv.size} raw chunks, sensing vectors and commands from 1 s into the "
           f"scenario: median {np.median(deliv):.2f} ms, p99 {np.percentile(deliv, 99):.2f} "
@@ -224,7 +227,8 @@ def main() -> None:
         else:
             bursts.append({"t": t, "n": 1, "topics": {tp}, "worst": d})
     for b in bursts[:10]:
-        print(f"  at {b['t'] - t_start:.2f} s: {b['n']} message(s) at once, up to "
+        print(f"  at {b['t'] - t_start + 1.0:.2f} s into the scenario: {b['n']} message(s) "
+              f"at once, up to "
               f"{b['worst'] * 1e3:.0f} ms late ({', '.join(sorted(b['topics']))})")
     if len(bursts) > 10:
         print(f"  ... and {len(bursts) - 10} more bursts")
