@@ -39,7 +39,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from emg_hand_sim.demo import run_graph  # noqa: E402
+from emg_hand_sim.demo import install_paths, run_graph  # noqa: E402
 from emg_hand_sim.recording import read_bag, stamp_sec  # noqa: E402
 
 # A command that changes in answer to a sensing vector does so in the controller's callback
@@ -112,8 +112,11 @@ def decision_changes(svs, threshold):
 
 
 def controller_threshold() -> float:
+    """The controller's threshold in the parameter file the graph runs with (run_graph's:
+    the installed config/)."""
     import yaml
-    cfg = yaml.safe_load((ROOT / "config" / "grasp_controller.yaml").read_text())
+    _, share = install_paths()
+    cfg = yaml.safe_load((share / "config" / "grasp_controller.yaml").read_text())
     return float(cfg["grasp_controller"]["ros__parameters"]["threshold"])
 
 
