@@ -31,7 +31,11 @@ class Proc:
         self.name = name
         self.log = log_dir / f"{name}.log"
         self.fh = open(self.log, "wb")
-        self.popen = subprocess.Popen(cmd, stdout=self.fh, stderr=subprocess.STDOUT,
+        env = dict(os.environ)
+        # Log lines reach the file at once (the graph's start waits for some of them).
+        env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
+        env.setdefault("PYTHONUNBUFFERED", "1")
+        self.popen = subprocess.Popen(cmd, stdout=self.fh, stderr=subprocess.STDOUT, env=env,
                                       stdin=subprocess.DEVNULL, start_new_session=True,
                                       preexec_fn=(lambda: os.nice(nice)) if nice else None)
 
@@ -48,6 +52,29 @@ class Proc:
                 self.popen.wait(5)
         self.fh.close()
         return self.popen.returncode
+
+
+def wait_for_links(procs, wanted: dict, timeout: float = 60.0) -> None:
+    """Wait until each process's log shows its inputs linked (name -> {topic: publishers},
+    :mod:`emg_hand_sim.links`); fail naming what is missing, or the process that exited."""
+    from emg_hand_sim.links import missing_links
+    by_name = {p.name: p for p in procs}
+    deadline = time.monotonic() + timeout
+    while True:
+        missing = {}
+        for name, links in wanted.items():
+            p = by_name[name]
+            if not p.alive():
+                raise RuntimeError(f"{name} exited early; see {p.log}")
+            gap = missing_links(p.log.read_text(errors="replace"), links)
+            if gap:
+                missing[name] = gap
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"the graph's links did not come up within {timeout:g} s: "
+                               f"missing (publishers seen) {missing}")
+        time.sleep(0.1)
 
 
 NODES = ("hand_sim", "bag_recorder", "emg_features", "emg_classifier", "grasp_controller",
@@ -91,6 +118,15 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
         start("emg_features")
         start("emg_classifier")
         start("grasp_controller", *sim_time)
+        # The scenario starts once every link between the nodes above is up as its
+        # subscriber sees it: discovery between two processes sometimes waits for the next
+        # periodic announcement (seen: hand_sim and the controller found each other 2.7 s
+        # after each had found the rest of the graph).
+        wait_for_links(procs, {
+            "hand_sim": {"/hand/actuator_command": 1},
+            "grasp_controller": {"/sensing_vector": 1, "/joint_states": 1,
+                                 "/hand/contacts": 1, "/object/pose": 1},
+            "emg_classifier": {"/emg/features": 1}})
         src_args = ["-p", "exit_when_done:=true", *sim_time,
                     # The scenario starts once every link of the pipeline and the recorder
                     # listen (discovery between processes started together takes seconds).

@@ -152,6 +152,16 @@ def wait_for_publishers(node, topic: str, count: int = 1, timeout: float = 20.0,
                f"{count} publisher(s) on {topic}", procs)
 
 
+def wait_linked(node, proc: Process, wanted: dict, timeout: float = 20.0, procs=None):
+    """Wait until ``proc``'s log shows its subscriptions taking messages from at least
+    ``wanted[topic]`` publishers each (emg_hand_sim.links): the subscriber's own side of
+    each link, which the test's view of the graph does not show."""
+    from emg_hand_sim.links import missing_links
+    spin_until(node, lambda: not missing_links(proc.output(), wanted), timeout,
+               f"{proc.name}'s inputs {wanted}", procs or [proc],
+               detail=lambda: f"missing {missing_links(proc.output(), wanted)}")
+
+
 def wait_matched(node, subscription, count: int = 1, timeout: float = 20.0, procs=None):
     """Wait until ``subscription`` is matched with ``count`` publishers (not just discovered)."""
     spin_until(node, lambda: subscription.get_publisher_count() >= count, timeout,

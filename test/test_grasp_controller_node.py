@@ -8,7 +8,7 @@ import pytest
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from harness import ROOT, Collector, share, spin_until, wait_matched
+from harness import ROOT, Collector, share, spin_until, wait_linked, wait_matched
 
 GRASPS = list(yaml.safe_load((ROOT / "config" / "grasps.yaml").read_text()))
 
@@ -50,9 +50,12 @@ def start_pair(graph, ros_node, grasp=""):
     wait_matched(ros_node, states.sub, procs=[sim, ctl])
     wait_matched(ros_node, poses.sub, procs=[sim, ctl])
     spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "controller", [sim, ctl])
-    # The controller hears the simulator (joint states) before we start.
-    spin_until(ros_node, lambda: ros_node.count_subscribers("/joint_states") >= 1 and
-               ros_node.count_publishers("/hand/actuator_command") >= 1, 20, "graph", [sim, ctl])
+    # Each node hears the other, from its own side, before we start: the test's view of
+    # the graph does not show that (hand_sim once took the first command 2.5 s after the
+    # controller sent it, and the grasp closed from no preshape at a wound-up torque).
+    wait_linked(ros_node, sim, {"/hand/actuator_command": 1}, procs=[sim, ctl])
+    wait_linked(ros_node, ctl, {"/sensing_vector": 1, "/joint_states": 1, "/hand/contacts": 1,
+                                "/object/pose": 1}, procs=[sim, ctl])
     return sim, ctl, states, poses, pub
 
 

@@ -5,7 +5,8 @@ import math
 import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from harness import Collector, share, spin_until, wait_matched
+from emg_hand_sim.links import input_links
+from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
 def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
@@ -26,6 +27,8 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
                       node_name="hand_sim")
     wait_matched(ros_node, js.sub, procs=[sim])
     spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "hand_sim", [sim])
+    # hand_sim's own side of the link: it says when it takes our commands.
+    wait_linked(ros_node, sim, {"/hand/actuator_command": 1})
     spin_until(ros_node, lambda: len(js.msgs) > 5, 10, "joint states", [sim])
     names = list(js.msgs[-1].name)
     assert sorted(names) == sorted(HandModel().joint_names) and len(names) == 23
@@ -54,6 +57,10 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     assert touching and all(c.delta < 0 and c.normal_force > 0 for c in touching)
     assert clock.msgs and stamp(js.msgs[-1].header) > 1.0
     assert poses.msgs and poses.msgs[-1].header.frame_id == "world"
+    # ... and when the commands' publisher has gone.
+    ros_node.destroy_publisher(pub)
+    spin_until(ros_node, lambda: input_links(sim.output()).get("/hand/actuator_command") == 0,
+               20, "hand_sim to log its command input unlinked", [sim])
     graph.stop(sim)
     out = sim.output()
     assert "unknown name(s) ['pinky']" in out and "NaN" in out

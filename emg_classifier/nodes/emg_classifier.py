@@ -18,7 +18,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_classifier.model import ClassifierModel, ModelFileError, ModelMismatch
 from emg_classifier.sensing import SensingVectorBuilder
-from emg_hand_sim.nodes._ros import declare_validated, main_for, warner
+from emg_hand_sim.nodes._ros import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.nodes.emg_source import default_config_dir
 from emg_hand_sim.params import Param, ParameterError
 from myo_hand.msg import EmgFeatures, SensingVector
@@ -54,7 +54,7 @@ class EmgClassifierNode(Node):
         self.checked = False
         self.warn = warner(self)
         self.pub = self.create_publisher(SensingVector, "sensing_vector", QOS)
-        self.sub = self.create_subscription(EmgFeatures, "emg/features", self.on_features, QOS)
+        self.sub = linked_subscription(self, EmgFeatures, "emg/features", self.on_features, QOS)
         ev = self.model.evaluation.get("heldout", {})
         self.get_logger().info(
             f"model {path}: {len(self.model.classes)} classes, features "

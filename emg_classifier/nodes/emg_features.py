@@ -18,7 +18,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from emg_classifier.dsp import plan_filters
 from emg_classifier.features import FEATURE_SETS, resolve_features
 from emg_classifier.pipeline import ChunkRejected, FeaturePipeline, PipelineConfig
-from emg_hand_sim.nodes._ros import declare_validated, main_for, sec_to_stamp, stamp_to_sec, warner
+from emg_hand_sim.nodes._ros import (declare_validated, linked_subscription, main_for,
+                                     sec_to_stamp, stamp_to_sec, warner)
 from emg_hand_sim.params import Param, ParameterError
 from myo_hand.msg import EmgFeatures, EmgRaw
 
@@ -66,7 +67,7 @@ class EmgFeaturesNode(Node):
         self.pipeline = FeaturePipeline(self.cfg)
         self.warn = warner(self)
         self.pub = self.create_publisher(EmgFeatures, "emg/features", QOS)
-        self.sub = self.create_subscription(EmgRaw, "emg/raw", self.on_raw, QOS)
+        self.sub = linked_subscription(self, EmgRaw, "emg/raw", self.on_raw, QOS)
         self.frame_id = ""
         self.chunks_in = 0
         self.last_sequence = None

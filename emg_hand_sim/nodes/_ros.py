@@ -13,10 +13,12 @@ from typing import Callable, Iterable
 import rclpy
 import rclpy.executors
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from emg_hand_sim.links import link_line
 from emg_hand_sim.params import Param, ParameterError, check
 from emg_hand_sim.ratelimit import RateLimitedWarner
 
@@ -26,6 +28,21 @@ from emg_hand_sim.ratelimit import RateLimitedWarner
 # callback runs are taken one per executor round, each late by the whole backlog (seen:
 # hand_sim 0.85 s behind the controller, the closing digits still at rest).
 LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def linked_subscription(node: Node, msg_type, topic: str, callback, qos, **kwargs):
+    """``node.create_subscription`` that also logs, at INFO, each change in the number of
+    publishers the subscription takes messages from (:mod:`emg_hand_sim.links`): the
+    subscriber's own view of its link, which whoever starts the graph waits for."""
+    name = node.resolve_topic_name(topic)
+    logger = node.get_logger()
+
+    def matched(info) -> None:
+        logger.info(link_line(name, info.current_count))
+
+    return node.create_subscription(
+        msg_type, topic, callback, qos,
+        event_callbacks=SubscriptionEventCallbacks(matched=matched), **kwargs)
 
 
 def declare_validated(node: Node, specs: Iterable[Param]) -> dict:

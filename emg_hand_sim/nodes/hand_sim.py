@@ -24,8 +24,8 @@ from sensor_msgs.msg import JointState
 
 from emg_hand_sim.contact import ContactParameters
 from emg_hand_sim.hand_model import DIGITS
-from emg_hand_sim.nodes._ros import (LATEST_QOS, declare_validated, main_for, sec_to_stamp,
-                                     warner)
+from emg_hand_sim.nodes._ros import (LATEST_QOS, declare_validated, linked_subscription,
+                                     main_for, sec_to_stamp, warner)
 from emg_hand_sim.params import Param, ParameterError
 from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
 from myo_hand.msg import ActuatorCommand, Contact, Contacts
@@ -87,8 +87,8 @@ class HandSimNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "object/pose", QOS)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if p["publish_clock"] else None
         self._clock_msg = Clock()
-        self.sub = self.create_subscription(ActuatorCommand, "hand/actuator_command",
-                                            self.on_command, LATEST_QOS)
+        self.sub = linked_subscription(self, ActuatorCommand, "hand/actuator_command",
+                                       self.on_command, LATEST_QOS)
         self.steps_per_publish = max(1, int(round(p["physics_rate"] / p["publish_rate"])))
         self.steps_per_clock = max(1, int(round(p["physics_rate"] / p["clock_rate"])))
         self.wall_start = None

@@ -22,7 +22,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from emg_hand_sim.hand_model import DIGITS, HandModel
-from emg_hand_sim.nodes._ros import LATEST_QOS, declare_validated, main_for, warner
+from emg_hand_sim.nodes._ros import (LATEST_QOS, declare_validated, linked_subscription,
+                                     main_for, warner)
 from emg_hand_sim.nodes.emg_source import default_config_dir
 from emg_hand_sim.params import Param, ParameterError
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
@@ -89,10 +90,10 @@ class GraspControllerNode(Node):
         self._last_pose = None
         self.cmd_pub = self.create_publisher(ActuatorCommand, "hand/actuator_command", QOS)
         self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state", QOS)
-        self.create_subscription(SensingVector, "sensing_vector", self.on_sensing, QOS)
-        self.create_subscription(JointState, "joint_states", self.on_joints, LATEST_QOS)
-        self.create_subscription(Contacts, "hand/contacts", self.on_contacts, LATEST_QOS)
-        self.create_subscription(PoseStamped, "object/pose", self.on_pose, LATEST_QOS)
+        linked_subscription(self, SensingVector, "sensing_vector", self.on_sensing, QOS)
+        linked_subscription(self, JointState, "joint_states", self.on_joints, LATEST_QOS)
+        linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, LATEST_QOS)
+        linked_subscription(self, PoseStamped, "object/pose", self.on_pose, LATEST_QOS)
         self.timer = self.create_timer(1.0 / p["rate"], self.on_timer)
         self.state_timer = self.create_timer(1.0 / p["state_rate"], self.publish_state)
         self.last_cmd = None

@@ -1,0 +1,39 @@
+"""Input links as a node's log reports them (pure Python, no rclpy).
+
+Discovery between processes started together takes from milliseconds to seconds, and
+each side of a link learns of the other on its own: a publisher can see its subscriber
+while that subscriber does not yet take its messages (seen: hand_sim took its first
+actuator command 2.3-2.8 s after the controller sent it, 1 run in 5 on a loaded
+machine). So every subscribing node logs, from its own side, each change in the number
+of publishers its subscription takes messages from, one line per change::
+
+    input /hand/actuator_command: 1 publisher(s) matched
+
+and whoever starts a graph (the main job, the tests) waits for these lines before it
+starts a scenario. :func:`input_links` reads them back.
+"""
+from __future__ import annotations
+
+import re
+
+LINK_LINE = "input {topic}: {count} publisher(s) matched"
+_LINK_RE = re.compile(r"input (\S+): (\d+) publisher\(s\) matched")
+
+
+def link_line(topic: str, count: int) -> str:
+    return LINK_LINE.format(topic=topic, count=count)
+
+
+def input_links(log_text: str) -> dict[str, int]:
+    """Topic -> publishers matched now (the last line per topic) in a node's log."""
+    out = {}
+    for m in _LINK_RE.finditer(log_text):
+        out[m.group(1)] = int(m.group(2))
+    return out
+
+
+def missing_links(log_text: str, wanted: dict[str, int]) -> dict[str, int]:
+    """The wanted links (topic -> at least this many publishers) the log does not show
+    yet, with the count it shows (0 when none)."""
+    have = input_links(log_text)
+    return {t: have.get(t, 0) for t, n in wanted.items() if have.get(t, 0) < n}

@@ -1,0 +1,22 @@
+"""The input-link lines of the nodes' logs (emg_hand_sim.links), as the main job and the
+tests read them back."""
+from emg_hand_sim.links import input_links, link_line, missing_links
+
+LOG = "\n".join([
+    "[INFO] [1.0] [grasp_controller]: grasps lateral, tripod from /x/grasps.yaml",
+    "[INFO] [1.1] [grasp_controller]: " + link_line("/sensing_vector", 1),
+    "[INFO] [1.2] [grasp_controller]: " + link_line("/joint_states", 1),
+    "[INFO] [3.9] [grasp_controller]: " + link_line("/sensing_vector", 2),
+    "[INFO] [4.0] [grasp_controller]: " + link_line("/joint_states", 0),
+])
+
+
+def test_the_last_line_per_topic_is_the_link_now():
+    assert input_links(LOG) == {"/sensing_vector": 2, "/joint_states": 0}
+    assert input_links("no such lines") == {}
+
+
+def test_missing_links_names_what_is_short_with_what_is_seen():
+    assert missing_links(LOG, {"/sensing_vector": 2}) == {}
+    assert missing_links(LOG, {"/sensing_vector": 3, "/joint_states": 1, "/object/pose": 1}) == {
+        "/sensing_vector": 2, "/joint_states": 0, "/object/pose": 0}
