@@ -20,6 +20,44 @@ from emg_hand_sim.simulation import HandSimulation, SimConfig  # noqa: E402
 SECONDS = 10.0
 
 
+def breakdown(n: int) -> dict:
+    """The same run with the step's parts timed [s in total]: Bullet's own step, reading
+    the link states, the contact model (finding contacts and applying their forces), the
+    joints' apparent inertia and gravity (every 5 steps), and the rest (bond graphs,
+    motors, reading joints, state checks). Timing adds a little to each part."""
+    sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
+    spent = {"Bullet step": 0.0, "link states": 0.0, "contact model": 0.0,
+             "apparent inertia": 0.0}
+
+    def timed(name, fn):
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[name] += time.perf_counter() - t0
+        return wrapper
+
+    step_simulation = sim.p.stepSimulation
+    sim.p.stepSimulation = timed("Bullet step", step_simulation)   # in the module, for now
+    sim._link_states = timed("link states", sim._link_states)
+    sim._apply_contacts = timed("contact model", sim._apply_contacts)
+    sim._update_apparent_inertia = timed("apparent inertia", sim._update_apparent_inertia)
+    try:
+        t0 = time.perf_counter()
+        for k in range(n):
+            if k == 1000:
+                for d in DIGITS[1:]:
+                    sim.set_actuator_torque(d, 0.03)
+            sim.step()
+        total = time.perf_counter() - t0
+    finally:
+        sim.p.stepSimulation = step_simulation
+        sim.close()
+    spent["rest"] = total - sum(spent.values())
+    return spent
+
+
 def main() -> None:
     sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
     n = int(SECONDS * 1000)
@@ -41,11 +79,14 @@ def main() -> None:
     t_bare = time.perf_counter() - t0
     sim.close()
     sim2.close()
+    parts = breakdown(n)
     rtf, rtf_bare = SECONDS / t_model, SECONDS / t_bare
     print(f"{SECONDS:g} s simulated at 1 kHz: paper's model {t_model:.2f} s wall "
           f"({t_model / n * 1e6:.0f} us per step, {contacts} contacts at the end, {resets} resets)")
     print(f"bare Bullet stepping of the same multibody: {t_bare:.2f} s wall "
           f"({t_bare / n * 1e6:.0f} us per step), real-time factor {rtf_bare:.1f}")
+    print("where a step's time goes (the same run again, timed per part, us per step): "
+          + ", ".join(f"{k} {v / n * 1e6:.0f}" for k, v in parts.items()))
     print(f"cost of the custom model relative to bare stepping: {t_model / t_bare:.2f}x")
     print(f"sim_rtf_at_1khz: {rtf:.2f}")
 

@@ -104,6 +104,32 @@ def ellipsoid_box(e: Ellipsoid, box: Box) -> ContactGeometry:
     return best
 
 
+def ellipsoids_box(centres, M, box: Box):
+    """:func:`ellipsoid_box` for K ellipsoids at once (the simulator's path, every step):
+    ``centres`` (K, 3) and ``M`` (K, 3, 3), each ellipsoid's R diag(a^2, b^2, c^2) R^T.
+    Returns Δ (K,), the points on the ellipsoids (K, 3), on the box (K, 3) and the normals
+    from ellipsoid to box (K, 3), as ellipsoid_box's.
+
+    The faces come in pairs ±e_f (the box's axes e_f, half extents h_f); with
+    n = ±e_f the ellipsoid's deepest point is ``x = c - M n / sqrt(n M n)``, so
+    ``Δ = ±e_f.(c - b) - sqrt(e_f M e_f) - h_f``: of a pair the face the centre lies
+    beyond is the larger, ``Δ_f = |e_f.(c - b)| - sqrt(e_f M e_f) - h_f``, and the box's
+    Δ is the largest over f (on ties the first: +x before -x before +y ...)."""
+    centres = np.asarray(centres, float)
+    R = np.asarray(box.rotation, float)
+    proj = (centres - np.asarray(box.center, float)) @ R      # e_f.(c - b), (K, 3)
+    MR = np.asarray(M, float) @ R                              # column f: M e_f
+    sigma = np.sqrt(np.einsum("if,kif->kf", R, MR))           # sqrt(e_f M e_f)
+    deltas = np.abs(proj) - sigma - np.asarray(box.half_extents, float)
+    k = np.arange(len(centres))
+    f = np.argmax(deltas, axis=1)
+    sign = np.where(proj[k, f] >= 0, 1.0, -1.0)
+    n = sign[:, None] * R[:, f].T                             # the face's outward normal
+    pa = centres - (sign / sigma[k, f])[:, None] * MR[k, :, f]
+    d = deltas[k, f]
+    return d, pa, pa - d[:, None] * n, -n
+
+
 def _cross(a, b):
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
@@ -210,17 +236,30 @@ class ContactParameters:
     slip_velocity: float = 0.005  # [m/s] v_s of the regularised Coulomb friction
 
 
-def contact_force(g: ContactGeometry, v_rel: np.ndarray, prm: ContactParameters,
-                  delta_rate: float | None = None) -> tuple[float, np.ndarray]:
+def viscoelastic_force(delta: float, normal, v_rel, prm: ContactParameters):
+    """The force law on plain floats (the simulator calls it per contact and step):
+    (normal force F_n [N], friction force F_t (3-tuple) [N]) on body b, for the signed
+    distance ``delta``, the unit normal from a to b and the velocity of b's contact point
+    relative to a's (3-sequences). (0, 0) where Δ >= 0."""
+    if delta >= 0:
+        return 0.0, (0.0, 0.0, 0.0)
+    n0, n1, n2 = normal
+    v0, v1, v2 = v_rel
+    v_n = n0 * v0 + n1 * v1 + n2 * v2
+    fn = max(0.0, -prm.stiffness * delta - prm.damping * v_n)
+    t0, t1, t2 = v0 - v_n * n0, v1 - v_n * n1, v2 - v_n * n2     # the slip velocity v_t
+    speed = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    if speed < 1e-12:
+        return fn, (0.0, 0.0, 0.0)
+    g = -prm.friction * fn * math.tanh(speed / prm.slip_velocity) / speed
+    return fn, (g * t0, g * t1, g * t2)
+
+
+def contact_force(g: ContactGeometry, v_rel: np.ndarray,
+                  prm: ContactParameters) -> tuple[float, np.ndarray]:
     """(normal force [N], total force on body b [N]) for the geometry ``g`` and the velocity
     of b's contact point relative to a's, ``v_rel``."""
-    if g.delta >= 0:
-        return 0.0, np.zeros(3)
-    n = g.normal
-    v_n = float(n @ v_rel) if delta_rate is None else delta_rate
-    fn = max(0.0, -prm.stiffness * g.delta - prm.damping * v_n)
-    vt = v_rel - float(n @ v_rel) * n
-    speed = float(np.linalg.norm(vt))
-    ft = np.zeros(3) if speed < 1e-12 else \
-        -prm.friction * fn * math.tanh(speed / prm.slip_velocity) * vt / speed
-    return fn, fn * n + ft
+    n = np.asarray(g.normal, float)
+    fn, ft = viscoelastic_force(float(g.delta), n.tolist(), np.asarray(v_rel, float).tolist(),
+                                prm)
+    return fn, fn * n + np.array(ft)

@@ -25,12 +25,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
 
 from emg_hand_sim.bond_graph import hand_bond_graphs
-from emg_hand_sim.contact import ContactParameters
+from emg_hand_sim.contact import (Box, ContactParameters, Ellipsoid, EllipsoidPair,
+                                  ellipsoids_box, viscoelastic_force)
 from emg_hand_sim.hand_model import DIGITS, HandModel
 from emg_hand_sim.urdf import write_urdf
 
@@ -129,6 +131,11 @@ class HandSimulation:
         for i in range(-1, n):
             p.changeDynamics(self.hand, i, linearDamping=0.0, angularDamping=0.0,
                              jointDamping=0.0, physicsClientId=c)
+            # The links' rotations are read from their inertial frames (_link_states):
+            # those must not be rotated against the URDF frames.
+            orn = p.getDynamicsInfo(self.hand, i, physicsClientId=c)[4]
+            if max(abs(a - b) for a, b in zip(orn, (0.0, 0.0, 0.0, 1.0))) > 1e-12:
+                raise ValueError(f"link {i}: inertial frame rotated against its URDF frame")
         # Digits and their bond graphs.
         self.digits = hand_bond_graphs(self.model)
         self.flex_ids = {d: [self.joint_index[j] for j in bg.joints] for d, bg in self.digits.items()}
@@ -137,6 +144,7 @@ class HandSimulation:
         self.seg_links = [self.link_index[s.name] for s in self.segments]
         self.seg_radii = np.array([s.radii for s in self.segments])
         self.seg_bound = self.seg_radii.max(axis=1)
+        self._seg_r2 = self.seg_radii ** 2
         # The joint each segment turns about (its parent joint), for the contact's
         # effective mass; None for segments fixed to the palm.
         # For each segment: the movable joints between it and the palm, each with the
@@ -145,16 +153,16 @@ class HandSimulation:
         seg_idx = {s_.name: k for k, s_ in enumerate(self.segments)}
         self.seg_chain = []
         for s_ in self.segments:
-            chain, link = [], s_.name
+            joints, link = [], s_.name
             pivot = seg_idx.get(link)
             while link in parent_joint:
                 j = parent_joint[link]
                 if j.name in self.joint_index and not j.name.startswith("wrist"):
                     if link in seg_idx:
                         pivot = seg_idx[link]
-                    chain.append((self.joint_names_index(j.name), pivot))
+                    joints.append((self.joint_names_index(j.name), pivot))
                 link = j.parent
-            self.seg_chain.append(chain)
+            self.seg_chain.append(joints)
         self.actuator_torque = {d: 0.0 for d in DIGITS}
         # Directly driven joints hold their initial (zero) angle until commanded.
         self.targets = {j: ("position", 0.0, 0.0) for j in self.driven}
@@ -171,7 +179,6 @@ class HandSimulation:
             for i in range(-1, p.getNumJoints(self.hand, physicsClientId=c)):
                 p.setCollisionFilterPair(self.hand, self.table, i, -1, 0, physicsClientId=c)
         # Self contact: tip and middle phalanges of neighbouring digits, and thumb vs index.
-        from emg_hand_sim.contact import EllipsoidPair
         pairs = []
         names = [s.name for s in self.segments]
         def idx(n):
@@ -186,12 +193,25 @@ class HandSimulation:
         self._pair_i = np.array([a for a, _ in self.self_pairs], dtype=int)
         self._pair_j = np.array([b for _, b in self.self_pairs], dtype=int)
         self._pair_active = np.zeros(len(self.self_pairs), dtype=bool)
+        self._pair_bound = self.seg_bound[self._pair_i] + self.seg_bound[self._pair_j]
         self._obj_track = {}
-        self.contacts: list[ContactRecord] = []
+        self._contact_rows, self._contacts = [], []
         self.applied = np.zeros(len(self.joint_ids))
         self._jpos = dict(zip(self.joint_ids, range(len(self.joint_ids))))
         self._flex_pos = {d: [self._jpos[i] for i in self.flex_ids[d]] for d in self.digits}
         self._driven_pos = [self._jpos[self.joint_index[j]] for j in self.driven]
+        self._driven_range = {j: (self.model.joint(j).lower, self.model.joint(j).upper)
+                              for j in self.driven}
+        self._motor_sent = {}       # the motor setting last sent, per driven joint
+        bgs = list(self.digits.values())
+        self._flex_all = np.concatenate([self._flex_pos[d] for d in self.digits]).astype(int)
+        self._flex_digit = np.concatenate([np.full(len(bg.joints), m)
+                                           for m, bg in enumerate(bgs)])
+        self._flex_r = np.concatenate([bg.r for bg in bgs])
+        self._flex_k = np.concatenate([bg.k for bg in bgs])
+        self._flex_theta0 = np.concatenate([bg.theta0 for bg in bgs])
+        self._flex_damp = np.concatenate([bg.b + self.dt * bg.k for bg in bgs])
+        self._flex_ra = np.concatenate([np.full(len(bg.joints), bg.r_actuator) for bg in bgs])
         self._steps = 0
         self._apparent_inertia = np.ones(len(self.joint_ids))
         # Bullet's degrees of freedom in joint-index order, as positions into ours.
@@ -199,7 +219,6 @@ class HandSimulation:
         # Joint axes in their child links' frames, for the contacts' joint torques.
         self._axis_local = np.array([p.getJointInfo(self.hand, i, physicsClientId=c)[13]
                                      for i in self.joint_ids], dtype=float)
-        self._joint_frames = None
         # For gravity: every link's mass, and which links lie beyond each joint.
         n_links = p.getNumJoints(self.hand, physicsClientId=c)
         self._all_links = list(range(n_links))
@@ -246,6 +265,9 @@ class HandSimulation:
                 p.changeDynamics(self.hand, i, lateralFriction=self.cfg.contact.friction,
                                  physicsClientId=c)
         self.object_half = np.asarray(o.size, float)
+        # Segments whose centre lies farther than this plus their largest radius from the
+        # object's centre cannot touch it.
+        self._object_reach = float(np.linalg.norm(self.object_half)) + 0.002
         inertia = p.getDynamicsInfo(self.object, -1, physicsClientId=c)[2]
         self._obj_inertia_min = max(1e-12, min(inertia)) if o.mass > 0 else 1.0
 
@@ -274,6 +296,11 @@ class HandSimulation:
             eff[k] = st[k][3]
         return pos, vel, eff
 
+    def _positions_velocities(self):
+        """Joint positions [rad] and velocities [rad/s], for the step."""
+        st = self.p.getJointStates(self.hand, self.joint_ids, physicsClientId=self.client)
+        return np.array([s[0] for s in st]), np.array([s[1] for s in st])
+
     def object_pose(self):
         if self.object is None:
             return None, None
@@ -291,80 +318,90 @@ class HandSimulation:
         self._obj_track = {}
         self.actuator_torque = {d: 0.0 for d in DIGITS}
         self.targets = {j: ("position", 0.0, 0.0) for j in self.driven}
+        self._motor_sent = {}       # the motors were switched off above
         self.resets += 1
 
     # ------------------------------------------------------------------ step
     def step(self) -> bool:
         """One physics step; False if the state had to be reset."""
         p, c = self.p, self.client
-        pos, vel, _ = self.joint_states()
+        pos, vel = self._positions_velocities()
         torques = np.zeros(len(self.joint_ids))
         jpos = self._jpos
+        links = None
         if self._steps % 5 == 0:
-            self._update_apparent_inertia(pos)
+            links = self._link_states()
+            self._update_apparent_inertia(pos, links)
         self._steps += 1
         h = self.dt
         # The paper's contact first: its forces on the phalanges enter the joints' balance.
         if self.cfg.contact_model == "ellipsoid":
-            self._apply_contacts()
+            self._apply_contacts(self._link_states() if links is None else links)
         else:
             self._read_bullet_contacts()
         other = self._gravity_torque + self._contact_torque if self.cfg.balance_external \
             else self._no_torque
-        for d, bg in self.digits.items():
-            ids = self._flex_pos[d]
-            # The joints' C and R elements are stiff against the phalanges' small inertia:
-            # integrate them implicitly (backward Euler per joint, with its apparent
-            # inertia J and the torque G of gravity and the contacts held over the step):
-            #   J (w+ - w) / h = T - D w+ + G,  T = r F - k (theta - theta0),  D = b + h k,
-            # which Bullet's explicit step reproduces with the applied torque
-            #   tau = (T - D w - a G) / (1 + a),  a = h D / J.
-            # At rest (tau = -G) that is T = -G: the equilibria are the bond graph's own;
-            # a only sets how fast they are reached. Without balance_external G is taken
-            # as 0, and under load the tendon is weaker by 1 + a than the bond graph says
-            # (README, the hand simulator's known limit). J / 4 (a with a factor 4): a
-            # safety margin for the coupling between the joints, which G leaves out, and
-            # for J's change between its updates (every 5 steps).
-            damp = bg.b + h * bg.k
-            explicit = (bg.r * bg.tendon_force(self.actuator_torque[d])
-                        - bg.k * (pos[ids] - bg.theta0) - damp * vel[ids])
-            a = 4.0 * h * damp / self._apparent_inertia[ids]
-            torques[ids] = (explicit - a * other[ids]) / (1.0 + a)
-        ids_t = list(self.joint_ids)
-        p.setJointMotorControlArray(self.hand, ids_t, p.TORQUE_CONTROL, forces=list(torques),
-                                    physicsClientId=c)
+        # The joints' C and R elements are stiff against the phalanges' small inertia:
+        # integrate them implicitly (backward Euler per joint, with its apparent inertia J
+        # and the torque G of gravity and the contacts held over the step):
+        #   J (w+ - w) / h = T - D w+ + G,  T = r F - k (theta - theta0),  D = b + h k,
+        # which Bullet's explicit step reproduces with the applied torque
+        #   tau = (T - D w - a G) / (1 + a),  a = h D / J.
+        # At rest (tau = -G) that is T = -G: the equilibria are the bond graph's own; a
+        # only sets how fast they are reached. Without balance_external G is taken as 0,
+        # and under load the tendon is weaker by 1 + a than the bond graph says. J / 4 (a
+        # with a factor 4): a safety margin for the coupling between the joints, which G
+        # leaves out, and for J's change between its updates (every 5 steps).
+        # All digits at once: row m of the flexion arrays is joint _flex_all[m] of digit
+        # _flex_digit[m] (the per-digit bond graphs' constants side by side).
+        ids = self._flex_all
+        tau_a = np.array([self.actuator_torque[d] for d in self.digits])
+        tendon = tau_a[self._flex_digit] / self._flex_ra          # the tendon forces F
+        explicit = self._flex_r * tendon - self._flex_k * (pos[ids] - self._flex_theta0) \
+            - self._flex_damp * vel[ids]
+        a = 4.0 * h * self._flex_damp / self._apparent_inertia[ids]
+        torques[ids] = (explicit - a * other[ids]) / (1.0 + a)
+        p.setJointMotorControlArray(self.hand, self.joint_ids, p.TORQUE_CONTROL,
+                                    forces=torques.tolist(), physicsClientId=c)
         self.applied = torques
-        # Preshape and wrist joints: Bullet's motors (position or velocity).
+        # Preshape and wrist joints: Bullet's motors (position or velocity). A motor keeps
+        # its setting, so it is sent only when it changes.
         for j, (mode, q, w) in self.targets.items():
+            if mode == "position":
+                motor = (mode, q, abs(w) if w else self.cfg.preshape_speed)
+            else:
+                k = jpos[self.joint_index[j]]
+                lo, hi = self._driven_range[j]
+                w_eff = w if lo < pos[k] < hi or (pos[k] <= lo and w > 0) \
+                    or (pos[k] >= hi and w < 0) else 0.0
+                motor = (mode, 0.0, w_eff)
+            if self._motor_sent.get(j) == motor:
+                continue
+            self._motor_sent[j] = motor
             ji = self.joint_index[j]
-            k = jpos[ji]
             limit = self.cfg.wrist_max_torque if j.startswith("wrist") \
                 else self.cfg.preshape_max_torque
             if mode == "position":
-                speed = abs(w) if w else self.cfg.preshape_speed
                 p.setJointMotorControl2(self.hand, ji, p.POSITION_CONTROL, targetPosition=q,
-                                        maxVelocity=speed, force=limit, physicsClientId=c)
+                                        maxVelocity=motor[2], force=limit, physicsClientId=c)
             else:
-                jl = self.model.joint(j)
-                w_eff = w if jl.lower < pos[k] < jl.upper or (pos[k] <= jl.lower and w > 0) \
-                    or (pos[k] >= jl.upper and w < 0) else 0.0
-                p.setJointMotorControl2(self.hand, ji, p.VELOCITY_CONTROL, targetVelocity=w_eff,
-                                        force=limit, physicsClientId=c)
+                p.setJointMotorControl2(self.hand, ji, p.VELOCITY_CONTROL,
+                                        targetVelocity=motor[2], force=limit,
+                                        physicsClientId=c)
         p.stepSimulation(physicsClientId=c)
         self.time += self.dt
-        pos, vel, _ = self.joint_states()
-        obj_ok = True
-        if self.object is not None:
-            v, w = p.getBaseVelocity(self.object, physicsClientId=c)
-            obj_ok = np.all(np.isfinite(v)) and np.linalg.norm(v) < 50 and np.linalg.norm(w) < 500
+        pos, vel = self._positions_velocities()
         reason = None
-        if not np.all(np.isfinite(pos)) or not np.all(np.isfinite(vel)):
+        if not np.isfinite(pos).all() or not np.isfinite(vel).all():
             reason = "non-finite joint state"
-        elif np.any(np.abs(vel) >= self.cfg.max_speed):
+        elif not (np.abs(vel) < self.cfg.max_speed).all():
             k = int(np.argmax(np.abs(vel)))
             reason = f"{self.joint_names[k]} at {vel[k]:.0f} rad/s"
-        elif not obj_ok:
-            reason = "the object's velocity exploded"
+        elif self.object is not None:
+            v, w = p.getBaseVelocity(self.object, physicsClientId=c)
+            # False for a non-finite velocity, too.
+            if not (_dot3(v, v) < 50.0 ** 2 and _dot3(w, w) < 500.0 ** 2):
+                reason = "the object's velocity exploded"
         if reason:
             self.last_reset_reason = reason
             self.reset()
@@ -374,95 +411,101 @@ class HandSimulation:
     def joint_names_index(self, name):
         return [j.name for j in self.model.movable_joints].index(name)
 
-    def _inv_mass_at(self, k: int, point: np.ndarray) -> float:
-        """1 / effective mass [1/kg] of hand segment k at a contact point: the mobility
-        the joints between it and the palm give the point, sum of lever^2 / J over them
-        (J each joint's apparent inertia; 0 for segments fixed to the palm)."""
-        inv = 0.0
-        for jk, pivot in self.seg_chain[k]:
-            lever2 = float(np.sum((point - self._frame_pos[pivot]) ** 2)) + 1e-8
-            inv += lever2 / self._apparent_inertia[jk]
-        return inv
+    def _link_states(self) -> np.ndarray:
+        """Every link's state from one Bullet call, a row of 27 per link: centre of mass
+        [0:3], its orientation [3:7], the link (URDF) frame's origin [14:17] and
+        orientation [17:21], linear [21:24] and angular [24:27] velocity.
 
-    def _update_apparent_inertia(self, pos):
+        The rotations are taken from [3:7]: the inertial frames are not rotated against
+        the URDF frames (urdf.py writes rpy 0), and Bullet derives [17:21] from them with
+        errors of ~1e-7 (its quaternions are off unit length by that), [3:7] to 1e-16."""
+        st = self.p.getLinkStates(self.hand, self._all_links, computeLinkVelocity=1,
+                                  physicsClientId=self.client)
+        return np.fromiter(chain.from_iterable(chain.from_iterable(st)), float,
+                           count=27 * len(st)).reshape(len(st), 27)
+
+    def _update_apparent_inertia(self, pos, links):
         """1 / (M^-1)_ii: the inertia each joint 'feels' with the others free; and the
         gravity torque on every joint at this pose."""
         q = [float(x) for x in pos[self._dof_order]]
-        M = np.array(self.p.calculateMassMatrix(self.hand, q, physicsClientId=self.client))
+        n = len(q)
+        M = np.fromiter(chain.from_iterable(
+            self.p.calculateMassMatrix(self.hand, q, physicsClientId=self.client)), float,
+            count=n * n).reshape(n, n)
         inv_diag = np.diag(np.linalg.inv(M))
         self._apparent_inertia = np.empty(len(pos))
         self._apparent_inertia[self._dof_order] = 1.0 / inv_diag
         if not self.cfg.balance_external:
             return
         # Gravity: axis_k . ((sum over the links beyond joint k of m_l c_l - M_k o_k) x g).
-        st = self.p.getLinkStates(self.hand, self._all_links, physicsClientId=self.client)
-        com = np.array([s_[0] for s_ in st])
-        origin, axis = self._joint_axes([st[r] for r in self.joint_ids])
+        com = links[:, 0:3]
+        origin, axis = self._joint_axes(links)
         moment = self._subtree @ (self._link_mass[:, None] * com) \
             - (self._subtree @ self._link_mass)[:, None] * origin
         g = np.array([0.0, 0.0, -self.cfg.gravity])
-        self._gravity_torque = np.einsum("ki,ki->k", axis, np.cross(moment, g))
+        self._gravity_torque = np.einsum("ki,ki->k", axis, _cross_rows(moment, g))
 
-    def _link_frames(self):
-        states = self.p.getLinkStates(self.hand, self.seg_links, computeLinkVelocity=1,
-                                      physicsClientId=self.client)
-        # Link frame (URDF frame) position/orientation: indices 4, 5; velocities 6, 7.
-        pos = np.array([s[4] for s in states])
-        quat = np.array([s[5] for s in states])
-        lin = np.array([s[6] for s in states])      # of the centre of mass
-        ang = np.array([s[7] for s in states])
-        com = np.array([s[0] for s in states])
-        R = _quats_to_matrices(quat)
-        centres = pos + R[:, :, 2] * self.seg_radii[:, 2:3]
-        self._frame_pos = pos
-        return centres, R, lin, ang, com
+    def _joint_axes(self, links, R_links=None) -> tuple[np.ndarray, np.ndarray]:
+        """World origin (K, 3) and axis (K, 3) of every joint from the link states: joint
+        k's frame is the URDF frame of Bullet's link joint_ids[k], its child link; the
+        rotation matrices of all links, ``R_links``, are computed here if not given."""
+        rows = links[self.joint_ids]
+        R = _quats_to_matrices(rows[:, 3:7]) if R_links is None else R_links[self.joint_ids]
+        return rows[:, 14:17], np.einsum("kij,kj->ki", R, self._axis_local)
 
-    def _apply_contacts(self):
+    def _apply_contacts(self, links):
+        """The paper's contact model for one step: every hand ellipsoid against the
+        object, and the fingertips of neighbouring digits against each other. Finding
+        the contacts is vectorised over the segments; the few contacts found are then
+        worked out one by one on plain floats (numpy's per-call cost would dominate)."""
         p, c = self.p, self.client
-        prm = self.cfg.contact
-        self.contacts = []
+        self._contact_rows, self._contacts = [], None
         self._contact_torque = np.zeros(len(self.joint_ids))
-        self._joint_frames = None
-        centres, R, lin, ang, com = self._link_frames()
+        seg = links[self.seg_links]
+        R_links = _quats_to_matrices(links[:, 3:7])      # every link's rotation
+        R = R_links[self.seg_links]
+        centres = seg[:, 14:17] + R[:, :, 2] * self.seg_radii[:, 2:3]
+        M = (R * self._seg_r2[:, None, :]) @ R.transpose(0, 2, 1)     # R diag(r^2) R^T
+        found = []      # (segment a, segment b or -1 for the object, pa, pb, n, Δ)
+        obj_state = None
         if self.object is not None:
             opos, oquat = p.getBasePositionAndOrientation(self.object, physicsClientId=c)
             ov, ow = p.getBaseVelocity(self.object, physicsClientId=c)
-            opos, ov, ow = np.array(opos), np.array(ov), np.array(ow)
-            self._obj_pos = opos
-            Ro = _quats_to_matrices(np.array([oquat]))[0]
+            obj_state = (opos, ov, ow)
             reach = np.linalg.norm(centres - opos, axis=1) - self.seg_bound
-            near = np.flatnonzero(reach < np.linalg.norm(self.object_half) + 0.002)
+            near = np.flatnonzero(reach < self._object_reach)
             if near.size:
+                Ro = np.array(p.getMatrixFromQuaternion(oquat)).reshape(3, 3)
                 if self.obj_spec.shape == "box":
-                    geo = _ellipsoids_vs_box(centres[near], R[near], self.seg_radii[near],
-                                             opos, Ro, self.object_half)
+                    delta, pa, pb, n = ellipsoids_box(centres[near], M[near],
+                                                      Box(opos, Ro, self.object_half))
+                    for q in np.flatnonzero(delta < 0):
+                        found.append((int(near[q]), -1, pa[q].tolist(), pb[q].tolist(),
+                                      n[q].tolist(), float(delta[q])))
                 else:
-                    geo = []
-                    from emg_hand_sim.contact import Ellipsoid, EllipsoidPair
-                    sph = Ellipsoid(opos, Ro, np.full(3, self.object_half[0]))
+                    sph = Ellipsoid(np.array(opos), Ro, np.full(3, self.object_half[0]))
                     for k in near:
-                        tr = self._obj_track.setdefault(k, EllipsoidPair())
-                        g = tr.solve(Ellipsoid(centres[k], R[k], self.seg_radii[k]), sph)
-                        geo.append((g.delta, g.point_a, g.point_b, g.normal))
-                for k, (delta, pa, pb, n) in zip(near, geo):
-                    if delta >= 0:
-                        continue
-                    va = lin[k] + _cross(ang[k], pa - com[k])
-                    vb = ov + _cross(ow, pb - opos)
-                    self._apply_pair(k, None, pa, pb, n, delta, vb - va, prm, vb_body=self.object)
+                        g = self._obj_track.setdefault(k, EllipsoidPair()).solve(
+                            Ellipsoid(centres[k], R[k], self.seg_radii[k]), sph)
+                        if g.delta < 0:
+                            found.append((int(k), -1, g.point_a.tolist(), g.point_b.tolist(),
+                                          g.normal.tolist(), float(g.delta)))
         # Self contact between digits: a vectorised lower bound of Δ along the line of
         # centres first (Δ >= |d| - sqrt(u M_i u) - sqrt(u M_j u)); the closest points
         # are solved (and then tracked) only for pairs that may be within 2 mm.
         if self.self_pairs:
-            from emg_hand_sim.contact import Ellipsoid
             I, J = self._pair_i, self._pair_j
             d = centres[J] - centres[I]
-            dn = np.linalg.norm(d, axis=1)
-            u = d / dn[:, None]
-            M = np.einsum("kij,kj,klj->kil", R, self.seg_radii ** 2, R)
-            si = np.sqrt(np.einsum("pi,pij,pj->p", u, M[I], u))
-            sj = np.sqrt(np.einsum("pi,pij,pj->p", u, M[J], u))
-            lb = dn - si - sj
+            dn = np.sqrt(np.einsum("pi,pi->p", d, d))
+            # Pairs whose bounding spheres are more than 2 mm apart are out of reach (their
+            # lower bound below is larger still); the bound is computed for the others.
+            lb = dn - self._pair_bound
+            maybe = np.flatnonzero(lb < 0.002)
+            if maybe.size:
+                u = d[maybe] / dn[maybe, None]
+                lb[maybe] = dn[maybe] \
+                    - np.sqrt(np.einsum("pi,pij,pj->p", u, M[I[maybe]], u)) \
+                    - np.sqrt(np.einsum("pi,pij,pj->p", u, M[J[maybe]], u))
             for q in np.flatnonzero((lb < 0.002) | self._pair_active):
                 i, j = int(I[q]), int(J[q])
                 tr = self._pair_track[(i, j)]
@@ -473,79 +516,99 @@ class HandSimulation:
                 self._pair_active[q] = True
                 g = tr.solve(Ellipsoid(centres[i], R[i], self.seg_radii[i]),
                              Ellipsoid(centres[j], R[j], self.seg_radii[j]))
-                if g.delta >= 0:
-                    continue
-                va = lin[i] + _cross(ang[i], g.point_a - com[i])
-                vb = lin[j] + _cross(ang[j], g.point_b - com[j])
-                self._apply_pair(i, j, g.point_a, g.point_b, g.normal, g.delta, vb - va, prm)
+                if g.delta < 0:
+                    found.append((i, j, g.point_a.tolist(), g.point_b.tolist(),
+                                  g.normal.tolist(), float(g.delta)))
+        if found:
+            self._apply_forces(found, seg, obj_state, links, R_links)
 
-    def _apply_pair(self, i, j, pa, pb, n, delta, v_rel, prm, vb_body=None):
-        from emg_hand_sim.contact import ContactGeometry, contact_force
-        p, c = self.p, self.client
-        fn, f = contact_force(ContactGeometry(delta, pa, pb, n), v_rel, prm)
-        if fn <= 0:
-            return
-        # Stiff penalty springs on light phalanges: integrate the normal spring-damper
-        # implicitly (backward Euler along the normal with the pair's effective mass m):
-        # the force becomes F / (1 + h (c + h k) / m). Exact for one mass on a spring.
-        inv_m = self._inv_mass_at(i, pa)
-        if j is None:
-            if self.obj_spec.mass > 0:
+    def _apply_forces(self, found, seg, obj_state, links, R_links):
+        """The viscoelastic force of each contact (:func:`contact.viscoelastic_force`),
+        applied to both bodies at their contact points."""
+        p, c, prm, h = self.p, self.client, self.cfg.contact, self.dt
+        frame, com = seg[:, 14:17].tolist(), seg[:, 0:3].tolist()
+        lin, ang = seg[:, 21:24].tolist(), seg[:, 24:27].tolist()
+        J = self._apparent_inertia.tolist()
+        # The contacts' torques on the joints, for the joints' implicit integration: only
+        # if some contact is on a segment that a joint moves (not the palm's alone).
+        balance = self.cfg.balance_external and any(
+            self.seg_chain[i] or (j >= 0 and self.seg_chain[j]) for i, j, *_ in found)
+        if balance:
+            origin, axis = (x.tolist() for x in self._joint_axes(links, R_links))
+            torque = [0.0] * len(self.joint_ids)
+        for i, j, pa, pb, n, delta in found:
+            va = _add3(lin[i], _cross3(ang[i], _sub3(pa, com[i])))
+            if j < 0:
+                opos, ov, ow = obj_state
+                vb = _add3(ov, _cross3(ow, _sub3(pb, opos)))
+            else:
+                vb = _add3(lin[j], _cross3(ang[j], _sub3(pb, com[j])))
+            v_rel = _sub3(vb, va)
+            fn, ft = viscoelastic_force(delta, n, v_rel, prm)
+            if fn <= 0:
+                continue
+            # Stiff penalty springs on light phalanges: integrate the normal spring-damper
+            # implicitly (backward Euler along the normal with the pair's effective mass
+            # m): the force becomes F / (1 + h (c + h k) / m). Exact for one mass on a
+            # spring. 1 / m: the mobility the joints between each segment and the palm
+            # give its contact point, sum of lever^2 / J over them (J each joint's
+            # apparent inertia; 0 for segments fixed to the palm).
+            inv_m = sum((_dot3(_sub3(pa, frame[piv]), _sub3(pa, frame[piv])) + 1e-8) / J[jk]
+                        for jk, piv in self.seg_chain[i])
+            if j >= 0:
+                inv_m += sum((_dot3(_sub3(pb, frame[piv]), _sub3(pb, frame[piv])) + 1e-8)
+                             / J[jk] for jk, piv in self.seg_chain[j])
+            elif self.obj_spec.mass > 0:
                 # The object's translation and (conservatively) its rotation about its
                 # least principal moment.
-                rxn = _cross(pb - self._obj_pos, n)
-                inv_m += 1.0 / self.obj_spec.mass + float(rxn @ rxn) / self._obj_inertia_min
-        else:
-            inv_m += self._inv_mass_at(j, pb)
-        h = self.dt
-        scale = 1.0 / (1.0 + h * (prm.damping + h * prm.stiffness) * inv_m)
-        ft = f - fn * n
-        fn = fn * scale
-        # Friction: the regularised Coulomb law is a stiff damper at low slip speeds
-        # (mu F_n / v_s); it may at most stop the tangential slip within the step.
-        vt = v_rel - float(n @ v_rel) * n
-        ft_max = float(np.linalg.norm(vt)) / (h * max(inv_m, 1e-9))
-        ft_norm = float(np.linalg.norm(ft)) * scale
-        if ft_norm > ft_max:
-            ft = ft * (ft_max / max(ft_norm, 1e-300)) * scale
-        else:
-            ft = ft * scale
-        f = fn * n + ft
-        p.applyExternalForce(self.hand, self.seg_links[i], list(-f), list(pa), p.WORLD_FRAME,
-                             physicsClientId=c)
-        if self.cfg.balance_external:
-            self._add_joint_torques(i, pa, -f)
-            if j is not None:
-                self._add_joint_torques(j, pb, f)
-        if j is None:
-            p.applyExternalForce(vb_body, -1, list(f), list(pb), p.WORLD_FRAME, physicsClientId=c)
-            name_b = self.obj_spec.name
-        else:
-            p.applyExternalForce(self.hand, self.seg_links[j], list(f), list(pb), p.WORLD_FRAME,
+                rxn = _cross3(_sub3(pb, obj_state[0]), n)
+                inv_m += 1.0 / self.obj_spec.mass + _dot3(rxn, rxn) / self._obj_inertia_min
+            scale = 1.0 / (1.0 + h * (prm.damping + h * prm.stiffness) * inv_m)
+            fn *= scale
+            # Friction: the regularised Coulomb law is a stiff damper at low slip speeds
+            # (mu F_n / v_s); it may at most stop the tangential slip within the step.
+            v_n = _dot3(n, v_rel)
+            vt = (v_rel[0] - v_n * n[0], v_rel[1] - v_n * n[1], v_rel[2] - v_n * n[2])
+            slip = math.sqrt(_dot3(vt, vt))
+            ft_max = slip / (h * max(inv_m, 1e-9))
+            ft_norm = math.sqrt(_dot3(ft, ft)) * scale
+            ft_scale = scale * (ft_max / ft_norm if ft_norm > ft_max else 1.0)
+            f = (fn * n[0] + ft_scale * ft[0], fn * n[1] + ft_scale * ft[1],
+                 fn * n[2] + ft_scale * ft[2])                   # on b; -f on segment a
+            minus_f = (-f[0], -f[1], -f[2])
+            p.applyExternalForce(self.hand, self.seg_links[i], minus_f, pa, p.WORLD_FRAME,
                                  physicsClientId=c)
-            name_b = self.segments[j].name
-        self.contacts.append(ContactRecord(self.segments[i].name, name_b, pa, pb, n, float(delta),
-                                           fn, f))
+            if j < 0:
+                p.applyExternalForce(self.object, -1, f, pb, p.WORLD_FRAME, physicsClientId=c)
+            else:
+                p.applyExternalForce(self.hand, self.seg_links[j], f, pb, p.WORLD_FRAME,
+                                     physicsClientId=c)
+            if balance:
+                # The contact's torques on the joints between each segment and the palm:
+                # axis . ((point - joint origin) x force).
+                for jk, _ in self.seg_chain[i]:
+                    torque[jk] += _dot3(axis[jk], _cross3(_sub3(pa, origin[jk]), minus_f))
+                if j >= 0:
+                    for jk, _ in self.seg_chain[j]:
+                        torque[jk] += _dot3(axis[jk], _cross3(_sub3(pb, origin[jk]), f))
+            self._contact_rows.append((i, j, pa, pb, n, delta, fn, f))
+        if balance:
+            self._contact_torque = np.array(torque)
 
-    def _joint_axes(self, states) -> tuple[np.ndarray, np.ndarray]:
-        """World origin (K, 3) and axis (K, 3) of every joint from the link states of the
-        joints' child links (joint k's frame is that of Bullet's link joint_ids[k])."""
-        origin = np.array([s_[4] for s_ in states])
-        R = _quats_to_matrices(np.array([s_[1] for s_ in states]))
-        return origin, np.einsum("kij,kj->ki", R, self._axis_local)
-
-    def _add_joint_torques(self, k: int, point: np.ndarray, force: np.ndarray) -> None:
-        """Add the torques [N m] of ``force`` at ``point`` on segment k to the joints
-        between it and the palm: axis . ((point - joint origin) x force)."""
-        if self._joint_frames is None:
-            self._joint_frames = self._joint_axes(
-                self.p.getLinkStates(self.hand, self.joint_ids, physicsClientId=self.client))
-        origin, axis = self._joint_frames
-        for jk, _ in self.seg_chain[k]:
-            self._contact_torque[jk] += float(axis[jk] @ _cross(point - origin[jk], force))
+    @property
+    def contacts(self) -> list[ContactRecord]:
+        """The contacts of the last step, hand segment (a) against the object or another
+        segment (b); force on b [N]."""
+        if self._contacts is None:
+            self._contacts = [
+                ContactRecord(self.segments[i].name,
+                              self.obj_spec.name if j < 0 else self.segments[j].name,
+                              np.array(pa), np.array(pb), np.array(n), delta, fn, np.array(f))
+                for i, j, pa, pb, n, delta, fn, f in self._contact_rows]
+        return self._contacts
 
     def _read_bullet_contacts(self):
-        self.contacts = []
+        self._contacts = []
         if self.object is None:
             return
         link_names = {v: k for k, v in self.link_index.items()}
@@ -553,7 +616,7 @@ class HandSimulation:
             n = -np.array(cp[7])                 # Bullet's normal is on B towards A
             fn = cp[9]
             f = fn * n
-            self.contacts.append(ContactRecord(link_names.get(cp[3], "?"), self.obj_spec.name,
+            self._contacts.append(ContactRecord(link_names.get(cp[3], "?"), self.obj_spec.name,
                                                np.array(cp[5]), np.array(cp[6]), n, cp[8], fn, f))
 
     def digit_contact_force(self) -> dict:
@@ -596,42 +659,43 @@ class HandSimulation:
         return path
 
 
-def _cross(a, b):
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+def _sub3(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _add3(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _dot3(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross3(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _cross_rows(a, b):
+    """Row-wise cross product of arrays of 3-vectors (..., 3)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+# Rotation matrices from unit quaternions (x, y, z, w), entry by entry:
+# R_rc = c0 + c1 (q_a q_b + sign q_c q_d), e.g. R_00 = 1 - 2 (y y + z z), R_01 = 2 (x y - z w).
+_X, _Y, _Z, _W = range(4)
+_QUAT_TERMS = [  # (c0, c1, a, b, sign, c, d) for R_00, R_01, ..., R_22
+    (1, -2, _Y, _Y, 1, _Z, _Z), (0, 2, _X, _Y, -1, _Z, _W), (0, 2, _X, _Z, 1, _Y, _W),
+    (0, 2, _X, _Y, 1, _Z, _W), (1, -2, _X, _X, 1, _Z, _Z), (0, 2, _Y, _Z, -1, _X, _W),
+    (0, 2, _X, _Z, -1, _Y, _W), (0, 2, _Y, _Z, 1, _X, _W), (1, -2, _X, _X, 1, _Y, _Y)]
+_Q_C0, _Q_C1, _Q_A, _Q_B, _Q_SIGN, _Q_C, _Q_D = (np.array(col) for col in zip(*_QUAT_TERMS))
+_Q_AB = 4 * _Q_A + _Q_B
+_Q_CD = 4 * _Q_C + _Q_D
 
 
 def _quats_to_matrices(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    R = np.empty((q.shape[0], 3, 3))
-    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    R[:, 0, 1] = 2 * (x * y - z * w)
-    R[:, 0, 2] = 2 * (x * z + y * w)
-    R[:, 1, 0] = 2 * (x * y + z * w)
-    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    R[:, 1, 2] = 2 * (y * z - x * w)
-    R[:, 2, 0] = 2 * (x * z - y * w)
-    R[:, 2, 1] = 2 * (y * z + x * w)
-    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
-
-
-def _ellipsoids_vs_box(centres, R, radii, box_c, box_R, half):
-    """Vectorised ellipsoid-box contact (see :func:`emg_hand_sim.contact.ellipsoid_box`):
-    for each ellipsoid, the face with the largest signed distance."""
-    normals = np.concatenate([box_R.T, -box_R.T])            # (6, 3): +x, +y, +z, -x, -y, -z
-    offsets = normals @ box_c + np.concatenate([half, half])  # n.y = d
-    # M_k = R_k diag(r^2) R_k^T; support point in direction -n: x = c - M n / sqrt(n M n).
-    M = np.einsum("kij,kj,klj->kil", R, radii ** 2, R)
-    Mn = np.einsum("kij,fj->kfi", M, normals)                 # (K, 6, 3)
-    s = np.sqrt(np.einsum("kfi,fi->kf", Mn, normals))
-    x = centres[:, None, :] - Mn / s[:, :, None]
-    delta = np.einsum("kfi,fi->kf", x, normals) - offsets[None, :]
-    best = np.argmax(delta, axis=1)
-    out = []
-    for k, f in enumerate(best):
-        d = float(delta[k, f])
-        pa = x[k, f]
-        n = normals[f]
-        out.append((d, pa, pa - d * n, -n))
-    return out
+    """(K, 3, 3) rotation matrices of K unit quaternions (K, 4), PyBullet's x, y, z, w."""
+    prod = (q[:, :, None] * q[:, None, :]).reshape(len(q), 16)    # q_a q_b
+    R = _Q_C0 + _Q_C1 * (prod[:, _Q_AB] + _Q_SIGN * prod[:, _Q_CD])
+    return R.reshape(len(q), 3, 3)

@@ -8,7 +8,7 @@ from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
 from emg_hand_sim.contact import (Box, ContactParameters, Ellipsoid, EllipsoidPair,
-                                  contact_force, ellipsoid_box, ellipsoid_plane)
+                                  contact_force, ellipsoid_box, ellipsoid_plane, ellipsoids_box)
 
 RNG = np.random.default_rng(2026)
 
@@ -120,26 +120,23 @@ def test_box_contact_on_a_face():
 
 
 def test_vectorised_box_contact_equals_the_face_by_face_one():
-    # The simulator's path (all ellipsoids at once) against ellipsoid_box (each of the six
-    # planes, tested against brute force above), for ellipsoids around, touching and deep
-    # inside a rotated box.
-    from emg_hand_sim.simulation import _ellipsoids_vs_box
+    # The simulator's path (all ellipsoids at once, the closed form per face pair) against
+    # ellipsoid_box (each of the six planes, tested against brute force above), for
+    # ellipsoids around, touching and deep inside a rotated box.
     box = Box(RNG.normal(0, 0.01, 3), Rotation.random(random_state=RNG).as_matrix(),
               np.array([0.02, 0.025, 0.015]))
     es = [random_ellipsoid(0.03) for _ in range(300)]
     for e in es:
         e.center = e.center + box.center
-    geo = _ellipsoids_vs_box(np.array([e.center for e in es]), np.array([e.rotation for e in es]),
-                             np.array([e.radii for e in es]), box.center, box.rotation,
-                             box.half_extents)
-    deltas = np.array([g[0] for g in geo])
-    assert (deltas < 0).sum() > 50 and (deltas > 0).sum() > 50    # both cases covered
-    for e, (delta, pa, pb, n) in zip(es, geo):
+    delta, pa, pb, n = ellipsoids_box(np.array([e.center for e in es]),
+                                      np.array([e.matrix() for e in es]), box)
+    assert (delta < 0).sum() > 50 and (delta > 0).sum() > 50     # both cases covered
+    for k, e in enumerate(es):
         g = ellipsoid_box(e, box)
-        assert delta == pytest.approx(g.delta, abs=1e-12)
-        assert np.allclose(pa, g.point_a, atol=1e-12)
-        assert np.allclose(pb, g.point_b, atol=1e-12)
-        assert np.allclose(n, g.normal, atol=1e-12)
+        assert delta[k] == pytest.approx(g.delta, abs=1e-12)
+        assert np.allclose(pa[k], g.point_a, atol=1e-12)
+        assert np.allclose(pb[k], g.point_b, atol=1e-12)
+        assert np.allclose(n[k], g.normal, atol=1e-12)
 
 
 def test_viscoelastic_force_and_friction():
