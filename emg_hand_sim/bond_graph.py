@@ -53,6 +53,7 @@ class DigitBondGraph:
     theta0: np.ndarray       # [rad] spring rest angle (pre-load)
     b: np.ndarray            # [N m s/rad] joint friction (R)
     r_actuator: float = 0.01  # [m] motor pulley (TF 1/r_a)
+    lower: tuple[float, ...] = ()  # [rad] the joints' extension stops (the open digit)
 
     def tendon_force(self, tau_a: float) -> float:
         return tau_a / self.r_actuator
@@ -111,7 +112,7 @@ def default_digit(digit: str, joints, lower) -> DigitBondGraph:
     # closing speed (about 10 rad/s at the maximum torque), as a real finger's does.
     b = (np.array([0.012, 0.008, 0.005]) if digit == "thumb"
          else np.array([0.010, 0.006, 0.004]))[:n]
-    return DigitBondGraph(tuple(joints), r, k, theta0, b, 0.01)
+    return DigitBondGraph(tuple(joints), r, k, theta0, b, 0.01, tuple(float(x) for x in lower))
 
 
 def hand_bond_graphs(model) -> dict[str, DigitBondGraph]:

@@ -98,8 +98,6 @@ class GraspController:
         self.sm = GraspStateMachine()
         # The digits' bond graphs (those of the simulated hand): their springs' pull.
         self.bond_graph = hand_bond_graphs(self.hand)
-        self._stops = {d: [self.hand.joint(j).lower for j in bg.joints]
-                       for d, bg in self.bond_graph.items()}
         self.torque = {d: 0.0 for d in DIGITS}
         self.hold = {d: 0.0 for d in DIGITS}
         self.spring = {d: 0.0 for d in DIGITS}   # [N m] holding its springs, per digit
@@ -118,7 +116,7 @@ class GraspController:
     def spring_torque(self, d: str, inp: Inputs) -> float:
         """The actuator torque [N m] that holds digit d's springs at its measured posture."""
         bg = self.bond_graph[d]
-        theta = [inp.joint_position.get(j, lo) for j, lo in zip(bg.joints, self._stops[d])]
+        theta = [inp.joint_position.get(j, lo) for j, lo in zip(bg.joints, bg.lower)]
         return bg.holding_torque(theta)
 
     def digit_speed(self, d: str, inp: Inputs) -> float:
