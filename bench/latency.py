@@ -19,6 +19,9 @@ signal above the controller's threshold, the first the controller acts on):
   and grasp_controller, and three hops through DDS; split at the sensing vector's arrival;
 * to the first joint state in which a digit moves (simulated clock, from the bag).
 
+For reference it first measures one rclpy hop between two processes on the idle machine
+(bench/hop.py), the floor under each of the pipeline's three hops.
+
 The first command that changes after a decision change is taken as its answer; in this
 scenario every such change comes while the commands are steady (Neutral, Hold), not while
 the Closing torque ramps at every controller tick.
@@ -39,6 +42,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import hop as hop_bench  # noqa: E402  (bench/hop.py)
 from emg_hand_sim.demo import install_paths, run_graph  # noqa: E402
 from emg_hand_sim.recording import read_bag, stamp_sec  # noqa: E402
 
@@ -136,6 +140,8 @@ def first_changed(cmds, t, within):
 
 
 def main() -> None:
+    # The floor: one rclpy hop on this machine while it is idle (bench/hop.py).
+    hop = hop_bench.measure(10.0)
     probe = Probe()
     try:
         with tempfile.TemporaryDirectory() as tmp:
@@ -201,6 +207,9 @@ def main() -> None:
           f"{np.median(to_sv):.2f} ms, p99 {np.percentile(to_sv, 99):.2f} ms; controller "
           f"(-> command): median {np.median(to_cmd):.2f} ms, p99 "
           f"{np.percentile(to_cmd, 99):.2f} ms")
+    print(f"  for reference, {hop_bench.describe(hop)}, measured before the graph started; "
+          f"the pipeline has three such hops: its median is "
+          f"{np.median(pipe) / (3 * hop['median_ms']):.1f}x three idle hops")
     print("  per change, in order (features + classifier / controller, ms): " + ", ".join(
         f"{a:.1f}/{b:.1f}" for a, b in zip(to_sv, to_cmd)))
     if js_d.size:
