@@ -4,7 +4,7 @@ import numpy as np
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from harness import Collector, share, spin_until, wait_matched
+from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
 def stamp(h):
@@ -24,6 +24,9 @@ def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
     cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
     fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
     wait_matched(ros_node, svs.sub, procs=[cl])
+    # The classifier takes the features node's output (its own side of that link, which
+    # the source's view of the graph does not show) before the scenario starts.
+    wait_linked(ros_node, cl, {"/emg/features": 1}, procs=[cl, fe])
     src = graph.start("emg_source", params_files=[share("config", "emg_source.yaml")],
                       params={"scenario_file": str(scen), "exit_when_done": True,
                               "wait_for_topics": ["/emg/features:1"]}, node_name="emg_source")
