@@ -22,8 +22,11 @@ NODES = [
     ("emg_features", "emg_features.yaml", {}),
     ("emg_classifier", "emg_classifier.yaml", {}),
     ("grasp_controller", "grasp_controller.yaml", {"use_sim_time": True}),
+    # The scenario starts 3 s (one discovery announcement period) after the source sees
+    # its subscriber: the other nodes may find each other that late (README, "input
+    # links"); the main job waits for their logs' link lines instead.
     ("emg_source", "emg_source.yaml", {"use_sim_time": True, "exit_when_done": False,
-                                       "wait_for_subscribers": 1}),
+                                       "wait_for_subscribers": 1, "start_delay": 3.0}),
 ]
 
 
