@@ -20,6 +20,18 @@ from emg_hand_sim.simulation import HandSimulation, SimConfig  # noqa: E402
 SECONDS = 10.0
 
 
+def run_scenario(sim, n: int) -> float:
+    """n steps of the scenario, the fingers closing on the box from the first second on;
+    the wall time [s] they took."""
+    t0 = time.perf_counter()
+    for k in range(n):
+        if k == 1000:
+            for d in DIGITS[1:]:
+                sim.set_actuator_torque(d, 0.03)
+        sim.step()
+    return time.perf_counter() - t0
+
+
 def breakdown(n: int) -> dict:
     """The same run with the step's parts timed [s in total]: Bullet's own step, reading
     the link states, the contact model (finding contacts and applying their forces), the
@@ -44,13 +56,7 @@ def breakdown(n: int) -> dict:
     sim._apply_contacts = timed("contact model", sim._apply_contacts)
     sim._update_apparent_inertia = timed("apparent inertia", sim._update_apparent_inertia)
     try:
-        t0 = time.perf_counter()
-        for k in range(n):
-            if k == 1000:
-                for d in DIGITS[1:]:
-                    sim.set_actuator_torque(d, 0.03)
-            sim.step()
-        total = time.perf_counter() - t0
+        total = run_scenario(sim, n)
     finally:
         sim.p.stepSimulation = step_simulation
         sim.close()
@@ -61,13 +67,7 @@ def breakdown(n: int) -> dict:
 def main() -> None:
     sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
     n = int(SECONDS * 1000)
-    t0 = time.perf_counter()
-    for k in range(n):
-        if k == 1000:
-            for d in DIGITS[1:]:
-                sim.set_actuator_torque(d, 0.03)
-        sim.step()
-    t_model = time.perf_counter() - t0
+    t_model = run_scenario(sim, n)
     contacts = len(sim.contacts)
     resets = sim.resets
     # Bare Bullet: the same bodies, only stepSimulation.
