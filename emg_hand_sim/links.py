@@ -1,11 +1,12 @@
 """Input links as a node's log reports them (pure Python, no rclpy).
 
-Discovery between processes started together takes from milliseconds to seconds, and
-each side of a link learns of the other on its own: a publisher can see its subscriber
-while that subscriber does not yet take its messages (seen: hand_sim took its first
-actuator command 2.3-2.8 s after the controller sent it, 1 run in 5 on a loaded
-machine). So every subscribing node logs, from its own side, each change in the number
-of publishers its subscription takes messages from, one line per change::
+Discovery between processes started together takes from milliseconds to seconds: two
+processes can each have found the rest of the graph and not yet each other (seen:
+hand_sim and grasp_controller linked 2.3-2.8 s after the controller had its sensing
+vectors, 1 run in 5 on a loaded machine, until the middleware's next periodic
+announcement), and a third process's view of the graph does not show that. So every
+subscribing node logs, from its own side, each change in the number of publishers its
+subscription takes messages from (checked 4 times a second), one line per change::
 
     input /hand/actuator_command: 1 publisher(s) matched
 

@@ -13,7 +13,7 @@ from typing import Callable, Iterable
 import rclpy
 import rclpy.executors
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -30,19 +30,43 @@ from emg_hand_sim.ratelimit import RateLimitedWarner
 LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
+class _InputLinks:
+    """Polls the subscriptions' matched publisher counts on a steady-clock timer (it runs
+    before a node on simulated time has a clock) and logs each change
+    (:mod:`emg_hand_sim.links`). Polled, not a matched-event handler per subscription: each
+    handler is one more waitable that the executor sets up in every wait, before every
+    callback of the node."""
+
+    PERIOD = 0.25    # [s]
+
+    def __init__(self, node: Node):
+        self._node = node
+        self._subs = []            # [resolved topic, subscription, last count]
+        self._timer = node.create_timer(self.PERIOD, self.poll,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def add(self, topic: str, sub) -> None:
+        self._subs.append([self._node.resolve_topic_name(topic), sub, 0])
+
+    def poll(self) -> None:
+        for entry in self._subs:
+            name, sub, last = entry
+            n = sub.get_publisher_count()
+            if n != last:
+                entry[2] = n
+                self._node.get_logger().info(link_line(name, n))
+
+
 def linked_subscription(node: Node, msg_type, topic: str, callback, qos, **kwargs):
-    """``node.create_subscription`` that also logs, at INFO, each change in the number of
-    publishers the subscription takes messages from (:mod:`emg_hand_sim.links`): the
-    subscriber's own view of its link, which whoever starts the graph waits for."""
-    name = node.resolve_topic_name(topic)
-    logger = node.get_logger()
-
-    def matched(info) -> None:
-        logger.info(link_line(name, info.current_count))
-
-    return node.create_subscription(
-        msg_type, topic, callback, qos,
-        event_callbacks=SubscriptionEventCallbacks(matched=matched), **kwargs)
+    """``node.create_subscription`` whose link is logged: each change in the number of
+    publishers the subscription takes messages from, at INFO (:mod:`emg_hand_sim.links`),
+    the subscriber's own view of its link, which whoever starts the graph waits for."""
+    links = getattr(node, "_input_links", None)
+    if links is None:
+        links = node._input_links = _InputLinks(node)
+    sub = node.create_subscription(msg_type, topic, callback, qos, **kwargs)
+    links.add(topic, sub)
+    return sub
 
 
 def declare_validated(node: Node, specs: Iterable[Param]) -> dict:
