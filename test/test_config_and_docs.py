@@ -1,6 +1,7 @@
 """Config files, README and install agree with the code: every parameter of every node has
 its default in config/<node>.yaml and its row in the README; every message is documented;
-every executable of setup.cfg is installed and starts."""
+every executable of setup.cfg is installed and starts; the extra rosdep keys are the
+package's."""
 import configparser
 import importlib
 import sys
@@ -54,3 +55,18 @@ def test_console_scripts_installed():
     for s in scripts:
         assert executable(s).exists(), s
         assert f"`{s}`" in README, s
+
+
+def test_extra_rosdep_keys_are_package_dependencies():
+    # tools/rosdep.yaml defines the keys of package.xml that rosdistro lacks: each one is
+    # a dependency of the package, resolvable on Ubuntu (Jazzy's platform), and named in
+    # the README's install steps.
+    import xml.etree.ElementTree as ET
+    deps = {e.text for e in ET.parse(ROOT / "package.xml").getroot()
+            if e.tag.endswith("depend")}
+    extra = yaml.safe_load((ROOT / "tools" / "rosdep.yaml").read_text())
+    assert extra and set(extra) <= deps, set(extra) - deps
+    for key, rules in extra.items():
+        assert "ubuntu" in rules, key
+        assert f"`{key}`" in README, key
+    assert "tools/rosdep.yaml" in README

@@ -1,0 +1,18 @@
+# rosdep keys that package.xml uses and ros/rosdistro's rosdep/python.yaml did not define
+# when checked (python3-pybullet-pip, python3-numpy, python3-scipy, python3-yaml,
+# python3-matplotlib, python3-sklearn, python3-hypothesis and python3-pytest are defined
+# there). Add this file to rosdep's sources (README, "On a ROS 2 Jazzy install").
+python3-pywt:
+  debian: [python3-pywt]
+  fedora: [python3-pywavelets]
+  ubuntu: [python3-pywt]
+python3-rosbags-pip:
+  debian:
+    pip:
+      packages: [rosbags]
+  fedora:
+    pip:
+      packages: [rosbags]
+  ubuntu:
+    pip:
+      packages: [rosbags]
