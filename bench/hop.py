@@ -32,10 +32,11 @@ def echo() -> None:
     rclpy, node, qos = _node("hop_echo")
     pub = node.create_publisher(EmgFeatures, "/hop/pong", qos)
     node.create_subscription(EmgFeatures, "/hop/ping", pub.publish, qos)
+    from rclpy.executors import ExternalShutdownException
     try:
         rclpy.spin(node)
-    except (KeyboardInterrupt, Exception):
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass            # stopped by measure() (SIGTERM ends it without either)
 
 
 def ping(seconds: float, rate: float = 50.0, values: int = 48) -> dict:
