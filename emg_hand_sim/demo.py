@@ -19,6 +19,8 @@ import sys
 import time
 from pathlib import Path
 
+from emg_hand_sim.links import linked, missing_links
+
 
 def install_paths():
     from ament_index_python import get_package_prefix, get_package_share_directory
@@ -57,7 +59,6 @@ class Proc:
 def wait_for_links(procs, wanted: dict, timeout: float = 60.0) -> None:
     """Wait until each process's log shows its inputs linked (name -> {topic: publishers},
     :mod:`emg_hand_sim.links`); fail naming what is missing, or the process that exited."""
-    from emg_hand_sim.links import missing_links
     by_name = {p.name: p for p in procs}
     deadline = time.monotonic() + timeout
     while True:
@@ -122,11 +123,8 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
         # subscriber sees it: discovery between two processes sometimes waits for the next
         # periodic announcement (seen: hand_sim and the controller found each other 2.7 s
         # after each had found the rest of the graph).
-        wait_for_links(procs, {
-            "hand_sim": {"/hand/actuator_command": 1},
-            "grasp_controller": {"/sensing_vector": 1, "/joint_states": 1,
-                                 "/hand/contacts": 1, "/object/pose": 1},
-            "emg_classifier": {"/emg/features": 1}})
+        wait_for_links(procs, {n: linked(n) for n in
+                               ("hand_sim", "grasp_controller", "emg_classifier")})
         src_args = ["-p", "exit_when_done:=true", *sim_time,
                     # The scenario starts once every link of the pipeline and the recorder
                     # listen (discovery between processes started together takes seconds).

@@ -18,6 +18,20 @@ from __future__ import annotations
 import re
 
 LINK_LINE = "input {topic}: {count} publisher(s) matched"
+
+#: Each node's inputs that these lines report, as the node resolves them by default: what a
+#: graph's starter waits for (one publisher each).
+INPUTS = {
+    "emg_features": ("/emg/raw",),
+    "emg_classifier": ("/emg/features",),
+    "grasp_controller": ("/sensing_vector", "/joint_states", "/hand/contacts", "/object/pose"),
+    "hand_sim": ("/hand/actuator_command",),
+}
+
+
+def linked(node: str, count: int = 1) -> dict[str, int]:
+    """``{topic: count}`` over the node's :data:`INPUTS`, for :func:`missing_links`."""
+    return {t: count for t in INPUTS[node]}
 _LINK_RE = re.compile(r"input (\S+): (\d+) publisher\(s\) matched")
 
 

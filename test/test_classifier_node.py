@@ -4,6 +4,7 @@ import numpy as np
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from emg_hand_sim.links import linked
 from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
@@ -26,7 +27,7 @@ def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
     wait_matched(ros_node, svs.sub, procs=[cl])
     # The classifier takes the features node's output (its own side of that link, which
     # the source's view of the graph does not show) before the scenario starts.
-    wait_linked(ros_node, cl, {"/emg/features": 1}, procs=[cl, fe])
+    wait_linked(ros_node, cl, linked("emg_classifier"), procs=[cl, fe])
     src = graph.start("emg_source", params_files=[share("config", "emg_source.yaml")],
                       params={"scenario_file": str(scen), "exit_when_done": True,
                               "wait_for_topics": ["/emg/features:1"]}, node_name="emg_source")

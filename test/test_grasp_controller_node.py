@@ -8,6 +8,7 @@ import pytest
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from emg_hand_sim.links import linked
 from harness import ROOT, Collector, share, spin_until, wait_linked, wait_matched
 
 GRASPS = list(yaml.safe_load((ROOT / "config" / "grasps.yaml").read_text()))
@@ -53,9 +54,8 @@ def start_pair(graph, ros_node, grasp=""):
     # Each node hears the other, from its own side, before we start: the test's view of
     # the graph does not show that (hand_sim once took the first command 2.5 s after the
     # controller sent it, and the grasp closed from no preshape at a wound-up torque).
-    wait_linked(ros_node, sim, {"/hand/actuator_command": 1}, procs=[sim, ctl])
-    wait_linked(ros_node, ctl, {"/sensing_vector": 1, "/joint_states": 1, "/hand/contacts": 1,
-                                "/object/pose": 1}, procs=[sim, ctl])
+    wait_linked(ros_node, sim, linked("hand_sim"), procs=[sim, ctl])
+    wait_linked(ros_node, ctl, linked("grasp_controller"), procs=[sim, ctl])
     return sim, ctl, states, poses, pub
 
 

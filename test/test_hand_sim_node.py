@@ -5,7 +5,7 @@ import math
 import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.links import input_links
+from emg_hand_sim.links import input_links, linked
 from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
@@ -28,7 +28,7 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     wait_matched(ros_node, js.sub, procs=[sim])
     spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "hand_sim", [sim])
     # hand_sim's own side of the link: it says when it takes our commands.
-    wait_linked(ros_node, sim, {"/hand/actuator_command": 1})
+    wait_linked(ros_node, sim, linked("hand_sim"))
     spin_until(ros_node, lambda: len(js.msgs) > 5, 10, "joint states", [sim])
     names = list(js.msgs[-1].name)
     assert sorted(names) == sorted(HandModel().joint_names) and len(names) == 23

@@ -20,3 +20,13 @@ def test_missing_links_names_what_is_short_with_what_is_seen():
     assert missing_links(LOG, {"/sensing_vector": 2}) == {}
     assert missing_links(LOG, {"/sensing_vector": 3, "/joint_states": 1, "/object/pose": 1}) == {
         "/sensing_vector": 2, "/joint_states": 0, "/object/pose": 0}
+
+
+def test_every_nodes_inputs_are_in_the_readme():
+    from pathlib import Path
+    from emg_hand_sim.links import INPUTS, linked
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    text = " ".join(readme.split())            # the paragraph wraps
+    for node, topics in INPUTS.items():
+        assert f"`{node}`: " + ", ".join(f"`{t}`" for t in topics) in text, node
+    assert linked("grasp_controller", 2) == {t: 2 for t in INPUTS["grasp_controller"]}
