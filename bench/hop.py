@@ -15,7 +15,12 @@ import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from emg_hand_sim.demo import isolate_discovery  # noqa: E402
+
+isolate_discovery()       # inherited by the echo and ping processes
 QOS_DEPTH = 10
 
 

@@ -42,8 +42,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from emg_hand_sim.demo import install_paths, isolate_discovery, run_graph  # noqa: E402
+
+isolate_discovery()
 import hop as hop_bench  # noqa: E402  (bench/hop.py)
-from emg_hand_sim.demo import install_paths, run_graph  # noqa: E402
 from emg_hand_sim.recording import read_bag, stamp_sec  # noqa: E402
 
 # A command that changes in answer to a sensing vector does so in the controller's callback

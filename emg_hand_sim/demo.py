@@ -22,6 +22,14 @@ from pathlib import Path
 from emg_hand_sim.links import linked, missing_links
 
 
+def isolate_discovery() -> None:
+    """Localhost-only DDS discovery on a domain of this run's own, unless the environment
+    already says otherwise (tools/bootstrap.sh does): for the main job and the benchmarks
+    when they are started without it. Call before rclpy loads or a node starts."""
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 90 + 5))
+
+
 def install_paths():
     from ament_index_python import get_package_prefix, get_package_share_directory
     prefix = Path(get_package_prefix("myo_hand"))
@@ -207,7 +215,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scenario", default=None, help="scenario file (default: the package's)")
     ap.add_argument("--replay", default=None, help="replay the raw EMG of this bag instead")
     args = ap.parse_args(argv)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    isolate_discovery()
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     print(f"running the graph; output in {out}", flush=True)
