@@ -19,5 +19,5 @@ setup(
         "grasp_controller", "grasp_controller.nodes",
     ],
     install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "PyWavelets>=1.4",
-                      "pybullet>=3.2", "matplotlib>=3.7", "rosbags>=0.10"],
+                      "pybullet>=3.2", "numba>=0.58", "matplotlib>=3.7", "rosbags>=0.10"],
 )

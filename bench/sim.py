@@ -3,7 +3,9 @@ against bare Bullet stepping of the same multibody, in one run (one core).
 
 10 simulated seconds: 1 s at rest with the box on the palm, then the four fingers
 close on it (0.03 N m each) and hold it against the palm. The reference steps the same loaded URDF and object
-with Bullet alone (no bond graphs, no custom contact, no state read-back).
+with Bullet alone (no bond graphs, no custom contact, no state read-back). The same
+scenario also runs on the contact model's numpy reference path (``contact_backend=
+"numpy"``), to show what the compiled kernel (emg_hand_sim.contact_kernel) saves.
 
 Last line: ``sim_rtf_at_1khz: X`` (simulated seconds per wall-clock second).
 """
@@ -70,6 +72,10 @@ def main() -> None:
     t_model = run_scenario(sim, n)
     contacts = len(sim.contacts)
     resets = sim.resets
+    sim_numpy = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid",
+                                         contact_backend="numpy"))
+    t_numpy = run_scenario(sim_numpy, n)
+    sim_numpy.close()
     # Bare Bullet: the same bodies, only stepSimulation.
     sim2 = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="bullet"))
     p = sim2.p
@@ -83,6 +89,8 @@ def main() -> None:
     rtf, rtf_bare = SECONDS / t_model, SECONDS / t_bare
     print(f"{SECONDS:g} s simulated at 1 kHz: paper's model {t_model:.2f} s wall "
           f"({t_model / n * 1e6:.0f} us per step, {contacts} contacts at the end, {resets} resets)")
+    print(f"the same on the contact model's numpy reference path: {t_numpy:.2f} s wall "
+          f"({t_numpy / n * 1e6:.0f} us per step, {t_numpy / t_model:.2f}x the compiled)")
     print(f"bare Bullet stepping of the same multibody: {t_bare:.2f} s wall "
           f"({t_bare / n * 1e6:.0f} us per step), real-time factor {rtf_bare:.1f}")
     print("where a step's time goes (the same run again, timed per part, us per step): "

@@ -81,6 +81,9 @@ class SimConfig:
     hand_length: float = 0.182
     hand_breadth: float = 0.081
     self_contact: bool = True
+    # "compiled": the contact model as machine code (emg_hand_sim.contact_kernel, numba);
+    # "numpy": the same computation vectorised in numpy, kept as its reference.
+    contact_backend: str = "compiled"
     # Let the joints' implicit integration hold gravity's and the contacts' torques over
     # the step, so that the equilibria under load are the bond graph's own. Without it
     # (False) the implicit scaling weakens the tendon against gravity and contact by
@@ -189,13 +192,18 @@ class HandSimulation:
                 for sb in ("distal", "intermediate"):
                     pairs.append((idx(f"{a}_{sa}"), idx(f"{b}_{sb}")))
         self.self_pairs = pairs if self.cfg.self_contact else []
-        self._pair_track = {pr: EllipsoidPair() for pr in self.self_pairs}
-        self._pair_i = np.array([a for a, _ in self.self_pairs], dtype=int)
-        self._pair_j = np.array([b for _, b in self.self_pairs], dtype=int)
-        self._pair_active = np.zeros(len(self.self_pairs), dtype=bool)
+        self._pair_i = np.array([a for a, _ in self.self_pairs], dtype=np.int64)
+        self._pair_j = np.array([b for _, b in self.self_pairs], dtype=np.int64)
         self._pair_bound = self.seg_bound[self._pair_i] + self.seg_bound[self._pair_j]
-        self._obj_track = {}
-        self._contact_rows, self._contacts = [], []
+        # The tracked closest-point normals: per digit pair, and per segment against a
+        # sphere (has: a previous solution to start from); a pair is active while it is
+        # within reach of the solver.
+        self._pair_u = np.zeros((len(self.self_pairs), 3))
+        self._pair_has = np.zeros(len(self.self_pairs), dtype=bool)
+        self._pair_active = np.zeros(len(self.self_pairs), dtype=bool)
+        self._obj_u = np.zeros((len(self.segments), 3))
+        self._obj_has = np.zeros(len(self.segments), dtype=bool)
+        self._contact_rows, self._contacts = _no_contacts(), []
         self.applied = np.zeros(len(self.joint_ids))
         self._jpos = dict(zip(self.joint_ids, range(len(self.joint_ids))))
         self._flex_pos = {d: [self._jpos[i] for i in self.flex_ids[d]] for d in self.digits}
@@ -235,6 +243,11 @@ class HandSimulation:
         self._gravity_torque = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
         self._no_torque = np.zeros(len(self.joint_ids))
+        if self.cfg.contact_backend not in ("compiled", "numpy"):
+            raise ValueError(f"contact_backend '{self.cfg.contact_backend}': "
+                             "'compiled' or 'numpy'")
+        if self.cfg.contact_backend == "compiled" and self.cfg.contact_model == "ellipsoid":
+            self._build_kernel_inputs()
         self.time = 0.0
         self.resets = 0
         self.last_reset_reason = ""
@@ -312,10 +325,9 @@ class HandSimulation:
         p = self.p
         p.setJointMotorControlArray(self.hand, self.joint_ids, p.VELOCITY_CONTROL,
                                     forces=[0.0] * len(self.joint_ids), physicsClientId=self.client)
-        for t in self._pair_track.values():
-            t.u = None
+        self._pair_has[:] = False
         self._pair_active[:] = False
-        self._obj_track = {}
+        self._obj_has[:] = False
         self.actuator_torque = {d: 0.0 for d in DIGITS}
         self.targets = {j: ("position", 0.0, 0.0) for j in self.driven}
         self._motor_sent = {}       # the motors were switched off above
@@ -455,12 +467,87 @@ class HandSimulation:
 
     def _apply_contacts(self, links):
         """The paper's contact model for one step: every hand ellipsoid against the
-        object, and the fingertips of neighbouring digits against each other. Finding
-        the contacts is vectorised over the segments; the few contacts found are then
-        worked out one by one on plain floats (numpy's per-call cost would dominate)."""
+        object, and the fingertips of neighbouring digits against each other; each
+        contact's force applied to both bodies at its points."""
+        if self.cfg.contact_backend == "compiled":
+            rows, torque = self._contacts_compiled(links)
+        else:
+            rows, torque = self._contacts_numpy(links)
+        self._contact_rows, self._contacts, self._contact_torque = rows, None, torque
+        ij, vec, _ = rows
+        if not len(ij):
+            return
+        p, c, hand, obj, seg_links = self.p, self.client, self.hand, self.object, self.seg_links
+        for (i, j), (pa, pb, _, f) in zip(ij.tolist(), vec.tolist()):
+            p.applyExternalForce(hand, seg_links[i], (-f[0], -f[1], -f[2]), pa, p.WORLD_FRAME,
+                                 physicsClientId=c)
+            if j < 0:
+                p.applyExternalForce(obj, -1, f, pb, p.WORLD_FRAME, physicsClientId=c)
+            else:
+                p.applyExternalForce(hand, seg_links[j], f, pb, p.WORLD_FRAME,
+                                     physicsClientId=c)
+
+    # The compiled path: emg_hand_sim.contact_kernel on arrays set up once.
+    def _build_kernel_inputs(self):
+        from emg_hand_sim import contact_kernel as ck
+        from emg_hand_sim.contact import _SEARCH
+        self._kernel = ck
+        S, P = len(self.segments), len(self.self_pairs)
+        depth = max([len(ch) for ch in self.seg_chain] + [1])
+        self._k_chain = np.full((S, depth, 2), -1, dtype=np.int64)
+        for s_, ch in enumerate(self.seg_chain):
+            for m, (jk, piv) in enumerate(ch):
+                self._k_chain[s_, m] = (jk, piv)
+        self._k_seg_links = np.array(self.seg_links, dtype=np.int64)
+        self._k_joint_ids = np.array(self.joint_ids, dtype=np.int64)
+        prm = self.cfg.contact
+        self._k_prm = np.zeros(ck.PRM_SIZE)
+        self._k_prm[[ck.PRM_STIFFNESS, ck.PRM_DAMPING, ck.PRM_FRICTION, ck.PRM_SLIP,
+                     ck.PRM_H, ck.PRM_BALANCE, ck.PRM_TOL, ck.PRM_MAX_ITER]] = (
+            prm.stiffness, prm.damping, prm.friction, prm.slip_velocity, self.dt,
+            float(self.cfg.balance_external), EllipsoidPair().tol, EllipsoidPair().max_iter)
+        self._k_obj = np.zeros(ck.OBJ_SIZE)
+        if self.object is not None:
+            o = self.obj_spec
+            self._k_obj[ck.OBJ_PRESENT] = 1.0
+            self._k_obj[ck.OBJ_SHAPE] = ck.SHAPE_BOX if o.shape == "box" else ck.SHAPE_SPHERE
+            self._k_obj[ck.OBJ_HALF:ck.OBJ_HALF + 3] = np.resize(self.object_half, 3)
+            self._k_obj[ck.OBJ_REACH] = self._object_reach
+            self._k_obj[ck.OBJ_MASS] = o.mass
+            self._k_obj[ck.OBJ_INERTIA_MIN] = self._obj_inertia_min
+        self._k_search = np.ascontiguousarray(_SEARCH)
+        rows = S + P          # at most one contact per segment with the object, per pair
+        self._k_ij = np.zeros((rows, 2), dtype=np.int64)
+        self._k_vec = np.zeros((rows, 4, 3))
+        self._k_s = np.zeros((rows, 2))
+        # Compile (or load from numba's cache) now rather than in the first step.
+        self._contacts_compiled(self._link_states(), dry=True)
+
+    def _contacts_compiled(self, links, dry=False):
+        ck, o = self._kernel, self._k_obj
+        if self.object is not None:
+            p, c = self.p, self.client
+            opos, oquat = p.getBasePositionAndOrientation(self.object, physicsClientId=c)
+            ov, ow = p.getBaseVelocity(self.object, physicsClientId=c)
+            o[ck.OBJ_POS:ck.OBJ_ANG + 3] = opos + oquat + ov + ow
+        state = (self._obj_u, self._obj_has, self._pair_active, self._pair_u, self._pair_has)
+        if dry:             # leave the tracked state as it was
+            state = tuple(x.copy() for x in state)
+        obj_u, obj_has, active, pair_u, pair_has = state
+        torque = np.zeros(len(self.joint_ids))
+        n = ck.find_contacts(links, self._k_seg_links, self.seg_radii, self.seg_bound, o,
+                             obj_u, obj_has, self._pair_i, self._pair_j, self._pair_bound,
+                             active, pair_u, pair_has, self._apparent_inertia,
+                             self._k_chain, self._k_joint_ids, self._axis_local, self._k_prm,
+                             self._k_search, self._k_ij, self._k_vec, self._k_s, torque)
+        return (self._k_ij[:n].copy(), self._k_vec[:n].copy(), self._k_s[:n].copy()), torque
+
+    # The reference path: the same model vectorised in numpy (contact.py's functions).
+    def _contacts_numpy(self, links):
+        """Finding the contacts is vectorised over the segments; the few contacts found are
+        then worked out one by one on plain floats (numpy's per-call cost would
+        dominate). Returns the contact rows and the contacts' joint torques."""
         p, c = self.p, self.client
-        self._contact_rows, self._contacts = [], None
-        self._contact_torque = np.zeros(len(self.joint_ids))
         seg = links[self.seg_links]
         R_links = _quats_to_matrices(links[:, 3:7])      # every link's rotation
         R = R_links[self.seg_links]
@@ -485,8 +572,8 @@ class HandSimulation:
                 else:
                     sph = Ellipsoid(np.array(opos), Ro, np.full(3, self.object_half[0]))
                     for k in near:
-                        g = self._obj_track.setdefault(k, EllipsoidPair()).solve(
-                            Ellipsoid(centres[k], R[k], self.seg_radii[k]), sph)
+                        g = self._tracked(self._obj_u, self._obj_has, k,
+                                          Ellipsoid(centres[k], R[k], self.seg_radii[k]), sph)
                         if g.delta < 0:
                             found.append((int(k), -1, g.point_a.tolist(), g.point_b.tolist(),
                                           g.normal.tolist(), float(g.delta)))
@@ -508,34 +595,45 @@ class HandSimulation:
                     - np.sqrt(np.einsum("pi,pij,pj->p", u, M[J[maybe]], u))
             for q in np.flatnonzero((lb < 0.002) | self._pair_active):
                 i, j = int(I[q]), int(J[q])
-                tr = self._pair_track[(i, j)]
                 if lb[q] >= 0.002:
-                    tr.u = None
+                    self._pair_has[q] = False
                     self._pair_active[q] = False
                     continue
                 self._pair_active[q] = True
-                g = tr.solve(Ellipsoid(centres[i], R[i], self.seg_radii[i]),
-                             Ellipsoid(centres[j], R[j], self.seg_radii[j]))
+                g = self._tracked(self._pair_u, self._pair_has, q,
+                                  Ellipsoid(centres[i], R[i], self.seg_radii[i]),
+                                  Ellipsoid(centres[j], R[j], self.seg_radii[j]))
                 if g.delta < 0:
                     found.append((i, j, g.point_a.tolist(), g.point_b.tolist(),
                                   g.normal.tolist(), float(g.delta)))
-        if found:
-            self._apply_forces(found, seg, obj_state, links, R_links)
+        if not found:
+            return _no_contacts(), np.zeros(len(self.joint_ids))
+        return self._contact_forces_numpy(found, seg, obj_state, links, R_links)
 
-    def _apply_forces(self, found, seg, obj_state, links, R_links):
-        """The viscoelastic force of each contact (:func:`contact.viscoelastic_force`),
-        applied to both bodies at their contact points."""
-        p, c, prm, h = self.p, self.client, self.cfg.contact, self.dt
+    @staticmethod
+    def _tracked(us, has, k, ei, ej):
+        """EllipsoidPair.solve from the tracked normal us[k] (if has[k]), stored back."""
+        tr = EllipsoidPair()
+        tr.u = us[k].copy() if has[k] else None
+        g = tr.solve(ei, ej)
+        us[k], has[k] = tr.u, True
+        return g
+
+    def _contact_forces_numpy(self, found, seg, obj_state, links, R_links):
+        """The viscoelastic force of each contact (:func:`contact.viscoelastic_force`) and
+        the contacts' torques on the joints."""
+        prm, h = self.cfg.contact, self.dt
         frame, com = seg[:, 14:17].tolist(), seg[:, 0:3].tolist()
         lin, ang = seg[:, 21:24].tolist(), seg[:, 24:27].tolist()
         J = self._apparent_inertia.tolist()
+        torque = [0.0] * len(self.joint_ids)
         # The contacts' torques on the joints, for the joints' implicit integration: only
         # if some contact is on a segment that a joint moves (not the palm's alone).
         balance = self.cfg.balance_external and any(
             self.seg_chain[i] or (j >= 0 and self.seg_chain[j]) for i, j, *_ in found)
         if balance:
             origin, axis = (x.tolist() for x in self._joint_axes(links, R_links))
-            torque = [0.0] * len(self.joint_ids)
+        rows = []
         for i, j, pa, pb, n, delta in found:
             va = _add3(lin[i], _cross3(ang[i], _sub3(pa, com[i])))
             if j < 0:
@@ -576,13 +674,6 @@ class HandSimulation:
             f = (fn * n[0] + ft_scale * ft[0], fn * n[1] + ft_scale * ft[1],
                  fn * n[2] + ft_scale * ft[2])                   # on b; -f on segment a
             minus_f = (-f[0], -f[1], -f[2])
-            p.applyExternalForce(self.hand, self.seg_links[i], minus_f, pa, p.WORLD_FRAME,
-                                 physicsClientId=c)
-            if j < 0:
-                p.applyExternalForce(self.object, -1, f, pb, p.WORLD_FRAME, physicsClientId=c)
-            else:
-                p.applyExternalForce(self.hand, self.seg_links[j], f, pb, p.WORLD_FRAME,
-                                     physicsClientId=c)
             if balance:
                 # The contact's torques on the joints between each segment and the palm:
                 # axis . ((point - joint origin) x force).
@@ -591,20 +682,25 @@ class HandSimulation:
                 if j >= 0:
                     for jk, _ in self.seg_chain[j]:
                         torque[jk] += _dot3(axis[jk], _cross3(_sub3(pb, origin[jk]), f))
-            self._contact_rows.append((i, j, pa, pb, n, delta, fn, f))
-        if balance:
-            self._contact_torque = np.array(torque)
+            rows.append((i, j, pa, pb, n, f, delta, fn))
+        if not rows:
+            return _no_contacts(), np.array(torque)
+        ij = np.array([r[:2] for r in rows], dtype=np.int64)
+        vec = np.array([r[2:6] for r in rows], dtype=float)
+        sv = np.array([r[6:] for r in rows], dtype=float)
+        return (ij, vec, sv), np.array(torque)
 
     @property
     def contacts(self) -> list[ContactRecord]:
         """The contacts of the last step, hand segment (a) against the object or another
         segment (b); force on b [N]."""
         if self._contacts is None:
+            ij, vec, sv = self._contact_rows
             self._contacts = [
                 ContactRecord(self.segments[i].name,
                               self.obj_spec.name if j < 0 else self.segments[j].name,
-                              np.array(pa), np.array(pb), np.array(n), delta, fn, np.array(f))
-                for i, j, pa, pb, n, delta, fn, f in self._contact_rows]
+                              pa, pb, n, float(delta), float(fn), f)
+                for (i, j), (pa, pb, n, f), (delta, fn) in zip(ij.tolist(), vec, sv)]
         return self._contacts
 
     def _read_bullet_contacts(self):
@@ -657,6 +753,12 @@ class HandSimulation:
         path.parent.mkdir(parents=True, exist_ok=True)
         plt.imsave(path, img)
         return path
+
+
+def _no_contacts():
+    """No contact rows: (segment, other body) (0, 2); points on a and b, normal, force on
+    b (0, 4, 3); Δ and normal force (0, 2)."""
+    return np.zeros((0, 2), dtype=np.int64), np.zeros((0, 4, 3)), np.zeros((0, 2))
 
 
 def _sub3(a, b):

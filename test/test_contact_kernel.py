@@ -1,0 +1,124 @@
+"""The compiled contact model (emg_hand_sim.contact_kernel) against its numpy reference
+(contact.py's functions, themselves checked against brute-force searches in
+test_contact.py, and the simulator's ``contact_backend="numpy"`` path): the same
+primitives on random bodies, and the same contacts, forces and joint torques on the
+same simulator states, with the object a box or a sphere and between digits."""
+from collections import Counter
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from emg_hand_sim import contact_kernel as ck
+from emg_hand_sim.contact import Box, Ellipsoid, EllipsoidPair, _SEARCH, ellipsoids_box
+from emg_hand_sim.hand_model import DIGITS
+from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
+
+
+def _ellipsoid(rng, spread=0.03):
+    return Ellipsoid(rng.uniform(-spread, spread, 3), Rotation.random(random_state=rng).as_matrix(),
+                     rng.uniform(0.004, 0.02, 3))
+
+
+def test_box_contact_matches_the_vectorised_reference():
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        e = _ellipsoid(rng)
+        box = Box(rng.uniform(-0.01, 0.01, 3), Rotation.random(random_state=rng).as_matrix(),
+                  rng.uniform(0.005, 0.03, 3))
+        M = e.matrix()
+        d_ref, pa_ref, pb_ref, n_ref = ellipsoids_box(e.center[None], M[None], box)
+        pa, pb, n = np.empty(3), np.empty(3), np.empty(3)
+        d = ck.box_contact(e.center, M, np.asarray(box.center), box.rotation,
+                           np.asarray(box.half_extents), pa, pb, n)
+        assert d == pytest.approx(d_ref[0], abs=1e-15)
+        np.testing.assert_allclose(pa, pa_ref[0], atol=1e-15)
+        np.testing.assert_allclose(pb, pb_ref[0], atol=1e-15)
+        np.testing.assert_allclose(n, n_ref[0], atol=1e-15)
+
+
+@pytest.mark.parametrize("spread", [0.03, 0.008])       # mostly apart; mostly overlapping
+def test_pair_solve_matches_the_reference_fresh_and_tracked(spread):
+    rng = np.random.default_rng(11)
+    signs = set()
+    for _ in range(60):
+        ei, ej = _ellipsoid(rng, spread), _ellipsoid(rng, spread)
+        ref = EllipsoidPair()
+        u, xi, xj = np.zeros(3), np.empty(3), np.empty(3)
+        for step in range(3):                       # the first solution, then tracked
+            g = ref.solve(ei, ej)
+            d = ck.pair_solve(ei.center, ei.matrix(), ej.center, ej.matrix(), u, step > 0,
+                              _SEARCH, ref.tol, ref.max_iter, xi, xj)
+            assert d == pytest.approx(g.delta, abs=1e-12)
+            np.testing.assert_allclose(u, g.normal, atol=1e-9)
+            np.testing.assert_allclose(xi, g.point_a, atol=1e-12)
+            np.testing.assert_allclose(xj, g.point_b, atol=1e-12)
+            signs.add(d < 0)
+            ej = Ellipsoid(ej.center + rng.normal(0, 2e-4, 3), ej.rotation, ej.radii)
+    assert signs == {True, False}
+
+
+def _compare_along(sim, steps, every=10):
+    """Step the compiled simulator; every ``every`` steps compute the contacts of the
+    same state on both paths, from the same tracked normals, and compare them."""
+    kinds = Counter()
+    tracked = ("_obj_u", "_obj_has", "_pair_active", "_pair_u", "_pair_has")
+    for k in range(steps):
+        if k % every == 0:
+            links = sim._link_states()
+            saved = {name: getattr(sim, name).copy() for name in tracked}
+            (ij_c, vec_c, s_c), tq_c = sim._contacts_compiled(links, dry=True)
+            (ij_n, vec_n, s_n), tq_n = sim._contacts_numpy(links)
+            for name, value in saved.items():          # numpy's path moved the tracks on
+                getattr(sim, name)[...] = value
+            np.testing.assert_array_equal(ij_c, ij_n)
+            np.testing.assert_allclose(vec_c, vec_n, rtol=1e-7, atol=1e-11)
+            np.testing.assert_allclose(s_c[:, 0], s_n[:, 0], atol=1e-12)     # Δ [m]
+            np.testing.assert_allclose(s_c[:, 1], s_n[:, 1], rtol=1e-7, atol=1e-10)
+            np.testing.assert_allclose(tq_c, tq_n, rtol=1e-7, atol=1e-12)
+            kinds.update("object" if j < 0 else "digits" for _, j in ij_c.tolist())
+        assert sim.step()
+    return kinds
+
+
+def test_step_contacts_match_the_reference_box():
+    sim = HandSimulation(SimConfig())
+    try:
+        for d in DIGITS:
+            sim.set_actuator_torque(d, 0.05)
+        kinds = _compare_along(sim, 1500)
+    finally:
+        sim.close()
+    assert kinds["object"] > 300
+
+
+def test_step_contacts_match_the_reference_sphere():
+    sim = HandSimulation(SimConfig(), obj=ObjectSpec(shape="sphere", size=(0.025,),
+                                                     position=(0.07, 0.0, 0.04)))
+    try:
+        for d in DIGITS:
+            sim.set_actuator_torque(d, 0.08)
+        kinds = _compare_along(sim, 1500)
+    finally:
+        sim.close()
+    assert kinds["object"] > 200
+
+
+def test_step_contacts_match_the_reference_between_digits():
+    # Index and middle adducted into each other and closed: their phalanges press.
+    sim = HandSimulation(SimConfig(), obj=None)
+    try:
+        sim.set_joint_target("index_mcp_abd", "position", -0.4)
+        sim.set_joint_target("middle_mcp_abd", "position", 0.4)
+        sim.set_joint_target("thumb_cmc_abd", "position", 1.0)
+        for d in DIGITS:
+            sim.set_actuator_torque(d, 0.06)
+        kinds = _compare_along(sim, 1500)
+    finally:
+        sim.close()
+    assert kinds["digits"] > 100
+
+
+def test_unknown_backend_is_refused():
+    with pytest.raises(ValueError, match="contact_backend 'fortran'"):
+        HandSimulation(SimConfig(contact_backend="fortran"))
