@@ -15,3 +15,4 @@ grasp_controller:
     slip_gain: 0.05           # [N m/s]
     max_wrist_speed: 1.5      # [rad/s]
     input_timeout: 0.5        # [s]
+    state_timeout: 0.1        # [s]

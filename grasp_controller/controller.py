@@ -30,6 +30,12 @@ Per update (the node calls it at a fixed rate):
 * Safety: without a sensing vector for ``input_timeout``, the controller starts no new
   motion and keeps its current grip: no transition but to keep holding, torques frozen
   (no squeeze, no slip increase), wrist stopped; it resumes when input returns.
+* Safety: without a joint state from the hand for ``state_timeout`` (or before the first),
+  the controller acts on no feedback it does not have: the closing digits' torques are
+  held where they are (a digit whose Closing began meanwhile stays at 0, so the hand
+  does not close blind and its speed loop does not wind up), no contact or loss is
+  decided, the grip is not raised for slip, and the wrist stops. The user's transitions
+  still happen; Closing goes on when joint states return.
 """
 from __future__ import annotations
 
@@ -63,6 +69,7 @@ class ControllerParams:
     slip_gain: float = 0.05           # [N m / s]
     max_wrist_speed: float = 1.5      # [rad/s]
     input_timeout: float = 0.5        # [s]
+    state_timeout: float = 0.1        # [s] no joint state from the hand this long: stale
 
 
 @dataclass
@@ -73,6 +80,7 @@ class Inputs:
     wrist_rotation: float = 0.0
     wrist_flexion: float = 0.0
     sensing_time: float | None = None          # [s] when the latest sensing vector came
+    state_time: float | None = None            # [s] when the hand's latest joint state came
     joint_position: dict = field(default_factory=dict)
     joint_velocity: dict = field(default_factory=dict)
     digit_force: dict = field(default_factory=dict)    # actuator -> contact force [N]
@@ -87,6 +95,7 @@ class Command:
     changed: bool
     timed_out: bool
     in_contact: list
+    state_stale: bool = False        # no recent joint state from the hand
 
 
 class GraspController:
@@ -103,6 +112,7 @@ class GraspController:
         self.spring = {d: 0.0 for d in DIGITS}   # [N m] holding its springs, per digit
         self.integral = {d: 0.0 for d in DIGITS}  # [N m] the speed loop's integral
         self.timed_out = False
+        self.state_stale = True
         self._stalled_since = {}
         self._touch_since = {}
         self._contact_seen = 0.0
@@ -130,6 +140,8 @@ class GraspController:
         changed = False
         timed_out = inp.sensing_time is None or t - inp.sensing_time > p.input_timeout
         self.timed_out = timed_out
+        stale = inp.state_time is None or t - inp.state_time > p.state_timeout
+        self.state_stale = stale
         g = self.grasp
         touching = [d for d, f in inp.digit_force.items() if f > p.contact_force]
         if not timed_out:
@@ -140,7 +152,13 @@ class GraspController:
         # Contact events from the closing digits.
         state = self.sm.state
         closing = list(g.closing) if g else []
-        if state == State.CLOSING and g:
+        if stale:
+            # No evidence either way: stall and touch times start afresh, and the loss of
+            # the object is timed from when the hand is heard again.
+            self._stalled_since = {}
+            self._touch_since = {}
+            self._contact_seen = t
+        elif state == State.CLOSING and g:
             for d in closing:
                 moving = abs(self.digit_speed(d, inp)) > p.stall_speed
                 self._stalled_since[d] = None if moving else (self._stalled_since.get(d) or t)
@@ -202,7 +220,7 @@ class GraspController:
                 tq[d] = 0.0
                 continue
             if state == State.CLOSING:
-                if timed_out:
+                if timed_out or stale:
                     continue                               # keep the current torque
                 if t - self.sm.entered_at < g.closing[d]:
                     tq[d] = 0.0
@@ -223,7 +241,7 @@ class GraspController:
                 if self.hold[d] <= 0:
                     self.hold[d] = g.hold_torque
                 slipping = inp.object_speed is not None and inp.object_speed > p.slip_speed
-                if slipping and not timed_out:
+                if slipping and not timed_out and not stale:
                     self.hold[d] += p.slip_gain * dt
                 if not timed_out:
                     tq[d] = self.spring[d] + self.hold[d]
@@ -248,10 +266,12 @@ class GraspController:
                         q = float(np.clip(2.0 * q, jt.lower, jt.upper))
                 joints.append((j, "position", q, p.preshape_speed))
         for j, value in (("wrist_rotation", inp.wrist_rotation), ("wrist_flexion", inp.wrist_flexion)):
-            w = 0.0 if timed_out or not math.isfinite(value) else value * p.max_wrist_speed
+            w = 0.0 if timed_out or stale or not math.isfinite(value) \
+                else value * p.max_wrist_speed
             jt = self.hand.joint(j)
             q = inp.joint_position.get(j, 0.0)
             if (q >= jt.upper and w > 0) or (q <= jt.lower and w < 0):
                 w = 0.0
             joints.append((j, "velocity", 0.0, w))
-        return Command(tq, joints, state, changed, timed_out, sorted(set(touching) & set(closing)))
+        return Command(tq, joints, state, changed, timed_out, sorted(set(touching) & set(closing)),
+                       stale)

@@ -37,3 +37,7 @@ string[] digits_in_contact
 # True while no sensing vector has arrived within the input timeout: no new motion is
 # started and the current grip is kept.
 bool input_timed_out
+
+# True while no joint state has arrived from the hand within the state timeout (or none
+# yet): the closing digits' torques are held, no contact is decided, the wrist is stopped.
+bool hand_state_stale

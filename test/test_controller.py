@@ -48,10 +48,12 @@ def test_library_validation_names_what_is_wrong(tmp_path, text, msg):
 
 
 def inputs(t, hand=0.0, grasp="lateral", force=None, vel=None, sensing_time=None, obj=None,
-           pos=None):
+           pos=None, state_time=None):
+    """The controller's inputs at t: a sensing vector and a joint state from the hand just
+    received unless told otherwise."""
     return Inputs(t=t, hand=hand, grasp=grasp, sensing_time=t if sensing_time is None else sensing_time,
                   digit_force=force or {}, joint_velocity=vel or {}, object_speed=obj,
-                  joint_position=pos or {})
+                  joint_position=pos or {}, state_time=t if state_time is None else state_time)
 
 
 def test_lateral_sequence_torques():
@@ -152,13 +154,66 @@ def test_loss_of_input_keeps_the_grip_and_starts_nothing():
     for k in range(81, 250):
         cmd = c.update(Inputs(t=k * 0.01, hand=0.9, grasp="tripod", sensing_time=0.3,
                               digit_force={"thumb": 1.0}, object_speed=0.1,
-                              wrist_rotation=1.0))
+                              wrist_rotation=1.0, state_time=k * 0.01))
         assert cmd.state == State.HOLD and cmd.actuator_torque["thumb"] == held
         assert all(w == 0.0 for j, m, _, w in cmd.joints if m == "velocity")
     assert cmd.timed_out and c.sm.grasp == "lateral"
     # Input returns: it acts again.
     cmd = c.update(inputs(2.6, 0.9, force={"thumb": 1.0}))
     assert not cmd.timed_out and cmd.state == State.SQUEEZE
+
+
+def test_no_closing_and_no_decisions_without_the_hands_state():
+    c = GraspController(GRASPS)
+    # Never heard the hand: the close signal starts Closing, but the thumb gets no torque
+    # and its speed loop does not wind up, however long it lasts; the wrist stays still.
+    c.update(inputs(0.0, 0.0, "lateral", state_time=-1.0))
+    for k in range(1, 60):
+        cmd = c.update(Inputs(t=k * 0.01, hand=0.5 if k < 10 else 0.0, grasp="lateral",
+                              sensing_time=k * 0.01, wrist_rotation=1.0,
+                              digit_force={"thumb": 1.0}))
+        assert cmd.state_stale and cmd.state == State.CLOSING
+        assert cmd.actuator_torque["thumb"] == 0.0 and c.integral["thumb"] == 0.0
+        assert all(w == 0.0 for _, m, _, w in cmd.joints if m == "velocity")
+    # The hand is heard: Closing goes on from rest, the speed loop rising from 0.
+    moving = {"thumb_cmc_flex": 1.0}
+    tq = [c.update(inputs(0.6 + k * 0.01, vel=moving)).actuator_torque["thumb"]
+          for k in range(1, 20)]
+    assert not c.state_stale and 0.0 < tq[0] < tq[-1] <= c.p.max_torque
+    # A joint state older than state_timeout: the torque is held, no contact is decided
+    # from the stale touch, and once the hand is heard again the touch counts afresh.
+    last, stale_steps = 0.8, 0
+    for k in range(1, 50):
+        t = 0.8 + k * 0.01
+        cmd = c.update(inputs(t, force={"thumb": 1.0}, state_time=last))
+        assert cmd.state == State.CLOSING
+        assert cmd.state_stale == (t - last > c.p.state_timeout)
+        if cmd.state_stale:
+            assert cmd.actuator_torque["thumb"] == held
+            stale_steps += 1
+        else:
+            held = cmd.actuator_torque["thumb"]
+    assert stale_steps > 30 and held > 0
+    for k in range(1, 31):              # touching and stopped: Contact after stall_time
+        cmd = c.update(inputs(1.3 + k * 0.01, force={"thumb": 1.0}))
+        if k * 0.01 < c.p.stall_time - 1e-9:
+            assert cmd.state == State.CLOSING
+    assert cmd.state == State.HOLD
+    # Holding with a stale state, touching nothing, the object moving: no loss decided, no
+    # slip increase; the grip is kept.
+    grip = cmd.actuator_torque["thumb"]
+    for k in range(1, 80):
+        cmd = c.update(inputs(1.6 + k * 0.01, obj=0.5, state_time=1.45))
+        assert cmd.state == State.HOLD and cmd.actuator_torque["thumb"] == pytest.approx(grip)
+    # Heard again, touching nothing: the loss is timed from the last stale update
+    # (loss_time), not from the last touch.
+    last_stale = 1.6 + 79 * 0.01
+    for k in range(1, 40):
+        t = 2.4 + k * 0.01
+        cmd = c.update(inputs(t))
+        if t - last_stale < c.p.loss_time - 1e-9:
+            assert cmd.state == State.HOLD
+    assert cmd.state == State.CLOSING
 
 
 def test_unknown_grasp_ignored_and_wrist_limits():
@@ -178,18 +233,32 @@ def test_unknown_grasp_ignored_and_wrist_limits():
 
 @settings(max_examples=150, deadline=None)
 @given(st.lists(st.tuples(st.floats(-1, 1), st.sampled_from(["", "lateral", "tripod", "power", "x"]),
-                          st.booleans(), st.booleans(), st.floats(0, 0.2)), min_size=1, max_size=80))
+                          st.booleans(), st.booleans(), st.floats(0, 0.2), st.booleans()),
+                min_size=1, max_size=80))
 def test_invariants_of_the_controller(seq):
     c = GraspController(GRASPS)
     t = 0.0
-    for hand, grasp, touch, drop_input, obj in seq:
+    for hand, grasp, touch, drop_input, obj, drop_state in seq:
         t += 0.01
         prev_state, prev_grasp = c.sm.state, c.sm.grasp
+        prev_torque = dict(c.torque)
         cmd = c.update(Inputs(t=t, hand=hand, grasp=grasp,
                               sensing_time=t - (1.0 if drop_input else 0.0),
                               digit_force={d: 1.0 for d in DIGITS} if touch else {},
-                              object_speed=obj))
+                              object_speed=obj, wrist_rotation=0.5,
+                              state_time=t - (1.0 if drop_state else 0.0)))
         assert all(0.0 <= v <= c.p.max_torque for v in cmd.actuator_torque.values())
+        assert cmd.state_stale == drop_state
+        if drop_state:
+            # No decision on feedback: no Contact (Closing -> Hold), no Lost (-> Closing
+            # from Hold or Squeeze); a closing digit's torque only held, or 0 on entry.
+            assert not (prev_state == State.CLOSING and cmd.state == State.HOLD)
+            assert not (prev_state in (State.HOLD, State.SQUEEZE) and cmd.state == State.CLOSING)
+            assert all(w == 0.0 for _, m, _, w in cmd.joints if m == "velocity")
+            if cmd.state == State.CLOSING:
+                for d in c.grasp.closing:
+                    assert cmd.actuator_torque[d] == (prev_torque[d] if prev_state == State.CLOSING
+                                                      else 0.0)
         if cmd.state in (State.CLOSING, State.HOLD, State.SQUEEZE):
             assert c.sm.grasp
         if c.sm.grasp != prev_grasp:

@@ -1,6 +1,9 @@
 """grasp_controller with hand_sim, from their installed executables: each grasp of the
 library driven by a scripted sensing vector through Neutral, Closing and Hold on the test
-object and back to open; and the loss of input with the object still held."""
+object and back to open; and the loss of input with the object still held. And the
+controller alone, the test playing the hand: no closing without the hand's joint states
+(bad ones rejected), the closing torque held when they stop."""
+import math
 import time
 
 import numpy as np
@@ -120,3 +123,76 @@ def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     graph.stop(ctl)
     out = ctl.output()
     assert out.count("no sensing vector for 0.5 s") == 1 and "resuming" in out
+
+
+def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_node):
+    """The installed controller with the test as the hand: closing waits for the hand's
+    joint states, and a hand that falls silent has its closing torque held."""
+    import rclpy
+    from myo_hand.msg import ActuatorCommand, ControllerState, SensingVector
+    from sensor_msgs.msg import JointState
+
+    from emg_hand_sim.hand_model import HandModel
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    states = Collector(ros_node, ControllerState, "/grasp_controller/state")
+    cmds = Collector(ros_node, ActuatorCommand, "/hand/actuator_command")
+    sv_pub = ros_node.create_publisher(SensingVector, "/sensing_vector", qos)
+    js_pub = ros_node.create_publisher(JointState, "/joint_states", qos)
+    ctl = graph.start("grasp_controller", params_files=[share("config", "grasp_controller.yaml")])
+    wait_matched(ros_node, states.sub, procs=[ctl])
+    wait_matched(ros_node, cmds.sub, procs=[ctl])
+    wait_linked(ros_node, ctl, {"/sensing_vector": 1, "/joint_states": 1}, procs=[ctl])
+    names = [j.name for j in HandModel().movable_joints]
+    rest = [0.0] * len(names)
+
+    good_state = lambda: JointState(name=names, position=rest, velocity=rest, effort=rest)
+    bad_states = [JointState(name=names, position=rest[1:], velocity=rest, effort=rest),
+                  JointState(name=names, position=[math.nan] + rest[1:], velocity=rest,
+                             effort=rest)]
+
+    def run(seconds, hand, with_state, state=good_state):
+        """Sensing vectors at 20 Hz; with_state: joint states (state()) at ~100 Hz."""
+        end, next_sv = time.monotonic() + seconds, 0.0
+        while time.monotonic() < end:
+            if time.monotonic() >= next_sv:
+                sv_pub.publish(SensingVector(grasp="lateral", hand=hand, decision="scripted",
+                                             confidence=1.0))
+                next_sv = time.monotonic() + 0.05
+            if with_state:
+                js_pub.publish(state())
+            t_next = time.monotonic() + 0.01
+            while time.monotonic() < t_next:
+                rclpy.spin_once(ros_node, timeout_sec=0.002)
+            assert ctl.alive(), ctl.output()
+
+    def thumb(since):
+        k = list(cmds.msgs[-1].actuator_names).index("thumb")
+        return [m.actuator_torque[k] for m, t in zip(cmds.msgs, cmds.times) if t >= since]
+
+    # Never heard the hand (only joint states it rejects: sizes that do not match, NaN):
+    # the close signal starts Closing, the thumb gets no torque.
+    run(0.5, 0.0, False)
+    run(0.3, 0.6, True, state=lambda: bad_states[int(time.monotonic() * 100) % 2])
+    run(0.7, 0.0, False)
+    closing = [m for m in states.msgs if m.state_name == "Closing"]
+    assert closing and all(m.hand_state_stale for m in closing)
+    assert thumb(0.0) and max(thumb(0.0)) == 0.0
+    # The hand is heard (at rest: nothing stops the thumb): its torque rises.
+    t_heard = time.monotonic()
+    run(1.0, 0.0, True)
+    assert max(thumb(t_heard)) > 0.05
+    assert not [m for m, t in zip(states.msgs, states.times)
+                if t > t_heard + 0.3 and m.hand_state_stale]
+    # The hand falls silent: after state_timeout (0.1 s) the torque is held.
+    t_silent = time.monotonic()
+    run(1.0, 0.0, False)
+    held = thumb(t_silent + 0.4)
+    assert held and len(set(held)) == 1 and held[0] > 0.05
+    assert states.msgs[-1].state_name == "Closing" and states.msgs[-1].hand_state_stale
+    run(0.3, 0.0, True)
+    graph.stop(ctl)
+    out = ctl.output()
+    assert out.count("no joint state from the hand for 0.1 s") == 1, out
+    assert out.count("joint states from the hand are back") == 1, out
+    assert "rejected joint state: positions do not match names" in out
+    assert "rejected joint state: NaN or infinite value" in out

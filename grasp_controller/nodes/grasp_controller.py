@@ -7,12 +7,14 @@ Subscribes to ``sensing_vector`` (myo_hand/SensingVector), ``joint_states``
 at ``rate`` and at once on every accepted sensing vector, and ``grasp_controller/state``
 (myo_hand/ControllerState) on every change and at ``state_rate``. Runs on the node's clock
 (simulated time with ``use_sim_time``).
-Invalid input (unknown grasp, H out of [-1, 1], NaN) is rejected with a rate-limited
-warning and changes nothing.
+Invalid input (unknown grasp, H out of [-1, 1], NaN, joint states whose sizes or values
+are wrong) is rejected with a rate-limited warning and changes nothing; a rejected joint
+state does not count as hearing from the hand.
 """
 from __future__ import annotations
 
 import math
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +63,8 @@ PARAMS = [
           low=0.0, high=10.0),
     Param("input_timeout", _P.input_timeout, "s", "no sensing vector this long: no new "
           "motion, grip kept", low=0.01, high=60.0),
+    Param("state_timeout", _P.state_timeout, "s", "no joint state from the hand this long: "
+          "closing torques held, no contact decided, wrist stopped", low=0.01, high=60.0),
 ]
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -84,6 +88,7 @@ class GraspControllerNode(Node):
         self.warn = warner(self)
         self.latest = None
         self.sensing_time = None
+        self.state_time = None
         self.joint_pos, self.joint_vel = {}, {}
         self.digit_force = {}
         self.object_speed = None
@@ -97,7 +102,7 @@ class GraspControllerNode(Node):
         self.timer = self.create_timer(1.0 / p["rate"], self.on_timer)
         self.state_timer = self.create_timer(1.0 / p["state_rate"], self.publish_state)
         self.last_cmd = None
-        self.was_timed_out = None
+        self._missing, self._said_lost = {}, set()    # input / hand state (_say_changes)
         self.get_logger().info(f"grasps {', '.join(grasps)} from {path}")
 
     def now(self) -> float:
@@ -125,9 +130,13 @@ class GraspControllerNode(Node):
         if len(msg.position) != len(msg.name):
             self.warn.warn("js", "rejected joint state: positions do not match names")
             return
+        if not all(math.isfinite(v) for v in chain(msg.position, msg.velocity)):
+            self.warn.warn("js-nan", "rejected joint state: NaN or infinite value")
+            return
         self.joint_pos = dict(zip(msg.name, msg.position))
         if len(msg.velocity) == len(msg.name):
             self.joint_vel = dict(zip(msg.name, msg.velocity))
+        self.state_time = self.now()
 
     def on_contacts(self, msg: Contacts) -> None:
         force = {d: 0.0 for d in DIGITS}
@@ -157,18 +166,12 @@ class GraspControllerNode(Node):
         inp = Inputs(t=t, hand=sv.hand if sv else None, grasp=sv.grasp if sv else "",
                      wrist_rotation=sv.wrist_rotation if sv else 0.0,
                      wrist_flexion=sv.wrist_flexion if sv else 0.0,
-                     sensing_time=self.sensing_time, joint_position=self.joint_pos,
+                     sensing_time=self.sensing_time, state_time=self.state_time,
+                     joint_position=self.joint_pos,
                      joint_velocity=self.joint_vel, digit_force=self.digit_force,
                      object_speed=self.object_speed)
         cmd = self.ctrl.update(inp)
-        if cmd.timed_out != self.was_timed_out and self.sensing_time is not None:
-            if cmd.timed_out:
-                self.get_logger().warning(
-                    f"no sensing vector for {self.ctrl.p.input_timeout:g} s: starting no new "
-                    f"motion, keeping the grip")
-            elif self.was_timed_out:
-                self.get_logger().info("sensing vectors are back: resuming")
-        self.was_timed_out = cmd.timed_out
+        self._say_changes(cmd)
         self.last_cmd = cmd
         out = ActuatorCommand()
         out.header.stamp = self.get_clock().now().to_msg()
@@ -185,6 +188,28 @@ class GraspControllerNode(Node):
                                    f"{cmd.state.title} (grasp {self.ctrl.sm.grasp or '-'})")
             self.publish_state()
 
+    def _say_changes(self, cmd) -> None:
+        """Say once when the sensing vectors or the hand's joint states stop coming (once
+        they have come), and once when they come back."""
+        p = self.ctrl.p
+        for key, missing, heard, lost, back in (
+                ("input", cmd.timed_out, self.sensing_time is not None,
+                 f"no sensing vector for {p.input_timeout:g} s: starting no new motion, "
+                 f"keeping the grip", "sensing vectors are back: resuming"),
+                ("state", cmd.state_stale, self.state_time is not None,
+                 f"no joint state from the hand for {p.state_timeout:g} s: closing torques "
+                 f"held, no contact decided, wrist stopped",
+                 "joint states from the hand are back: resuming")):
+            if missing == self._missing.get(key):
+                continue
+            self._missing[key] = missing
+            if missing and heard:
+                self.get_logger().warning(lost)
+                self._said_lost.add(key)
+            elif not missing and key in self._said_lost:
+                self.get_logger().info(back)
+                self._said_lost.discard(key)
+
     def publish_state(self) -> None:
         cmd = self.last_cmd
         m = ControllerState()
@@ -200,6 +225,7 @@ class GraspControllerNode(Node):
         m.actuator_torque = [float(self.ctrl.torque[d]) for d in DIGITS]
         m.digits_in_contact = cmd.in_contact if cmd else []
         m.input_timed_out = bool(cmd.timed_out) if cmd else True
+        m.hand_state_stale = bool(cmd.state_stale) if cmd else True
         self.state_pub.publish(m)
 
 
