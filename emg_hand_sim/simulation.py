@@ -524,6 +524,8 @@ class HandSimulation:
         self._contacts_compiled(self._link_states(), dry=True)
 
     def _contacts_compiled(self, links, dry=False):
+        """The contact rows and the contacts' joint torques from the kernel; ``dry``: on
+        copies of the tracked normals, which stay as they were."""
         ck, o = self._kernel, self._k_obj
         if self.object is not None:
             p, c = self.p, self.client

@@ -81,42 +81,35 @@ def _compare_along(sim, steps, every=10):
     return kinds
 
 
-def test_step_contacts_match_the_reference_box():
-    sim = HandSimulation(SimConfig())
-    try:
-        for d in DIGITS:
-            sim.set_actuator_torque(d, 0.05)
-        kinds = _compare_along(sim, 1500)
-    finally:
-        sim.close()
-    assert kinds["object"] > 300
-
-
-def test_step_contacts_match_the_reference_sphere():
-    sim = HandSimulation(SimConfig(), obj=ObjectSpec(shape="sphere", size=(0.025,),
-                                                     position=(0.07, 0.0, 0.04)))
-    try:
-        for d in DIGITS:
-            sim.set_actuator_torque(d, 0.08)
-        kinds = _compare_along(sim, 1500)
-    finally:
-        sim.close()
-    assert kinds["object"] > 200
-
-
-def test_step_contacts_match_the_reference_between_digits():
+def _index_against_middle(sim):
     # Index and middle adducted into each other and closed: their phalanges press.
-    sim = HandSimulation(SimConfig(), obj=None)
+    sim.set_joint_target("index_mcp_abd", "position", -0.4)
+    sim.set_joint_target("middle_mcp_abd", "position", 0.4)
+    sim.set_joint_target("thumb_cmc_abd", "position", 1.0)
+
+
+# (object, actuator torque [N m], set-up, the kind of contact and how many at least)
+SCENARIOS = {
+    "box": (ObjectSpec(), 0.05, None, "object", 300),
+    "sphere": (ObjectSpec(shape="sphere", size=(0.025,), position=(0.07, 0.0, 0.04)), 0.08,
+               None, "object", 200),
+    "between digits": (None, 0.06, _index_against_middle, "digits", 100),
+}
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_step_contacts_match_the_reference(scenario):
+    obj, torque, setup, kind, least = SCENARIOS[scenario]
+    sim = HandSimulation(SimConfig(), obj=obj)
     try:
-        sim.set_joint_target("index_mcp_abd", "position", -0.4)
-        sim.set_joint_target("middle_mcp_abd", "position", 0.4)
-        sim.set_joint_target("thumb_cmc_abd", "position", 1.0)
+        if setup:
+            setup(sim)
         for d in DIGITS:
-            sim.set_actuator_torque(d, 0.06)
+            sim.set_actuator_torque(d, torque)
         kinds = _compare_along(sim, 1500)
     finally:
         sim.close()
-    assert kinds["digits"] > 100
+    assert kinds[kind] > least, kinds
 
 
 def test_unknown_backend_is_refused():
