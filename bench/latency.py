@@ -14,9 +14,13 @@ signal above the controller's threshold, the first the controller acts on):
   the majority vote (EMG time, exact);
 * chunking: from that sample to the end of its raw chunk, when the source can send it
   (EMG time, exact; a property of the device, 20 ms chunks here);
-* pipeline (processing and transport, wall clock): from the arrival of that raw chunk to
-  the arrival of the first actuator command that changed — emg_features, emg_classifier
-  and grasp_controller, and three hops through DDS; split at the sensing vector's arrival;
+* pipeline (processing and transport, wall clock): from the publication of that raw chunk
+  (the source's stamp of its write, as the middleware passes it on) to the arrival of the
+  first actuator command that changed — emg_features, emg_classifier and
+  grasp_controller, and four hops through DDS (the chunk's to emg_features included); the
+  headline. Also from the chunk's arrival at the probe (three hops), split at the sensing
+  vector's arrival: that start is the probe's own delivery, late at times, which shortens
+  the figure and can make its split negative;
 * to the first joint state in which a digit moves (simulated clock, from the bag).
 
 For reference it first measures one rclpy hop between two processes on the idle machine
@@ -29,7 +33,7 @@ the Closing torque ramps at every controller tick.
 The wall-clock figures are those of the processes as they run on this machine: with the
 simulation slower than real time they are not scaled to simulated time.
 
-Last line: ``pipeline_overhead_p99_ms: X``.
+Last line: ``pipeline_overhead_p99_ms: X`` (from the raw chunk's publication).
 """
 import sys
 import tempfile
@@ -79,13 +83,19 @@ class Probe:
             self.delivery.append((topic, t, t - info["source_timestamp"] * 1e-9))
             return t
 
+        def published(info):
+            # When the publisher wrote the message (its process, system clock).
+            return info["source_timestamp"] * 1e-9
+
         self.node.create_subscription(
             M.EmgRaw, "/emg/raw", lambda m, i: self.raw.append(
-                (arrival(i, "/emg/raw"), stamp_sec(m.header), m.num_samples / m.sample_rate)),
+                (arrival(i, "/emg/raw"), stamp_sec(m.header), m.num_samples / m.sample_rate,
+                 published(i))),
             qos)
         self.node.create_subscription(
             M.SensingVector, "/sensing_vector", lambda m, i: self.sv.append(
-                (arrival(i, "/sensing_vector"), stamp_sec(m.header), m.decision, m.hand)), qos)
+                (arrival(i, "/sensing_vector"), stamp_sec(m.header), m.decision, m.hand,
+                 published(i))), qos)
         self.node.create_subscription(
             M.ActuatorCommand, "/hand/actuator_command", lambda m, i: self.cmd.append(
                 (arrival(i, "/hand/actuator_command"), command_key(m))), qos)
@@ -176,24 +186,25 @@ def main() -> None:
                          None if t_js is None else t_js - t_emg))
     # Wall clock (probe): chunking, and the pipeline's processing and transport.
     wall_rows, unanswered = [], 0
-    changes = decision_changes([(d, h) for _, _, d, h in probe.sv], threshold)
+    changes = decision_changes([(d, h) for _, _, d, h, _ in probe.sv], threshold)
     for i, dec in changes:
-        w_sv, t_emg, _, _ = probe.sv[i]
-        chunk = [(w, s, d) for w, s, d in probe.raw if s <= t_emg + 1e-9 < s + d]
+        w_sv, t_emg, _, _, p_sv = probe.sv[i]
+        chunk = [(w, s, d, p) for w, s, d, p in probe.raw if s <= t_emg + 1e-9 < s + d]
         w_cmd = first_changed(probe.cmd, w_sv, RESPONSE_WINDOW)
         if not chunk:
             continue
         if w_cmd is None:
             unanswered += 1
             continue
-        w_raw, s, d = chunk[0]
-        wall_rows.append((s + d - t_emg, w_sv - w_raw, w_cmd - w_sv, w_cmd - w_raw))
+        w_raw, s, d, p_raw = chunk[0]
+        wall_rows.append((s + d - t_emg, w_sv - w_raw, w_cmd - w_sv, w_cmd - w_raw,
+                          w_cmd - p_raw, p_sv - p_raw))
     if not sim_rows or not wall_rows:
         raise SystemExit(f"no sensing-vector changes found (bag {len(sim_rows)}, "
                          f"probe {len(wall_rows)})")
     ms = lambda rows, k: np.array([r[k] for r in rows if r[k] is not None]) * 1e3  # noqa: E731
     wv, total, js_d = ms(sim_rows, 0), ms(sim_rows, 1), ms(sim_rows, 2)
-    chunking, to_sv, to_cmd, pipe = (ms(wall_rows, k) for k in range(4))
+    chunking, to_sv, to_cmd, pipe, from_pub, to_sv_pub = (ms(wall_rows, k) for k in range(6))
     print(f"{len(changes)} changes of the decision to hand_close / hand_open seen by the "
           f"probe: {len(wall_rows)} changed the actuator command, {unanswered} changed nothing "
           f"within {RESPONSE_WINDOW * 1e3:.0f} ms (the controller had nothing to do); "
@@ -202,16 +213,24 @@ def main() -> None:
           f"median {np.median(wv):.1f} ms, max {wv.max():.1f} ms")
     print(f"chunking (that sample -> end of its raw chunk): median {np.median(chunking):.1f} ms,"
           f" max {chunking.max():.1f} ms")
-    print(f"pipeline, wall clock (raw chunk arrives -> first changed actuator command arrives):"
-          f" median {np.median(pipe):.2f} ms, p99 {np.percentile(pipe, 99):.2f} ms, max "
-          f"{pipe.max():.2f} ms")
-    print(f"  of which features + classifier (-> sensing vector): median "
-          f"{np.median(to_sv):.2f} ms, p99 {np.percentile(to_sv, 99):.2f} ms; controller "
-          f"(-> command): median {np.median(to_cmd):.2f} ms, p99 "
-          f"{np.percentile(to_cmd, 99):.2f} ms")
+    # From the raw chunk's publication (the source's own stamp of its write) to the
+    # command's arrival: the headline. Its arrival at the probe, the other start below,
+    # can itself be late (the probe's delivery), which shortens that figure and can make
+    # its split negative; the publishers' stamps do not depend on the probe.
+    print(f"pipeline, wall clock (raw chunk published -> first changed actuator command "
+          f"arrives; four hops): median {np.median(from_pub):.2f} ms, p99 "
+          f"{np.percentile(from_pub, 99):.2f} ms, max {from_pub.max():.2f} ms; of which to "
+          f"the sensing vector's publication (features + classifier, two hops): median "
+          f"{np.median(to_sv_pub):.2f} ms, min {to_sv_pub.min():.2f} ms")
     print(f"  for reference, {hop_bench.describe(hop)}, measured before the graph started; "
-          f"the pipeline has three such hops: its median is "
-          f"{np.median(pipe) / (3 * hop['median_ms']):.1f}x three idle hops")
+          f"the pipeline has four such hops: its median is "
+          f"{np.median(from_pub) / (4 * hop['median_ms']):.1f}x four idle hops")
+    print(f"  from the raw chunk's arrival at the probe instead (three hops): median "
+          f"{np.median(pipe):.2f} ms, p99 {np.percentile(pipe, 99):.2f} ms, max "
+          f"{pipe.max():.2f} ms; of which features + classifier (-> sensing vector arrives): "
+          f"median {np.median(to_sv):.2f} ms, p99 {np.percentile(to_sv, 99):.2f} ms; "
+          f"controller (-> command): median {np.median(to_cmd):.2f} ms, p99 "
+          f"{np.percentile(to_cmd, 99):.2f} ms")
     print("  per change, in order (features + classifier / controller, ms): " + ", ".join(
         f"{a:.1f}/{b:.1f}" for a, b in zip(to_sv, to_cmd)))
     if js_d.size:
@@ -249,7 +268,7 @@ def main() -> None:
     late = np.array(probe.late) * 1e3
     print(f"(arrival times from the middleware's receive stamps; the probe's callbacks ran "
           f"a median {np.median(late):.2f} ms, p99 {np.percentile(late, 99):.2f} ms later)")
-    print(f"pipeline_overhead_p99_ms: {np.percentile(pipe, 99):.2f}")
+    print(f"pipeline_overhead_p99_ms: {np.percentile(from_pub, 99):.2f}")
 
 
 if __name__ == "__main__":
