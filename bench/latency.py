@@ -106,6 +106,7 @@ class Probe:
 
     def close(self):
         self.executor.shutdown()
+        self.thread.join(timeout=5.0)    # a spinning thread left at exit aborts Python
         self.node.destroy_node()
         self.rclpy.shutdown()
 
