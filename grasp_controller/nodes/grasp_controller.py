@@ -189,8 +189,9 @@ class GraspControllerNode(Node):
             self.publish_state()
 
     def _say_changes(self, cmd) -> None:
-        """Say once when the sensing vectors or the hand's joint states stop coming (once
-        they have come), and once when they come back."""
+        """Say when the sensing vectors or the hand's joint states stop coming (once they
+        have come: rate-limited, in case they come and go), and when they come back after
+        that was said."""
         p = self.ctrl.p
         for key, missing, heard, lost, back in (
                 ("input", cmd.timed_out, self.sensing_time is not None,
@@ -204,8 +205,8 @@ class GraspControllerNode(Node):
                 continue
             self._missing[key] = missing
             if missing and heard:
-                self.get_logger().warning(lost)
-                self._said_lost.add(key)
+                if self.warn.warn(key, lost):
+                    self._said_lost.add(key)
             elif not missing and key in self._said_lost:
                 self.get_logger().info(back)
                 self._said_lost.discard(key)
