@@ -1,5 +1,4 @@
 """The grasp controller core and the grasp library."""
-import math
 
 import numpy as np
 import pytest
@@ -7,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from emg_hand_sim.hand_model import DIGITS
-from grasp_controller.controller import ControllerParams, GraspController, Inputs
+from grasp_controller.controller import GraspController, Inputs
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.state_machine import State
 
