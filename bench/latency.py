@@ -13,7 +13,8 @@ signal above the controller's threshold, the first the controller acts on):
   deciding window — muscle activation, the window filling with the new contraction and
   the majority vote (EMG time, exact);
 * chunking: from that sample to the end of its raw chunk, when the source can send it
-  (EMG time, exact; a property of the device, 20 ms chunks here);
+  (EMG time, exact; a property of the device: 25 ms chunks here, which end with every
+  window, 1 ms; 10 ms for half the windows with the 20 ms chunks used before);
 * pipeline (processing and transport, wall clock): from the publication of that raw chunk
   (the source's stamp of its write, as the middleware passes it on) to the arrival of the
   first actuator command that changed — emg_features, emg_classifier and

@@ -80,9 +80,9 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     rest = mav[ends < t_close - 0.05].mean(axis=0)
     close = mav[(ends > t_close + 0.3) & (ends < t_close + 0.95)].mean(axis=0)
     assert close.max() > 5 * rest.max(), (rest, close)
-    # The first raw chunk is stamped with the time of its first sample; chunks are 20 ms.
+    # The first raw chunk is stamped with the time of its first sample; chunks are 25 ms.
     r = raws.msgs[0]
-    assert r.num_samples == 20 and r.sample_rate == 1000.0 and len(r.data) == 160
+    assert r.num_samples == 25 and r.sample_rate == 1000.0 and len(r.data) == 200
 
 
 def test_bad_parameter_fails_at_startup_naming_it(graph):

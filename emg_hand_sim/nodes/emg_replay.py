@@ -31,7 +31,7 @@ PARAMS = [
     Param("replay_intent", True, "", "also publish the bag's intent cues on emg/intent"),
     Param("sample_rate", 0.0, "Hz", "sample rate of a CSV file (NPZ and bags carry theirs)",
           low=0.0, high=100000.0),
-    Param("chunk_duration", 0.02, "s", "chunk length for CSV / NPZ sources", low=0.001,
+    Param("chunk_duration", 0.025, "s", "chunk length for CSV / NPZ sources", low=0.001,
           high=1.0),
     Param("rate", 1.0, "1", "playback speed (1 = as recorded)", low=0.01, high=100.0),
     Param("restamp", True, "", "shift the recorded timeline to start at the replay's "

@@ -28,7 +28,7 @@ _FOREARM_DEFAULTS = ForearmConfig()
 PARAMS = [
     Param("channels", 8, "1", "electrodes on the forearm ring", low=1, high=64),
     Param("sample_rate", 1000.0, "Hz", "EMG sample rate", low=200.0, high=4000.0),
-    Param("chunk_duration", 0.02, "s", "duration of one published chunk", low=0.001, high=1.0),
+    Param("chunk_duration", 0.025, "s", "duration of one published chunk", low=0.001, high=1.0),
     Param("intent_source", "scenario", "", "where the intent comes from",
           choices=("scenario", "topic")),
     Param("scenario_file", "", "", "scenario YAML (relative paths: the package's config/); "
