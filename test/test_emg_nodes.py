@@ -20,7 +20,8 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     from myo_hand.msg import EmgFeatures, EmgRaw, UserIntent
     scen = scenario_file(tmp_path, [
         {"intent": "rest", "level": 0.0, "duration": 1.0},
-        {"intent": "hand_close", "level": 0.8, "duration": 1.0},
+        # 1.013 s: not a whole number of 25 ms chunks (nor of 50 ms window increments).
+        {"intent": "hand_close", "level": 0.8, "duration": 1.013},
         {"intent": "rest", "level": 0.0, "duration": 1.0},
     ])
     feats = Collector(ros_node, EmgFeatures, "/emg/features")
@@ -80,6 +81,14 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     rest = mav[ends < t_close - 0.05].mean(axis=0)
     close = mav[(ends > t_close + 0.3) & (ends < t_close + 0.95)].mean(axis=0)
     assert close.max() > 5 * rest.max(), (rest, close)
+    # The intent changes on the sample the scenario names, not at the next chunk: the cues
+    # are 1.013 s apart (a chunked cue would be 1.0 or 1.025 s), each on a sample.
+    stamps = [i.header.stamp.sec + i.header.stamp.nanosec * 1e-9 for i in intents.msgs]
+    names = [i.intent for i in intents.msgs]
+    assert names[-2:] == ["hand_close", "rest"], names
+    assert stamps[-1] - stamps[-2] == pytest.approx(1.013, abs=1e-6)
+    k = (t_close - t0) * 1000.0
+    assert abs(k - round(k)) < 1e-3, k
     # The first raw chunk is stamped with the time of its first sample; chunks are 25 ms.
     r = raws.msgs[0]
     assert r.num_samples == 25 and r.sample_rate == 1000.0 and len(r.data) == 200

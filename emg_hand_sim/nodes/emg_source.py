@@ -142,18 +142,14 @@ class EmgSource(Node):
             ready = (self.pub.get_subscription_count() >= self.p["wait_for_subscribers"]
                      and all(self.count_subscribers(t) >= n for t, n in self.wait_topics))
             if ready:
-                self.scenario_t0 = now + self.p["start_delay"]
+                # On a sample: the scenario's steps then begin on the samples they name.
+                first = math.ceil((now + self.p["start_delay"] - self.t0) * self.fs - 1e-9)
+                self.scenario_t0 = self.t0 + first / self.fs
         # Publish every chunk that is due by now (catches up after a late timer).
         due = int(math.floor((now - self.t0) * self.fs + 1e-9)) - self.arm.samples_done
         while due >= self.chunk:
             t_first = self.t0 + self.arm.samples_done / self.fs
-            intent = self.current_intent(t_first)
-            if intent != self.arm.intent:
-                self.arm.set_intent(*intent)
-            if intent != self.published_intent:
-                self.publish_intent(intent, t_first)
-            x = self.arm.generate(self.chunk)
-            self.publish_chunk(x, t_first)
+            self.publish_chunk(self.generate_chunk(), t_first)
             due -= self.chunk
         if (self.p["exit_when_done"] and self.scenario is not None and self.scenario_t0 is not None
                 and self.scenario.finished(now - self.scenario_t0)):
@@ -165,6 +161,28 @@ class EmgSource(Node):
             if not acked:
                 self.get_logger().warning("not every subscriber acknowledged the last chunks")
             raise SystemExit(0)
+
+    def generate_chunk(self) -> np.ndarray:
+        """The next chunk's samples. The intent changes on the sample at which it changes
+        (a scenario step's start, within half a sample), not only between chunks: where a
+        cue falls on the features' window grid is the user's, not the chunking's. A live
+        intent (a message) applies from the next chunk."""
+        start = self.arm.samples_done
+        # Each sample's intent, taken half a sample after it: a step that begins on a
+        # sample (they do, see on_timer) is not missed by rounding.
+        intents = [self.current_intent(self.t0 + (start + i + 0.5) / self.fs)
+                   for i in range(self.chunk)]
+        parts, i = [], 0
+        while i < self.chunk:
+            intent = intents[i]
+            n = next((j for j in range(i, self.chunk) if intents[j] != intent), self.chunk) - i
+            if intent != self.arm.intent:
+                self.arm.set_intent(*intent)
+            if intent != self.published_intent:
+                self.publish_intent(intent, self.t0 + (start + i) / self.fs)
+            parts.append(self.arm.generate(n))
+            i += n
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def publish_intent(self, intent, t: float) -> None:
         msg = UserIntent()
