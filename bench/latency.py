@@ -36,6 +36,7 @@ simulation slower than real time they are not scaled to simulated time.
 
 Last line: ``pipeline_overhead_p99_ms: X`` (from the raw chunk's publication).
 """
+import os
 import sys
 import tempfile
 import threading
@@ -47,7 +48,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from emg_hand_sim.demo import install_paths, isolate_discovery, run_graph  # noqa: E402
+from emg_hand_sim.demo import (PIPELINE, PIPELINE_PRIORITY, install_paths,  # noqa: E402
+                               isolate_discovery, realtime_permitted, run_graph)
 
 isolate_discovery()
 import hop as hop_bench  # noqa: E402  (bench/hop.py)
@@ -62,7 +64,20 @@ class Probe:
     """Arrival times (system clock, the middleware's receive stamps) of raw EMG chunks,
     sensing vectors and commands."""
 
-    def __init__(self):
+    def __init__(self, priority: int = 0):
+        # The probe stands for the actuators' driver: it runs at the pipeline's priority.
+        # Its threads (the middleware's, which take the receive stamps, and the executor's)
+        # inherit that of the thread that creates them; this one returns to the default
+        # after, so that the graph's processes it starts do not inherit it.
+        if priority:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        try:
+            self._start()
+        finally:
+            if priority:
+                os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+    def _start(self):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -97,9 +112,13 @@ class Probe:
             M.SensingVector, "/sensing_vector", lambda m, i: self.sv.append(
                 (arrival(i, "/sensing_vector"), stamp_sec(m.header), m.decision, m.hand,
                  published(i))), qos)
+        self.features = {}  # window end (EMG time) -> publication of its features message
+        self.node.create_subscription(
+            M.EmgFeatures, "/emg/features", lambda m, i: self.features.__setitem__(
+                round(stamp_sec(m.header), 6), published(i)), qos)
         self.node.create_subscription(
             M.ActuatorCommand, "/hand/actuator_command", lambda m, i: self.cmd.append(
-                (arrival(i, "/hand/actuator_command"), command_key(m))), qos)
+                (arrival(i, "/hand/actuator_command"), command_key(m), published(i))), qos)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -145,42 +164,52 @@ def command_key(m):
 
 
 def first_changed(cmds, t, within):
-    """Time of the first command in (t, t + within] that differs from the last one before
+    """Index of the first command in (t, t + within] that differs from the last one before
     t; None if the controller changed nothing in that time (the decision changed nothing:
     e.g. a close signal while the hand is already closing)."""
-    before = [c for w, c in cmds if w <= t]
+    before = [c[1] for c in cmds if c[0] <= t]
     last = before[-1] if before else None
-    return next((w for w, c in cmds if t < w <= t + within and c != last), None)
+    return next((k for k, c in enumerate(cmds) if t < c[0] <= t + within and c[1] != last),
+                None)
 
 
-def main() -> None:
-    # The floor: one rclpy hop on this machine while it is idle (bench/hop.py).
-    hop = hop_bench.measure(10.0)
-    probe = Probe()
+def run(hop: dict, priority: int) -> dict:
+    """Run the graph once with the pipeline at SCHED_FIFO ``priority`` (0: the default
+    scheduling) and the probe at the same; print its figures; return the headline
+    figures."""
+    probe = Probe(priority)
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            bag = run_graph(Path(tmp), str(ROOT / "config" / "scenario_latency.yaml"))
+            bag = run_graph(Path(tmp), str(ROOT / "config" / "scenario_latency.yaml"),
+                            pipeline_priority=priority)
             msgs = read_bag(bag, {"/emg/intent", "/sensing_vector", "/hand/actuator_command",
                                   "/joint_states"})
     finally:
         time.sleep(0.5)
         probe.close()
+    return report(probe, msgs, hop)
+
+
+def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
     cues = [(stamp_sec(m.header), m.intent) for _, m in msgs["/emg/intent"]]
-    # Simulated clock (bag): windowing and voting, total delay, first joint motion.
-    svs = [(t * 1e-9, m) for t, m in msgs["/sensing_vector"]]
-    cmds = [(t * 1e-9, command_key(m)) for t, m in msgs["/hand/actuator_command"]]
-    js = [(t * 1e-9, np.array(m.position)) for t, m in msgs["/joint_states"]]
+    # Simulated clock (bag): windowing and voting, total delay, first joint motion. Each on
+    # its publisher's own stamp: the EMG's, the controller's clock when it sent the command,
+    # the simulator's time of the joint state; not when the recorder got them (it runs at
+    # the default scheduling and can be late when the pipeline is not).
+    svs = [m for _, m in msgs["/sensing_vector"]]
+    cmds = [(stamp_sec(m.header), command_key(m)) for _, m in msgs["/hand/actuator_command"]]
+    js = [(stamp_sec(m.header), np.array(m.position)) for _, m in msgs["/joint_states"]]
     sim_rows = []
     threshold = controller_threshold()
-    for i, dec in decision_changes([(m.decision, m.hand) for _, m in svs], threshold):
-        log_t, sv = svs[i]
-        t_emg = stamp_sec(sv.header)
+    for i, dec in decision_changes([(m.decision, m.hand) for m in svs], threshold):
+        t_emg = stamp_sec(svs[i].header)
         cue = [t for t, c in cues if c == dec and t <= t_emg]
-        # The recorder may get the controller's answer before the sensing vector itself
-        # (they travel in parallel): look from 20 ms before (windows are 50 ms apart).
-        t_cmd = first_changed(cmds, log_t - 0.02, RESPONSE_WINDOW)
-        if not cue or t_cmd is None:
+        # The controller's clock (the latest /clock it got) can be behind the EMG's time by
+        # a /clock period (5 ms): look from 10 ms before.
+        k_cmd = first_changed(cmds, t_emg - 0.01, RESPONSE_WINDOW)
+        if not cue or k_cmd is None:
             continue
+        t_cmd = cmds[k_cmd][0]
         base = [q for t, q in js if t <= t_cmd]
         t_js = next((t for t, q in js if t > t_cmd and base and
                      np.max(np.abs(q - base[-1])) > 0.01), None)
@@ -192,21 +221,26 @@ def main() -> None:
     for i, dec in changes:
         w_sv, t_emg, _, _, p_sv = probe.sv[i]
         chunk = [(w, s, d, p) for w, s, d, p in probe.raw if s <= t_emg + 1e-9 < s + d]
-        w_cmd = first_changed(probe.cmd, w_sv, RESPONSE_WINDOW)
-        if not chunk:
+        k_cmd = first_changed(probe.cmd, w_sv, RESPONSE_WINDOW)
+        p_feat = probe.features.get(round(t_emg, 6))
+        if not chunk or p_feat is None:
             continue
-        if w_cmd is None:
+        if k_cmd is None:
             unanswered += 1
             continue
+        w_cmd, _, p_cmd = probe.cmd[k_cmd]
         w_raw, s, d, p_raw = chunk[0]
         wall_rows.append((s + d - t_emg, w_sv - w_raw, w_cmd - w_sv, w_cmd - w_raw,
-                          w_cmd - p_raw, p_sv - p_raw))
+                          w_cmd - p_raw, p_sv - p_raw,
+                          # per stage, between the publishers' own stamps
+                          p_feat - p_raw, p_sv - p_feat, p_cmd - p_sv, w_cmd - p_cmd))
     if not sim_rows or not wall_rows:
         raise SystemExit(f"no sensing-vector changes found (bag {len(sim_rows)}, "
                          f"probe {len(wall_rows)})")
     ms = lambda rows, k: np.array([r[k] for r in rows if r[k] is not None]) * 1e3  # noqa: E731
     wv, total, js_d = ms(sim_rows, 0), ms(sim_rows, 1), ms(sim_rows, 2)
-    chunking, to_sv, to_cmd, pipe, from_pub, to_sv_pub = (ms(wall_rows, k) for k in range(6))
+    (chunking, to_sv, to_cmd, pipe, from_pub, to_sv_pub, st_feat, st_cls, st_ctrl,
+     st_hop) = (ms(wall_rows, k) for k in range(10))
     print(f"{len(changes)} changes of the decision to hand_close / hand_open seen by the "
           f"probe: {len(wall_rows)} changed the actuator command, {unanswered} changed nothing "
           f"within {RESPONSE_WINDOW * 1e3:.0f} ms (the controller had nothing to do); "
@@ -224,6 +258,12 @@ def main() -> None:
           f"{np.percentile(from_pub, 99):.2f} ms, max {from_pub.max():.2f} ms; of which to "
           f"the sensing vector's publication (features + classifier, two hops): median "
           f"{np.median(to_sv_pub):.2f} ms, min {to_sv_pub.min():.2f} ms")
+    print("  per stage, between the publishers' own stamps (median / p99 / max ms): "
+          + "; ".join(f"{name} {np.median(v):.2f} / {np.percentile(v, 99):.2f} / {v.max():.2f}"
+                      for name, v in (("raw -> features (hop + emg_features)", st_feat),
+                                      ("-> sensing vector (hop + emg_classifier)", st_cls),
+                                      ("-> command (hop + grasp_controller)", st_ctrl),
+                                      ("-> arrival (hop)", st_hop))))
     print(f"  for reference, {hop_bench.describe(hop)}, measured before the graph started; "
           f"the pipeline has four such hops: its median is "
           f"{np.median(from_pub) / (4 * hop['median_ms']):.1f}x four idle hops")
@@ -238,9 +278,12 @@ def main() -> None:
     if js_d.size:
         print(f"EMG sample -> first joint state that moves (simulated clock): median "
               f"{np.median(js_d):.1f} ms")
+    after = np.array([r[1] - r[0] for r in sim_rows]) * 1e3
     print(f"total controller delay (cue -> first changed actuator command, simulated clock): "
           f"median {np.median(total):.1f} ms, max {total.max():.1f} ms (bound of Farrell and "
-          f"Weir 2007: 125 ms)")
+          f"Weir 2007: 125 ms); of which after the deciding window's last sample (chunking, "
+          f"the source's timer, pipeline, /clock steps of 5 ms): median "
+          f"{np.median(after):.1f} ms, max {after.max():.1f} ms")
     # From 1 s after the scenario's first raw chunk on: until then discovery is still
     # settling, and a reader matched late gets a writer's queued messages in one batch.
     t_start = (probe.raw[0][0] if probe.raw else 0.0) + 1.0
@@ -270,7 +313,26 @@ def main() -> None:
     late = np.array(probe.late) * 1e3
     print(f"(arrival times from the middleware's receive stamps; the probe's callbacks ran "
           f"a median {np.median(late):.2f} ms, p99 {np.percentile(late, 99):.2f} ms later)")
-    print(f"pipeline_overhead_p99_ms: {np.percentile(from_pub, 99):.2f}")
+    return {"p99": float(np.percentile(from_pub, 99)), "median": float(np.median(from_pub)),
+            "total_max": float(total.max())}
+
+
+def main() -> None:
+    # The floor: one rclpy hop on this machine while it is idle (bench/hop.py).
+    hop = hop_bench.measure(10.0)
+    results = {}
+    for priority in (0, PIPELINE_PRIORITY):
+        if priority and not realtime_permitted(priority):
+            print(f"== SCHED_FIFO priority {priority} is not permitted here: the headline is "
+                  f"the default scheduling's")
+            continue
+        label = (f"SCHED_FIFO priority {priority}" if priority else "the default scheduling")
+        print(f"== the pipeline ({', '.join(PIPELINE)}) and the probe at {label}", flush=True)
+        results[label] = run(hop, priority)
+    print("pipeline p99 / median / total max (ms): " + "; ".join(
+        f"{label}: {r['p99']:.2f} / {r['median']:.2f} / {r['total_max']:.0f}"
+        for label, r in results.items()))
+    print(f"pipeline_overhead_p99_ms: {list(results.values())[-1]['p99']:.2f}")
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -30,14 +31,57 @@ def isolate_discovery() -> None:
     os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 90 + 5))
 
 
+# The pipeline under test, from the EMG features to the actuator commands: on a prosthesis
+# these run at a real-time priority above everything else on its processor. The graph runs
+# them at SCHED_FIFO with this priority where the system permits it (0: the default
+# scheduling, as every other process).
+PIPELINE = ("emg_features", "emg_classifier", "grasp_controller")
+PIPELINE_PRIORITY = 10
+
+
+def realtime_permitted(priority: int) -> bool:
+    """Whether a thread of this process may run at SCHED_FIFO ``priority`` (root, or
+    CAP_SYS_NICE, or an rtprio limit that high). Tried on a short-lived thread of its own,
+    so that no other thread's scheduling changes."""
+    if priority <= 0 or not hasattr(os, "SCHED_FIFO"):
+        return False
+    result = []
+
+    def trial():
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            result.append(True)
+        except OSError:
+            result.append(False)
+
+    t = threading.Thread(target=trial)
+    t.start()
+    t.join()
+    return bool(result and result[0])
+
+
 def install_paths():
     from ament_index_python import get_package_prefix, get_package_share_directory
     prefix = Path(get_package_prefix("myo_hand"))
     return prefix / "lib" / "myo_hand", Path(get_package_share_directory("myo_hand"))
 
 
+def _child_setup(nice: int, priority: int):
+    """What a child process runs before its executable: its nice value, or SCHED_FIFO at
+    ``priority`` (every thread it starts inherits it). None when there is nothing to do."""
+    if not nice and not priority:
+        return None
+
+    def setup():
+        if nice:
+            os.nice(nice)
+        if priority:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    return setup
+
+
 class Proc:
-    def __init__(self, name, cmd, log_dir: Path, nice: int = 0):
+    def __init__(self, name, cmd, log_dir: Path, nice: int = 0, priority: int = 0):
         self.name = name
         self.log = log_dir / f"{name}.log"
         self.fh = open(self.log, "wb")
@@ -47,7 +91,7 @@ class Proc:
         env.setdefault("PYTHONUNBUFFERED", "1")
         self.popen = subprocess.Popen(cmd, stdout=self.fh, stderr=subprocess.STDOUT, env=env,
                                       stdin=subprocess.DEVNULL, start_new_session=True,
-                                      preexec_fn=(lambda: os.nice(nice)) if nice else None)
+                                      preexec_fn=_child_setup(nice, priority))
 
     def alive(self):
         return self.popen.poll() is None
@@ -91,11 +135,13 @@ NODES = ("hand_sim", "bag_recorder", "emg_features", "emg_classifier", "grasp_co
 
 
 def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
-              replay: str | None = None, sim_nice: int = 10) -> Path:
+              replay: str | None = None, sim_nice: int = 10,
+              pipeline_priority: int = PIPELINE_PRIORITY) -> Path:
     """Start the whole graph on simulated time, run the scenario to its end, stop; return
     the bag path. Every node is a separate process from its installed executable. With
     ``replay``, the raw EMG (and intent cues) of that bag come from ``emg_replay`` instead
-    of the synthetic forearm."""
+    of the synthetic forearm. The nodes of ``PIPELINE`` run at SCHED_FIFO
+    ``pipeline_priority`` where that is permitted (said on stdout either way)."""
     lib, share = install_paths()
     cfg = share / "config"
     logs = out / "logs"
@@ -105,12 +151,20 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
         shutil.rmtree(bag)
     procs = []
     sim_time = ["-p", "use_sim_time:=true"]
+    priority = pipeline_priority if realtime_permitted(pipeline_priority) else 0
+    if priority:
+        print(f"pipeline ({', '.join(PIPELINE)}) at SCHED_FIFO priority {priority}", flush=True)
+    else:
+        print(f"pipeline ({', '.join(PIPELINE)}) at the default scheduling"
+              + (f" (SCHED_FIFO priority {pipeline_priority} is not permitted here)"
+                 if pipeline_priority > 0 else ""), flush=True)
 
     def start(name, *ros_args, params_file=True, nice=0):
         cmd = [str(lib / name), "--ros-args"]
         if params_file:
             cmd += ["--params-file", str(cfg / f"{name}.yaml")]
-        p = Proc(name, cmd + list(ros_args), logs, nice)
+        p = Proc(name, cmd + list(ros_args), logs, nice,
+                 priority if name in PIPELINE else 0)
         procs.append(p)
         return p
 
@@ -214,12 +268,18 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="out/demo", help="output folder")
     ap.add_argument("--scenario", default=None, help="scenario file (default: the package's)")
     ap.add_argument("--replay", default=None, help="replay the raw EMG of this bag instead")
+    ap.add_argument("--pipeline-priority", type=int, default=PIPELINE_PRIORITY,
+                    help=f"SCHED_FIFO priority of {', '.join(PIPELINE)} (1-99; 0: the "
+                         f"default scheduling; default %(default)s, used where permitted)")
     args = ap.parse_args(argv)
+    if not 0 <= args.pipeline_priority <= 99:
+        ap.error(f"--pipeline-priority {args.pipeline_priority}: accepted range 0-99")
     isolate_discovery()
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     print(f"running the graph; output in {out}", flush=True)
-    bag = run_graph(out, args.scenario, replay=args.replay)
+    bag = run_graph(out, args.scenario, replay=args.replay,
+                    pipeline_priority=args.pipeline_priority)
     text = summarize(bag)
     print(text)
     from emg_hand_sim.figures import draw_all, grasp_summary, grasp_windows
