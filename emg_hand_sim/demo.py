@@ -60,6 +60,17 @@ def realtime_permitted(priority: int) -> bool:
     return bool(result and result[0])
 
 
+def pipeline_scheduling(requested: int) -> tuple[int, str]:
+    """The SCHED_FIFO priority the pipeline gets for ``requested`` (0: the default
+    scheduling, also where real-time priority is not permitted), and what to say of it."""
+    names = ", ".join(PIPELINE)
+    if requested > 0 and realtime_permitted(requested):
+        return requested, f"pipeline ({names}) at SCHED_FIFO priority {requested}"
+    why = (f" (SCHED_FIFO priority {requested} is not permitted here)" if requested > 0
+           else "")
+    return 0, f"pipeline ({names}) at the default scheduling{why}"
+
+
 def install_paths():
     from ament_index_python import get_package_prefix, get_package_share_directory
     prefix = Path(get_package_prefix("myo_hand"))
@@ -151,13 +162,8 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
         shutil.rmtree(bag)
     procs = []
     sim_time = ["-p", "use_sim_time:=true"]
-    priority = pipeline_priority if realtime_permitted(pipeline_priority) else 0
-    if priority:
-        print(f"pipeline ({', '.join(PIPELINE)}) at SCHED_FIFO priority {priority}", flush=True)
-    else:
-        print(f"pipeline ({', '.join(PIPELINE)}) at the default scheduling"
-              + (f" (SCHED_FIFO priority {pipeline_priority} is not permitted here)"
-                 if pipeline_priority > 0 else ""), flush=True)
+    priority, said = pipeline_scheduling(pipeline_priority)
+    print(said, flush=True)
 
     def start(name, *ros_args, params_file=True, nice=0):
         cmd = [str(lib / name), "--ros-args"]

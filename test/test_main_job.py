@@ -44,6 +44,16 @@ def test_outputs_and_a_complete_bag(demo):
                  "emg_features.png", "summary.txt"):
         assert (out / name).stat().st_size > 1000, name
     assert demo["stdout"].count("object held: yes") == 2
+    # The pipeline at SCHED_FIFO where permitted, as each node's own log says; the
+    # simulator at the default scheduling, niced.
+    import os
+    from emg_hand_sim.demo import PIPELINE, PIPELINE_PRIORITY, realtime_permitted
+    expect = (f"scheduling: SCHED_FIFO priority {PIPELINE_PRIORITY}"
+              if realtime_permitted(PIPELINE_PRIORITY) else "scheduling: SCHED_OTHER")
+    for name in PIPELINE:
+        assert expect in (out / "logs" / f"{name}.log").read_text(), name
+    assert (f"scheduling: SCHED_OTHER, nice {os.nice(0) + 10}"
+            in (out / "logs" / "hand_sim.log").read_text())
     # Nothing lost at the graph's full rate once the recorder listened: raw chunks and
     # feature windows are numbered, joint states come every 10 ms of simulated time.
     seqs = [m.sequence for _, m in msgs["/emg/raw"]]

@@ -6,6 +6,7 @@ down cleanly on Ctrl-C or SIGTERM.
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from typing import Callable, Iterable
@@ -133,6 +134,21 @@ def _finish(node) -> None:
     rclpy.try_shutdown()
 
 
+def describe_scheduling() -> str:
+    """This process's CPU scheduling, as its start-up log line says it: a real-time policy
+    (e.g. from ``chrt -f 10`` or ``ros2 run --prefix 'chrt -f 10'``) with its priority, or
+    the default with its nice value."""
+    try:
+        policy = os.sched_getscheduler(0)
+    except (AttributeError, OSError):
+        return "scheduling: unknown"
+    names = {getattr(os, n): n for n in ("SCHED_OTHER", "SCHED_FIFO", "SCHED_RR",
+                                          "SCHED_BATCH", "SCHED_IDLE") if hasattr(os, n)}
+    if policy in (getattr(os, "SCHED_FIFO", -1), getattr(os, "SCHED_RR", -1)):
+        return f"scheduling: {names[policy]} priority {os.sched_getparam(0).sched_priority}"
+    return f"scheduling: {names.get(policy, policy)}, nice {os.nice(0)}"
+
+
 def run(factory: Callable[[], Node], args=None) -> int:
     """Initialise rclpy, build the node, spin until shutdown; exit code 2 on bad parameters."""
     rclpy.init(args=args)
@@ -142,6 +158,7 @@ def run(factory: Callable[[], Node], args=None) -> int:
     code = 0
     try:
         node = factory()
+        node.get_logger().info(describe_scheduling())
         rclpy.spin(node)
     except ParameterError as exc:
         rclpy.logging.get_logger("myo_hand").fatal(f"bad parameter: {exc}")
@@ -169,6 +186,7 @@ def run_draining(factory: Callable[[], Node], args=None, quiet_period: float = 0
     code = 0
     try:
         node = factory()
+        node.get_logger().info(describe_scheduling())
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
         while not stop:
