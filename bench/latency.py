@@ -2,30 +2,33 @@
 first actuator command and the first joint state that reflect it.
 
 Runs the main job's graph (every node its own process, simulated time) on
-config/scenario_latency.yaml (a grasp, then repeated close and open signals). A probe
-node in this process listens to the raw EMG, the sensing vector and the actuator
-commands and notes when each message arrives (wall clock); the bag gives the same on the
-simulated clock. For every change of the published decision to hand_close or hand_open
-(the deciding window: the first whose sensing vector carries the new decision with a hand
-signal above the controller's threshold, the first the controller acts on):
+config/scenario_latency.yaml (a grasp, then 12 close and open signals whose cues fall at 24
+phases of the window grid), twice: the pipeline (emg_features, emg_classifier,
+grasp_controller) at the default scheduling, then at SCHED_FIFO priority 10 as the main job
+runs it where that is permitted (skipped, and said, where not). A probe node in this
+process, at the pipeline's scheduling (it stands for the actuators' driver), listens to the
+raw EMG, the features, the sensing vector and the actuator commands and notes when each
+was published (the publisher's own stamp, which the middleware passes on) and when the
+command arrived (the middleware's receive stamp); the bag gives the simulated clock. For
+every change of the published decision to hand_close or hand_open (the deciding window:
+the first whose sensing vector carries the new decision with a hand signal above the
+controller's threshold, the first the controller acts on):
 
 * windowing and voting: from the cue of the intent to the last EMG sample of the
-  deciding window — muscle activation, the window filling with the new contraction and
+  deciding window: muscle activation, the window filling with the new contraction and
   the majority vote (EMG time, exact);
 * chunking: from that sample to the end of its raw chunk, when the source can send it
-  (EMG time, exact; a property of the device: 25 ms chunks here, which end with every
-  window, 1 ms; 10 ms for half the windows with the 20 ms chunks used before);
+  (EMG time, exact; 25 ms chunks, which end with every window: 1 ms);
 * pipeline (processing and transport, wall clock): from the publication of that raw chunk
-  (the source's stamp of its write, as the middleware passes it on) to the arrival of the
-  first actuator command that changed — emg_features, emg_classifier and
-  grasp_controller, and four hops through DDS (the chunk's to emg_features included); the
-  headline. Also from the chunk's arrival at the probe (three hops), split at the sensing
-  vector's arrival: that start is the probe's own delivery, late at times, which shortens
-  the figure and can make its split negative;
-* to the first joint state in which a digit moves (simulated clock, from the bag).
+  to the arrival of the first actuator command that changed: emg_features,
+  emg_classifier and grasp_controller, and four hops through DDS (the chunk's to
+  emg_features included); the headline. Split per stage between the publishers' stamps
+  (raw chunk, features, sensing vector, command) and the command's last hop;
+* total: from the cue to the command's own stamp (the controller's simulated clock), and
+  to the first joint state in which a digit moves (the simulator's stamp).
 
 For reference it first measures one rclpy hop between two processes on the idle machine
-(bench/hop.py), the floor under each of the pipeline's three hops.
+(bench/hop.py), the floor under each of the pipeline's four hops.
 
 The first command that changes after a decision change is taken as its answer; in this
 scenario every such change comes while the commands are steady (Neutral, Hold), not while
@@ -34,7 +37,8 @@ the Closing torque ramps at every controller tick.
 The wall-clock figures are those of the processes as they run on this machine: with the
 simulation slower than real time they are not scaled to simulated time.
 
-Last line: ``pipeline_overhead_p99_ms: X`` (from the raw chunk's publication).
+Last line: ``pipeline_overhead_p99_ms: X``, from the run at SCHED_FIFO (at the default
+scheduling where that is not permitted); the line before it gives both runs.
 """
 import os
 import sys
@@ -219,9 +223,11 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
     wall_rows, unanswered = [], 0
     changes = decision_changes([(d, h) for _, _, d, h, _ in probe.sv], threshold)
     for i, dec in changes:
-        w_sv, t_emg, _, _, p_sv = probe.sv[i]
+        _, t_emg, _, _, p_sv = probe.sv[i]
         chunk = [(w, s, d, p) for w, s, d, p in probe.raw if s <= t_emg + 1e-9 < s + d]
-        k_cmd = first_changed(probe.cmd, w_sv, RESPONSE_WINDOW)
+        # The first changed command to arrive after the sensing vector was published (it
+        # can reach the probe before the sensing vector itself: they travel apart).
+        k_cmd = first_changed(probe.cmd, p_sv, RESPONSE_WINDOW)
         p_feat = probe.features.get(round(t_emg, 6))
         if not chunk or p_feat is None:
             continue
@@ -229,9 +235,8 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
             unanswered += 1
             continue
         w_cmd, _, p_cmd = probe.cmd[k_cmd]
-        w_raw, s, d, p_raw = chunk[0]
-        wall_rows.append((s + d - t_emg, w_sv - w_raw, w_cmd - w_sv, w_cmd - w_raw,
-                          w_cmd - p_raw, p_sv - p_raw,
+        _, s, d, p_raw = chunk[0]
+        wall_rows.append((s + d - t_emg, w_cmd - p_raw, p_sv - p_raw,
                           # per stage, between the publishers' own stamps
                           p_feat - p_raw, p_sv - p_feat, p_cmd - p_sv, w_cmd - p_cmd))
     if not sim_rows or not wall_rows:
@@ -239,8 +244,8 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
                          f"probe {len(wall_rows)})")
     ms = lambda rows, k: np.array([r[k] for r in rows if r[k] is not None]) * 1e3  # noqa: E731
     wv, total, js_d = ms(sim_rows, 0), ms(sim_rows, 1), ms(sim_rows, 2)
-    (chunking, to_sv, to_cmd, pipe, from_pub, to_sv_pub, st_feat, st_cls, st_ctrl,
-     st_hop) = (ms(wall_rows, k) for k in range(10))
+    chunking, from_pub, to_sv_pub, st_feat, st_cls, st_ctrl, st_hop = (
+        ms(wall_rows, k) for k in range(7))
     print(f"{len(changes)} changes of the decision to hand_close / hand_open seen by the "
           f"probe: {len(wall_rows)} changed the actuator command, {unanswered} changed nothing "
           f"within {RESPONSE_WINDOW * 1e3:.0f} ms (the controller had nothing to do); "
@@ -267,14 +272,8 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
     print(f"  for reference, {hop_bench.describe(hop)}, measured before the graph started; "
           f"the pipeline has four such hops: its median is "
           f"{np.median(from_pub) / (4 * hop['median_ms']):.1f}x four idle hops")
-    print(f"  from the raw chunk's arrival at the probe instead (three hops): median "
-          f"{np.median(pipe):.2f} ms, p99 {np.percentile(pipe, 99):.2f} ms, max "
-          f"{pipe.max():.2f} ms; of which features + classifier (-> sensing vector arrives): "
-          f"median {np.median(to_sv):.2f} ms, p99 {np.percentile(to_sv, 99):.2f} ms; "
-          f"controller (-> command): median {np.median(to_cmd):.2f} ms, p99 "
-          f"{np.percentile(to_cmd, 99):.2f} ms")
-    print("  per change, in order (features + classifier / controller, ms): " + ", ".join(
-        f"{a:.1f}/{b:.1f}" for a, b in zip(to_sv, to_cmd)))
+    print("  per change, in order (emg_features / emg_classifier / grasp_controller stage, ms): "
+          + ", ".join(f"{a:.1f}/{b:.1f}/{c:.1f}" for a, b, c in zip(st_feat, st_cls, st_ctrl)))
     if js_d.size:
         print(f"EMG sample -> first joint state that moves (simulated clock): median "
               f"{np.median(js_d):.1f} ms")

@@ -21,7 +21,7 @@ protocol:
   heldout_repetitions: 1
 pipeline:                      # as the live emg_features node (config/emg_features.yaml)
   window_length: 0.2
-  window_increment: 0.05
+  window_increment: 0.025
   features: hudgins_rms
 training:
   shrinkage: auto              # LDA shrinkage: auto (Ledoit-Wolf), none, or 0..1

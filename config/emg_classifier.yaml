@@ -4,5 +4,5 @@ emg_classifier:
     model_file: ""              # "" = config/default_model.json
     vote_window: 1              # [1] majority vote over this many decisions
     rejection_threshold: 0.6    # [1] posterior below which the decision is rejected
-    grasp_confirm: 4            # [1] consecutive decisions to change the grasp (200 ms)
+    grasp_confirm: 8            # [1] consecutive decisions to change the grasp (200 ms)
     initial_grasp: ""

@@ -2,7 +2,7 @@
 emg_features:
   ros__parameters:
     window_length: 0.2        # [s]
-    window_increment: 0.05    # [s]
+    window_increment: 0.025   # [s]
     highpass: 20.0            # [Hz]
     lowpass: 450.0            # [Hz]
     notch: 50.0               # [Hz]

@@ -4,7 +4,7 @@ emg_source:
   ros__parameters:
     channels: 8                       # [1]
     sample_rate: 1000.0               # [Hz]
-    chunk_duration: 0.025             # [s] divides the features' window increment
+    chunk_duration: 0.025             # [s] the features' window increment: windows end with chunks
     intent_source: scenario           # scenario | topic
     scenario_file: ""                 # "" = config/scenario_demo.yaml
     start_delay: 0.0                  # [s]

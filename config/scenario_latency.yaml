@@ -1,5 +1,5 @@
 # Scenario of bench/latency.py: a grasp, then 12 close / open signal pairs. Each rest
-# lasts 1.211 s, so that cue k falls 11 k ms (modulo the features' 50 ms window
+# lasts 1.211 s, so that cue k falls 11 k ms (modulo the features' 25 ms window
 # increment) later on the window grid than the first: the 24 cues sample the phases
 # of that grid, on which the delay to the deciding window depends.
 name: latency

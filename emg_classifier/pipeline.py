@@ -40,7 +40,7 @@ class FeatureWindow:
 @dataclass(frozen=True)
 class PipelineConfig:
     window_length: float = 0.2       # [s]
-    window_increment: float = 0.05   # [s]
+    window_increment: float = 0.025  # [s]
     highpass: float = 20.0           # [Hz], 0 = none
     lowpass: float = 450.0           # [Hz], 0 = none
     notch: float = 50.0              # [Hz], 0 = none

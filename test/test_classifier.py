@@ -75,15 +75,15 @@ def test_model_file_round_trip_and_corruption(tmp_path):
 
 def test_stream_mismatch_says_what_differs():
     m = ClassifierModel.load(DEFAULT)
-    m.check_stream(m.feature_names, m.channel_names, 0.2, 0.05, 1000.0)
+    m.check_stream(m.feature_names, m.channel_names, 0.2, 0.025, 1000.0)
     with pytest.raises(ModelMismatch, match=r"feature names \['MAV', 'WL'\]"):
         m.check_stream(["MAV", "WL"], m.channel_names)
     with pytest.raises(ModelMismatch, match="channels .* != model's"):
         m.check_stream(m.feature_names, list(reversed(m.channel_names)))
     with pytest.raises(ModelMismatch, match="window length 0.25 != model's 0.2"):
-        m.check_stream(m.feature_names, m.channel_names, 0.25, 0.05, 1000.0)
+        m.check_stream(m.feature_names, m.channel_names, 0.25, 0.025, 1000.0)
     with pytest.raises(ModelMismatch, match="sample rate 2000 != model's 1000"):
-        m.check_stream(m.feature_names, m.channel_names, 0.2, 0.05, 2000.0)
+        m.check_stream(m.feature_names, m.channel_names, 0.2, 0.025, 2000.0)
 
 
 def held_windows(cls, level, seconds=2.0, shift=0.0):

@@ -48,10 +48,13 @@ def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
     def during(k, margin=0.45):
         return [m for m, tt in zip(svs.msgs, t) if bounds[k] + margin < tt < bounds[k + 1]]
 
-    # The grasp changes after grasp_confirm (4) agreeing decisions, then persists, also
-    # through passing misclassifications between motions.
-    assert [m.grasp for m in svs.msgs[first_sel:first_sel + 4]] == ["", "", "", "tripod"]
-    assert all(m.grasp == "tripod" for m in svs.msgs[first_sel + 3:])
+    # The grasp changes after grasp_confirm (8: 200 ms of windows) agreeing decisions,
+    # then persists, also through passing misclassifications between motions.
+    n = yaml.safe_load(open(share("config", "emg_classifier.yaml")))[
+        "emg_classifier"]["ros__parameters"]["grasp_confirm"]
+    assert n == 8
+    assert [m.grasp for m in svs.msgs[first_sel:first_sel + n]] == [""] * (n - 1) + ["tripod"]
+    assert all(m.grasp == "tripod" for m in svs.msgs[first_sel + n - 1:])
     close_lo = np.median([m.hand for m in during(3)])
     close_hi = np.median([m.hand for m in during(4)])
     assert 0.15 < close_lo < 0.45 and 0.55 < close_hi <= 1.0, (close_lo, close_hi)
@@ -76,7 +79,7 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
 
     def feat(values, names=None, k=0):
-        f = EmgFeatures(window_length=0.2, window_increment=0.05, sample_rate=1000.0,
+        f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
                         window_index=k)
         f.channel_names = m.channel_names
         f.feature_names = names or m.feature_names
@@ -102,7 +105,7 @@ def test_model_that_does_not_match_the_stream_stops_the_node(graph, ros_node):
                                     QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
     spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
-    f = EmgFeatures(window_length=0.2, window_increment=0.05, sample_rate=2000.0)
+    f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=2000.0)
     f.channel_names = [f"ch{i}" for i in range(8)]
     f.feature_names = ["MAV", "ZC", "SSC", "WL", "RMS"]
     f.values = [1.0] * 40

@@ -20,7 +20,7 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     from myo_hand.msg import EmgFeatures, EmgRaw, UserIntent
     scen = scenario_file(tmp_path, [
         {"intent": "rest", "level": 0.0, "duration": 1.0},
-        # 1.013 s: not a whole number of 25 ms chunks (nor of 50 ms window increments).
+        # 1.013 s: not a whole number of 25 ms chunks (nor of 25 ms window increments).
         {"intent": "hand_close", "level": 0.8, "duration": 1.013},
         {"intent": "rest", "level": 0.0, "duration": 1.0},
     ])
@@ -47,18 +47,19 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     def last_end():
         h = feats.msgs[-1].header.stamp
         return h.sec + h.nanosec * 1e-9
-    spin_until(ros_node, lambda: feats.msgs and last_end() > last_sample() - 0.05 - 1e-6, 10,
+    spin_until(ros_node, lambda: feats.msgs and last_end() > last_sample() - 0.025 - 1e-6, 10,
                "the last feature window", [fe],
                detail=lambda: f"last window ends {last_end():.3f}, last sample {last_sample():.3f}")
     m0 = feats.msgs[0]
     assert list(m0.feature_names) == ["MAV", "ZC", "SSC", "WL", "RMS"]
     assert list(m0.channel_names) == [f"ch{i}" for i in range(8)]
-    assert m0.window_length == pytest.approx(0.2) and m0.window_increment == pytest.approx(0.05)
+    assert m0.window_length == pytest.approx(0.2) and m0.window_increment == pytest.approx(0.025)
     # One features message per increment of the EMG published, none lost once we listen.
-    # The 3 s scenario alone gives (3 - 0.2) / 0.05 + 1 = 57 windows, one fewer when the
-    # windows' grid (the source's samples from its first chunk) starts the first one later.
+    # The 3.013 s scenario alone gives (3.013 - 0.2) // 0.025 + 1 = 113 windows, one fewer
+    # when the windows' grid (the source's samples from its first chunk) starts the first
+    # one later.
     n = len(feats.msgs)
-    assert n >= 56, n
+    assert n >= 112, n
     idx = [m.window_index for m in feats.msgs]
     assert idx == list(range(idx[0], idx[0] + n))
     # On the grid: every window starts a whole number of increments after the source's
@@ -66,12 +67,12 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     r = raws.msgs[0]
     t0 = r.header.stamp.sec + r.header.stamp.nanosec * 1e-9 - r.sequence * r.num_samples / 1000
     first = feats.msgs[0].window_start
-    k = (first.sec + first.nanosec * 1e-9 - t0) / 0.05
+    k = (first.sec + first.nanosec * 1e-9 - t0) / 0.025
     assert abs(k - round(k)) < 1e-3, k
-    # Stamps: the end of each window, 50 ms apart, and window_start 0.2 s - 1 sample before.
+    # Stamps: the end of each window, 25 ms apart, and window_start 0.2 s - 1 sample before.
     ends = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in feats.msgs])
     starts = np.array([m.window_start.sec + m.window_start.nanosec * 1e-9 for m in feats.msgs])
-    assert np.allclose(np.diff(ends), 0.05, atol=1e-6)
+    assert np.allclose(np.diff(ends), 0.025, atol=1e-6)
     assert np.allclose(ends - starts, 0.199, atol=1e-6)
     # The intent cue marks when hand_close began; MAV rises there on the flexor channels.
     cue = [i for i in intents.msgs if i.intent == "hand_close"]
@@ -142,9 +143,9 @@ def test_features_node_rejects_bad_chunks_and_keeps_running(graph, ros_node):
                    chunk(k + 1, t0 + 0.02 * (k + 1), data=np.zeros(150))]             # size
             for b in bad:
                 pub.publish(b)
-    # All 40 good chunks count: (800 - 200) / 50 + 1 windows, none lost, node alive.
-    spin_until(ros_node, lambda: len(feats.msgs) >= 13, 15, "13 feature windows", [fe])
-    assert len(feats.msgs) == 13 and fe.alive()
+    # All 40 good chunks count: (800 - 200) / 25 + 1 windows, none lost, node alive.
+    spin_until(ros_node, lambda: len(feats.msgs) >= 25, 15, "25 feature windows", [fe])
+    assert len(feats.msgs) == 25 and fe.alive()
     assert all(m.flags & 1 == 0 for m in feats.msgs)
     graph.stop(fe)
     log = fe.output()
@@ -152,3 +153,51 @@ def test_features_node_rejects_bad_chunks_and_keeps_running(graph, ros_node):
                  "150 values"):
         assert text in log, (text, log)
     assert "received 46 raw chunks" in log and "rejected 6 chunks" in log, log
+
+
+def test_source_on_simulated_time_sends_each_chunk_as_it_ends(graph, ros_node):
+    """With use_sim_time, a chunk goes out at the first /clock step at or after its last
+    sample, not up to a chunk later: the source's timer had started counting at time 0,
+    before the clock, so its ticks fell anywhere within a chunk of the samples' grid. The
+    clock here starts 10 ms off that grid (100.010 s) and steps 5 ms at half real time."""
+    from myo_hand.msg import EmgRaw
+    from rclpy.qos import QoSProfile as Q
+    from rosgraph_msgs.msg import Clock
+    clock_pub = ros_node.create_publisher(Clock, "/clock", Q(depth=10))
+    arrived = []          # (the clock when the chunk arrived, the chunk's end)
+    now = [100.010]
+
+    def on_raw(m):
+        arrived.append((now[0], m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+                        + m.num_samples / m.sample_rate))
+    ros_node.create_subscription(EmgRaw, "/emg/raw", on_raw,
+                                 QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE))
+    src = graph.start("emg_source", params_files=[share("config", "emg_source.yaml")],
+                      params={"use_sim_time": True, "intent_source": "topic"},
+                      node_name="emg_source")
+    spin_until(ros_node, lambda: clock_pub.get_subscription_count() >= 1, 20,
+               "emg_source on /clock", [src])
+
+    def publish_clock():
+        c = Clock()
+        c.clock.sec, c.clock.nanosec = int(now[0]), int(round((now[0] % 1) * 1e9))
+        clock_pub.publish(c)
+
+    t_end = time.monotonic() + 20
+    while len(arrived) < 60 and time.monotonic() < t_end:
+        publish_clock()
+        deadline = time.monotonic() + 0.01
+        while time.monotonic() < deadline:
+            rclpy_spin_once(ros_node, 0.002)
+        now[0] += 0.005
+    assert len(arrived) >= 60, (len(arrived), src.output())
+    late = np.array([c - e for c, e in arrived[10:]])
+    # Sent at the chunk's end: at the clock step of its last sample (0), or the next one if
+    # the source or this test was slow; a chunk later (15 ms here) before the fix.
+    assert np.median(late) < 0.004, late
+    assert np.all(late > -1e-6), late
+
+
+def rclpy_spin_once(node, timeout):
+    import rclpy
+    rclpy.spin_once(node, timeout_sec=timeout)

@@ -16,6 +16,10 @@ def chunks(n_chunks, size=20, seed=0):
     return [rng.standard_normal((size, 8)) * 1e-4 for _ in range(n_chunks)]
 
 
+# The default window increment in samples (the node's; 25 at 1000 Hz).
+INC = round(PipelineConfig().window_increment * FS)
+
+
 def feed(p, data, t0=10.0, size=20, seq0=0):
     out = []
     for k, x in enumerate(data):
@@ -28,13 +32,14 @@ def test_windows_equal_offline_filter_and_features():
     got = feed(FeaturePipeline(), data)
     x = np.vstack(data)
     y = StreamingFilter(plan_filters(FS).sos(), 8).process(x)
-    ref = FeatureExtractor(FeatureConfig(sample_rate=FS)).extract(sliding_windows(y, 200, 50))
-    assert len(got) == len(ref) == (1200 - 200) // 50 + 1
+    ref = FeatureExtractor(FeatureConfig(sample_rate=FS, increment=INC)).extract(
+        sliding_windows(y, 200, INC))
+    assert len(got) == len(ref) == (1200 - 200) // INC + 1
     for w, r in zip(got, ref):
         assert np.allclose(w.values, r, rtol=1e-12, atol=0)
     # Timing: first window covers samples 0..199 of the stream starting at t0 = 10 s.
     assert got[0].start_time == pytest.approx(10.0) and got[0].end_time == pytest.approx(10.199)
-    assert got[1].end_time == pytest.approx(10.249)
+    assert got[1].end_time == pytest.approx(10.199 + INC / FS)
     assert got[0].flags == FLAG_RESTARTED and got[1].flags == 0
 
 
@@ -81,13 +86,16 @@ def test_gap_is_flagged_on_windows_that_span_it():
     # Windows that contain samples from both sides of the gap carry FLAG_GAP.
     flagged = [w for w in out if w.flags & FLAG_GAP]
     assert flagged, "no window flagged"
-    # 200-sample windows every 50: exactly the windows whose span crosses index 400.
-    n_cross = sum(1 for i in range(len(out)) if 50 * i < gap_index < 50 * i + 200)
+    # 200-sample windows every INC: exactly the windows whose span crosses index 400.
+    n_cross = sum(1 for i in range(len(out)) if INC * i < gap_index < INC * i + 200)
     assert len(flagged) == n_cross
-    # Times after the gap come from the stamps: 740 samples were received, the last window
-    # ends at stream sample 699, the last sample of the chunk with sequence 37.
-    assert len(out) == (740 - 200) // 50 + 1
-    assert out[-1].end_time == pytest.approx(10.0 + 37 * 0.02 + 0.019)
+    # Times after the gap come from the stamps: 740 samples were received (400 before the
+    # gap, then chunks 23..39); the last window ends at received sample `last`, which lies
+    # in the chunk with sequence 23 + (last - 400) // 20.
+    assert len(out) == (740 - 200) // INC + 1
+    last = 199 + INC * ((740 - 200) // INC)
+    seq, offset = 23 + (last - 400) // 20, (last - 400) % 20
+    assert out[-1].end_time == pytest.approx(10.0 + seq * 0.02 + offset / FS)
 
 
 def test_sequence_going_back_rejected_but_jitter_accepted():
@@ -109,7 +117,7 @@ def test_late_start_cuts_the_same_windows():
     late = feed(FeaturePipeline(), data[7:], t0=10.0 + 7 * 20 / FS, seq0=7)
     ends_full = {round(w.end_time * 1e6): w for w in full}
     ends_late = [round(w.end_time * 1e6) for w in late]
-    # 7 chunks = 140 samples: without the phase the grid would be off by 140 mod 50 = 40.
+    # 7 chunks = 140 samples: without the phase the grid would be off by 140 mod 25 = 15.
     assert ends_late and all(e in ends_full for e in ends_late)
     assert late[0].end_time == pytest.approx(10.0 + (150 + 199) / FS)
     # The notch filter (Q 30) rings longest: ~1.5 s to settle to 1e-5.

@@ -107,11 +107,13 @@ def test_csv_replay_through_features_node_equals_offline(graph, ros_node, tmp_pa
     spin_until(ros_node, lambda: not rep.alive(), 30, "the replay to finish", [fe])
     used = (xs.shape[0] // 20) * 20       # whole chunks only
     xs = xs[:used]
-    n_expected = (used - 200) // 50 + 1
+    inc = 25                              # config/emg_features.yaml: 25 ms at 1000 Hz
+    n_expected = (used - 200) // inc + 1
     spin_until(ros_node, lambda: len(feats.msgs) >= n_expected, 10, "every window", [fe],
                detail=lambda: f"{len(feats.msgs)} of {n_expected}")
     y = StreamingFilter(plan_filters(1000.0).sos(), 8).process(xs)
-    ref = FeatureExtractor(FeatureConfig(sample_rate=1000.0)).extract(sliding_windows(y, 200, 50))
+    ref = FeatureExtractor(FeatureConfig(sample_rate=1000.0, increment=inc)).extract(
+        sliding_windows(y, 200, inc))
     got = np.array([np.asarray(m.values).reshape(5, 8) for m in feats.msgs])
     assert got.shape == ref.shape
     assert np.allclose(got, ref, rtol=1e-9, atol=1e-15)

@@ -29,7 +29,7 @@ PARAMS = [
     Param("vote_window", 1, "1", "majority vote over this many decisions", low=1, high=50),
     Param("rejection_threshold", 0.6, "1", "posterior below which a decision is rejected "
           "(no motion)", low=0.0, high=1.0),
-    Param("grasp_confirm", 4, "1", "consecutive decisions of one grasp selection needed to "
+    Param("grasp_confirm", 8, "1", "consecutive decisions of one grasp selection needed to "
           "change the grasp", low=1, high=100),
     Param("initial_grasp", "", "", "grasp before any selection ('' none)"),
 ]

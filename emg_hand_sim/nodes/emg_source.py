@@ -138,6 +138,9 @@ class EmgSource(Node):
             if now <= 0.0:
                 return          # simulated time not started yet
             self.t0 = now
+            # From now on the timer fires as each chunk ends (a period after t0), not up to
+            # a period later: it had started counting before the clock did.
+            self.timer.reset()
         if self.scenario is not None and self.scenario_t0 is None:
             ready = (self.pub.get_subscription_count() >= self.p["wait_for_subscribers"]
                      and all(self.count_subscribers(t) >= n for t, n in self.wait_topics))
