@@ -42,7 +42,6 @@ scheduling where that is not permitted); the line before it gives both runs.
 """
 import os
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
@@ -62,6 +61,7 @@ from emg_hand_sim.recording import read_bag, stamp_sec  # noqa: E402
 # A command that changes in answer to a sensing vector does so in the controller's callback
 # for it (a few ms); a change this much later is not an answer to that decision.
 RESPONSE_WINDOW = 0.1    # [s]
+OUT = ROOT / "out" / "bench_latency"
 
 
 class Probe:
@@ -181,16 +181,18 @@ def run(hop: dict, priority: int) -> dict:
     """Run the graph once with the pipeline at SCHED_FIFO ``priority`` (0: the default
     scheduling) and the probe at the same; print its figures; return the headline
     figures."""
+    # The run's bag and its nodes' logs stay in out/ (the last run of each kind).
+    out = OUT / (f"fifo{priority}" if priority else "default")
     probe = Probe(priority)
     try:
-        with tempfile.TemporaryDirectory() as tmp:
-            bag = run_graph(Path(tmp), str(ROOT / "config" / "scenario_latency.yaml"),
-                            pipeline_priority=priority)
-            msgs = read_bag(bag, {"/emg/intent", "/sensing_vector", "/hand/actuator_command",
-                                  "/joint_states"})
+        bag = run_graph(out, str(ROOT / "config" / "scenario_latency.yaml"),
+                        pipeline_priority=priority)
+        msgs = read_bag(bag, {"/emg/intent", "/sensing_vector", "/hand/actuator_command",
+                              "/joint_states"})
     finally:
         time.sleep(0.5)
         probe.close()
+    print(f"(bag and logs in {out})")
     return report(probe, msgs, hop)
 
 

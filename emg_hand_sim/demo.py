@@ -37,6 +37,15 @@ def isolate_discovery() -> None:
 # scheduling, as every other process).
 PIPELINE = ("emg_features", "emg_classifier", "grasp_controller")
 PIPELINE_PRIORITY = 10
+# The EMG source stands for the device's driver, which on a prosthesis is real-time too:
+# one step below the pipeline, so that it never delays the pipeline's processing but a
+# chunk it has begun to send is not held up by the simulator or the recorder.
+SOURCES = ("emg_source", "emg_replay")
+
+
+def source_priority(pipeline_priority: int) -> int:
+    """The EMG source's SCHED_FIFO priority beside the pipeline's (0: default)."""
+    return max(pipeline_priority - 1, 1) if pipeline_priority > 0 else 0
 
 
 def realtime_permitted(priority: int) -> bool:
@@ -65,7 +74,8 @@ def pipeline_scheduling(requested: int) -> tuple[int, str]:
     scheduling, also where real-time priority is not permitted), and what to say of it."""
     names = ", ".join(PIPELINE)
     if requested > 0 and realtime_permitted(requested):
-        return requested, f"pipeline ({names}) at SCHED_FIFO priority {requested}"
+        return requested, (f"pipeline ({names}) at SCHED_FIFO priority {requested}, the EMG "
+                           f"source at {source_priority(requested)}")
     why = (f" (SCHED_FIFO priority {requested} is not permitted here)" if requested > 0
            else "")
     return 0, f"pipeline ({names}) at the default scheduling{why}"
@@ -170,7 +180,8 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
         if params_file:
             cmd += ["--params-file", str(cfg / f"{name}.yaml")]
         p = Proc(name, cmd + list(ros_args), logs, nice,
-                 priority if name in PIPELINE else 0)
+                 priority if name in PIPELINE else
+                 source_priority(priority) if name in SOURCES else 0)
         procs.append(p)
         return p
 

@@ -52,6 +52,9 @@ def test_outputs_and_a_complete_bag(demo):
               if realtime_permitted(PIPELINE_PRIORITY) else "scheduling: SCHED_OTHER")
     for name in PIPELINE:
         assert expect in (out / "logs" / f"{name}.log").read_text(), name
+    source = (f"scheduling: SCHED_FIFO priority {PIPELINE_PRIORITY - 1}"
+              if realtime_permitted(PIPELINE_PRIORITY) else "scheduling: SCHED_OTHER")
+    assert source in (out / "logs" / "emg_source.log").read_text()
     assert (f"scheduling: SCHED_OTHER, nice {os.nice(0) + 10}"
             in (out / "logs" / "hand_sim.log").read_text())
     # Nothing lost at the graph's full rate once the recorder listened: raw chunks and

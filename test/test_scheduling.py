@@ -48,8 +48,12 @@ def test_without_permission_the_pipeline_runs_at_the_default_and_says_so(monkeyp
 def test_a_pipeline_process_and_its_threads_run_at_sched_fifo(tmp_path):
     assert demo.pipeline_scheduling(10) == (
         10, "pipeline (emg_features, emg_classifier, grasp_controller) at SCHED_FIFO "
-            "priority 10")
+            "priority 10, the EMG source at 9")
     assert run_child(tmp_path, priority=10) == ["True", "True", "10", str(os.nice(0))]
+
+
+def test_the_source_runs_one_step_below_the_pipeline():
+    assert [demo.source_priority(p) for p in (0, 1, 2, 10, 99)] == [0, 1, 1, 9, 98]
 
 
 def test_other_processes_keep_the_default_with_their_nice_value(tmp_path):
