@@ -242,8 +242,15 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
                           # per stage, between the publishers' own stamps
                           p_feat - p_raw, p_sv - p_feat, p_cmd - p_sv, w_cmd - p_cmd))
     if not sim_rows or not wall_rows:
-        raise SystemExit(f"no sensing-vector changes found (bag {len(sim_rows)}, "
-                         f"probe {len(wall_rows)})")
+        from collections import Counter
+        raise SystemExit(
+            f"no sensing-vector changes found (bag {len(sim_rows)}, probe "
+            f"{len(wall_rows)}): the bag has {len(svs)} sensing vectors (decisions "
+            f"{dict(Counter(m.decision for m in svs))}, max |H| "
+            f"{max((abs(m.hand) for m in svs), default=0):.2f}), {len(cmds)} commands, "
+            f"{len(cues)} cues; the probe got {len(probe.raw)} raw chunks, "
+            f"{len(probe.features)} features, {len(probe.sv)} sensing vectors, "
+            f"{len(probe.cmd)} commands")
     ms = lambda rows, k: np.array([r[k] for r in rows if r[k] is not None]) * 1e3  # noqa: E731
     wv, total, js_d = ms(sim_rows, 0), ms(sim_rows, 1), ms(sim_rows, 2)
     chunking, from_pub, to_sv_pub, st_feat, st_cls, st_ctrl, st_hop = (

@@ -34,7 +34,7 @@ def isolate_discovery() -> None:
 # The pipeline under test, from the EMG features to the actuator commands: on a prosthesis
 # these run at a real-time priority above everything else on its processor. The graph runs
 # them at SCHED_FIFO with this priority where the system permits it (0: the default
-# scheduling, as every other process).
+# scheduling, as the simulator and the recorder always run).
 PIPELINE = ("emg_features", "emg_classifier", "grasp_controller")
 PIPELINE_PRIORITY = 10
 # The EMG source stands for the device's driver, which on a prosthesis is real-time too:
