@@ -160,10 +160,10 @@ def test_source_on_simulated_time_sends_each_chunk_as_it_ends(graph, ros_node):
     sample, not up to a chunk later: the source's timer had started counting at time 0,
     before the clock, so its ticks fell anywhere within a chunk of the samples' grid. The
     clock here starts 10 ms off that grid (100.010 s) and steps 5 ms at half real time."""
+    import rclpy
     from myo_hand.msg import EmgRaw
-    from rclpy.qos import QoSProfile as Q
     from rosgraph_msgs.msg import Clock
-    clock_pub = ros_node.create_publisher(Clock, "/clock", Q(depth=10))
+    clock_pub = ros_node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
     arrived = []          # (the clock when the chunk arrived, the chunk's end)
     now = [100.010]
 
@@ -188,16 +188,11 @@ def test_source_on_simulated_time_sends_each_chunk_as_it_ends(graph, ros_node):
         publish_clock()
         deadline = time.monotonic() + 0.01
         while time.monotonic() < deadline:
-            rclpy_spin_once(ros_node, 0.002)
+            rclpy.spin_once(ros_node, timeout_sec=0.002)
         now[0] += 0.005
     assert len(arrived) >= 60, (len(arrived), src.output())
     late = np.array([c - e for c, e in arrived[10:]])
     # Sent at the chunk's end: at the clock step of its last sample (0), or the next one if
-    # the source or this test was slow; a chunk later (15 ms here) before the fix.
+    # the source or this test was slow; before the fix, 20 ms later in every chunk.
     assert np.median(late) < 0.004, late
     assert np.all(late > -1e-6), late
-
-
-def rclpy_spin_once(node, timeout):
-    import rclpy
-    rclpy.spin_once(node, timeout_sec=timeout)
