@@ -500,12 +500,12 @@ class HandSimulation:
                 self._k_chain[s_, m] = (jk, piv)
         self._k_seg_links = np.array(self.seg_links, dtype=np.int64)
         self._k_joint_ids = np.array(self.joint_ids, dtype=np.int64)
-        prm = self.cfg.contact
+        prm, solver = self.cfg.contact, EllipsoidPair()   # the solver's defaults
         self._k_prm = np.zeros(ck.PRM_SIZE)
         self._k_prm[[ck.PRM_STIFFNESS, ck.PRM_DAMPING, ck.PRM_FRICTION, ck.PRM_SLIP,
                      ck.PRM_H, ck.PRM_BALANCE, ck.PRM_TOL, ck.PRM_MAX_ITER]] = (
             prm.stiffness, prm.damping, prm.friction, prm.slip_velocity, self.dt,
-            float(self.cfg.balance_external), EllipsoidPair().tol, EllipsoidPair().max_iter)
+            float(self.cfg.balance_external), solver.tol, solver.max_iter)
         self._k_obj = np.zeros(ck.OBJ_SIZE)
         if self.object is not None:
             o = self.obj_spec
