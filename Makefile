@@ -6,7 +6,7 @@ OUT ?= out/demo
 .PHONY: demo test bench build clean
 
 demo:
-	$(BOOT) python -m emg_hand_sim.demo --out $(OUT)
+	$(BOOT) python -m emg_hand_sim.system.demo --out $(OUT)
 
 test:
 	$(BOOT) python -m pytest

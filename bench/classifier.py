@@ -22,7 +22,7 @@ from emg_classifier.lda import LDA  # noqa: E402
 from emg_classifier.model import ClassifierModel  # noqa: E402
 from emg_classifier.pipeline import PipelineConfig  # noqa: E402
 from emg_classifier.training import synthetic_session, windows_of  # noqa: E402
-from emg_hand_sim.forearm import ForearmConfig, all_classes  # noqa: E402
+from emg_hand_sim.forearm.synthesis import ForearmConfig, all_classes  # noqa: E402
 
 
 def best(fn, n):

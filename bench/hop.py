@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from emg_hand_sim.demo import isolate_discovery  # noqa: E402
+from emg_hand_sim.system.graph import isolate_discovery  # noqa: E402
 
 isolate_discovery()       # inherited by the echo and ping processes
 QOS_DEPTH = 10

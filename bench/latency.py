@@ -51,12 +51,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from emg_hand_sim.demo import (PIPELINE, PIPELINE_PRIORITY, install_paths,  # noqa: E402
-                               isolate_discovery, realtime_permitted, run_graph)
+from emg_hand_sim.system.demo import run_graph  # noqa: E402
+from emg_hand_sim.system.graph import isolate_discovery, share  # noqa: E402
+from emg_hand_sim.system.scheduling import (PIPELINE, PIPELINE_PRIORITY,  # noqa: E402
+                                            realtime_permitted)
 
 isolate_discovery()
 import hop as hop_bench  # noqa: E402  (bench/hop.py)
-from emg_hand_sim.recording import read_bag, stamp_sec  # noqa: E402
+from emg_hand_sim.common.stamps import header_sec  # noqa: E402
+from emg_hand_sim.forearm.recording import read_bag  # noqa: E402
 
 # A command that changes in answer to a sensing vector does so in the controller's callback
 # for it (a few ms); a change this much later is not an answer to that decision.
@@ -109,17 +112,17 @@ class Probe:
 
         self.node.create_subscription(
             M.EmgRaw, "/emg/raw", lambda m, i: self.raw.append(
-                (arrival(i, "/emg/raw"), stamp_sec(m.header), m.num_samples / m.sample_rate,
+                (arrival(i, "/emg/raw"), header_sec(m.header), m.num_samples / m.sample_rate,
                  published(i))),
             qos)
         self.node.create_subscription(
             M.SensingVector, "/sensing_vector", lambda m, i: self.sv.append(
-                (arrival(i, "/sensing_vector"), stamp_sec(m.header), m.decision, m.hand,
+                (arrival(i, "/sensing_vector"), header_sec(m.header), m.decision, m.hand,
                  published(i))), qos)
         self.features = {}  # window end (EMG time) -> publication of its features message
         self.node.create_subscription(
             M.EmgFeatures, "/emg/features", lambda m, i: self.features.__setitem__(
-                round(stamp_sec(m.header), 6), published(i)), qos)
+                round(header_sec(m.header), 6), published(i)), qos)
         self.node.create_subscription(
             M.ActuatorCommand, "/hand/actuator_command", lambda m, i: self.cmd.append(
                 (arrival(i, "/hand/actuator_command"), command_key(m), published(i))), qos)
@@ -156,8 +159,7 @@ def controller_threshold() -> float:
     """The controller's threshold in the parameter file the graph runs with (run_graph's:
     the installed config/)."""
     import yaml
-    _, share = install_paths()
-    cfg = yaml.safe_load((share / "config" / "grasp_controller.yaml").read_text())
+    cfg = yaml.safe_load(share("config", "grasp_controller.yaml").read_text())
     return float(cfg["grasp_controller"]["ros__parameters"]["threshold"])
 
 
@@ -197,18 +199,18 @@ def run(hop: dict, priority: int) -> dict:
 
 
 def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
-    cues = [(stamp_sec(m.header), m.intent) for _, m in msgs["/emg/intent"]]
+    cues = [(header_sec(m.header), m.intent) for _, m in msgs["/emg/intent"]]
     # Simulated clock (bag): windowing and voting, total delay, first joint motion. Each on
     # its publisher's own stamp: the EMG's, the controller's clock when it sent the command,
     # the simulator's time of the joint state; not when the recorder got them (it runs at
     # the default scheduling and can be late when the pipeline is not).
     svs = [m for _, m in msgs["/sensing_vector"]]
-    cmds = [(stamp_sec(m.header), command_key(m)) for _, m in msgs["/hand/actuator_command"]]
-    js = [(stamp_sec(m.header), np.array(m.position)) for _, m in msgs["/joint_states"]]
+    cmds = [(header_sec(m.header), command_key(m)) for _, m in msgs["/hand/actuator_command"]]
+    js = [(header_sec(m.header), np.array(m.position)) for _, m in msgs["/joint_states"]]
     sim_rows = []
     threshold = controller_threshold()
     for i, dec in decision_changes([(m.decision, m.hand) for m in svs], threshold):
-        t_emg = stamp_sec(svs[i].header)
+        t_emg = header_sec(svs[i].header)
         cue = [t for t, c in cues if c == dec and t <= t_emg]
         # The controller's clock (the latest /clock it got) can be behind the EMG's time by
         # a /clock period (5 ms): look from 10 ms before.

@@ -5,7 +5,7 @@ against bare Bullet stepping of the same multibody, in one run (one core).
 close on it (0.03 N m each) and hold it against the palm. The reference steps the same loaded URDF and object
 with Bullet alone (no bond graphs, no custom contact, no state read-back). The same
 scenario also runs on the contact model's numpy reference path (``contact_backend=
-"numpy"``), to show what the compiled kernel (emg_hand_sim.contact_kernel) saves.
+"numpy"``), to show what the compiled kernel (emg_hand_sim.simulator.contact_kernel) saves.
 
 Last line: ``sim_rtf_at_1khz: X`` (simulated seconds per wall-clock second).
 """
@@ -16,8 +16,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from emg_hand_sim.hand_model import DIGITS  # noqa: E402
-from emg_hand_sim.simulation import HandSimulation, SimConfig  # noqa: E402
+from emg_hand_sim.hand.model import DIGITS  # noqa: E402
+from emg_hand_sim.simulator.simulation import HandSimulation, SimConfig  # noqa: E402
 
 SECONDS = 10.0
 
@@ -52,15 +52,16 @@ def breakdown(n: int) -> dict:
                 spent[name] += time.perf_counter() - t0
         return wrapper
 
-    step_simulation = sim.p.stepSimulation
-    sim.p.stepSimulation = timed("Bullet step", step_simulation)   # in the module, for now
-    sim._link_states = timed("link states", sim._link_states)
+    step_simulation = sim.pb.stepSimulation
+    sim.pb.stepSimulation = timed("Bullet step", step_simulation)   # in the module, for now
+    sim.link_states = timed("link states", sim.link_states)
     sim._apply_contacts = timed("contact model", sim._apply_contacts)
-    sim._update_apparent_inertia = timed("apparent inertia", sim._update_apparent_inertia)
+    sim.dynamics.update_inertia = timed("apparent inertia", sim.dynamics.update_inertia)
+    sim.dynamics.update_gravity = timed("apparent inertia", sim.dynamics.update_gravity)
     try:
         total = run_scenario(sim, n)
     finally:
-        sim.p.stepSimulation = step_simulation
+        sim.pb.stepSimulation = step_simulation
         sim.close()
     spent["rest"] = total - sum(spent.values())
     return spent
@@ -78,10 +79,10 @@ def main() -> None:
     sim_numpy.close()
     # Bare Bullet: the same bodies, only stepSimulation.
     sim2 = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="bullet"))
-    p = sim2.p
+    pb = sim2.pb
     t0 = time.perf_counter()
     for _ in range(n):
-        p.stepSimulation(physicsClientId=sim2.client)
+        pb.stepSimulation(physicsClientId=sim2.client)
     t_bare = time.perf_counter() - t0
     sim.close()
     sim2.close()

@@ -34,16 +34,14 @@ from emg_classifier.model import ClassifierModel
 from emg_classifier.pipeline import PipelineConfig
 from emg_classifier.training import (LabelledWindows, TrainingConfig, assess, augmented_windows,
                                      csv_sessions, synthetic_session, train, windows_of)
-from emg_hand_sim.forearm import ForearmConfig
-from emg_hand_sim.recording import recording_from_bag
+from emg_hand_sim.common.paths import config_path
+from emg_hand_sim.forearm.recording import recording_from_bag
+from emg_hand_sim.forearm.synthesis import ForearmConfig
 
 
 def default_config() -> Path:
-    here = Path(__file__).resolve().parents[1] / "config" / "calibration.yaml"
-    if here.exists():
-        return here
-    from ament_index_python import get_package_share_directory
-    return Path(get_package_share_directory("myo_hand")) / "config" / "calibration.yaml"
+    """The package's calibration protocol, ``config/calibration.yaml``."""
+    return config_path("", "calibration.yaml")
 
 
 def load_config(path) -> dict:

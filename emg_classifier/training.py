@@ -19,7 +19,7 @@ from emg_classifier.evaluation import evaluate
 from emg_classifier.lda import LDA
 from emg_classifier.model import ClassifierModel
 from emg_classifier.pipeline import FeaturePipeline, PipelineConfig
-from emg_hand_sim.recording import Recording, load_samples
+from emg_hand_sim.forearm.recording import Recording, load_samples
 
 
 @dataclass
@@ -101,7 +101,7 @@ def synthetic_session(forearm_cfg, classes, repetitions: int = 3, levels=(0.3, 0
     """A calibration session of the synthetic forearm: for every repetition and level, each
     class held for ``hold`` seconds, with ``rest`` seconds of rest between (the classic
     cue-and-hold protocol). The cues are the recording's labels."""
-    from emg_hand_sim.forearm import SyntheticForearm
+    from emg_hand_sim.forearm.synthesis import SyntheticForearm
     arm = SyntheticForearm(forearm_cfg)
     fs = forearm_cfg.sample_rate
     rng = np.random.default_rng(seed_order)

@@ -16,7 +16,7 @@ Per update (the node calls it at a fixed rate):
   touches the object or has stopped, or one has touched it for ``settle_time``.
 * Hold: each closing digit at the torque that holds its springs at the posture where it
   first touched the object (its bond graph's
-  :meth:`~emg_hand_sim.bond_graph.DigitBondGraph.holding_torque`, from the measured joint
+  :meth:`~emg_hand_sim.hand.bond_graph.DigitBondGraph.holding_torque`, from the measured joint
   angles; where it stopped, for a digit that touches nothing) plus the grasp's hold
   torque, the grip; the grip is raised by ``slip_gain`` while slip is detected: the
   object (``object/pose``) moving faster than ``slip_speed`` relative to the hand, which
@@ -44,8 +44,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from emg_hand_sim.bond_graph import hand_bond_graphs
-from emg_hand_sim.hand_model import DIGITS, HandModel
+from emg_hand_sim.hand.bond_graph import hand_bond_graphs
+from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.grasps import Grasp
 from grasp_controller.state_machine import GraspStateMachine, Input, State, classify
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from emg_hand_sim.hand_model import DIGITS, HandModel
+from emg_hand_sim.hand.model import DIGITS, HandModel
 
 
 class GraspLibraryError(ValueError):

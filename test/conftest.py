@@ -37,7 +37,7 @@ def ros_node(rclpy_context, request):
 @pytest.fixture
 def graph(tmp_path):
     """Start installed node executables; every one is stopped at the end of the test."""
-    from harness import Graph
+    from emg_hand_sim.system.graph import Graph
     g = Graph(tmp_path)
     yield g
     g.stop_all()

@@ -4,7 +4,7 @@ import array
 import numpy as np
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.recording import read_bag
+from emg_hand_sim.forearm.recording import read_bag
 from harness import spin_until
 from msgfill import random_message
 
@@ -45,7 +45,7 @@ def test_recorder_loses_nothing_and_bag_reads_back(graph, ros_node, tmp_path):
             sent["/sensing_vector"].append(s)
     for p in pubs:
         assert p.wait_for_all_acked(__import__("rclpy").duration.Duration(seconds=20))
-    graph.stop(rec)
+    rec.stop()
     assert "wrote" in rec.output(), rec.output()
     got = read_bag(bag)
     for topic, msgs in sent.items():

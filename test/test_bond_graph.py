@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from emg_hand_sim.bond_graph import default_digit, simulate_chain
-from emg_hand_sim.hand_model import HandModel
+from emg_hand_sim.hand.bond_graph import default_digit, simulate_chain
+from emg_hand_sim.hand.model import HandModel
 
 HAND = HandModel()
 

@@ -13,7 +13,7 @@ from emg_classifier.pipeline import PipelineConfig
 from emg_classifier.sensing import SensingVectorBuilder
 from emg_classifier.train_cli import run as train_cli
 from emg_classifier.training import synthetic_session, windows_of
-from emg_hand_sim.forearm import ForearmConfig
+from emg_hand_sim.forearm.synthesis import ForearmConfig
 
 from harness import ROOT
 
@@ -89,7 +89,7 @@ def test_stream_mismatch_says_what_differs():
 def held_windows(cls, level, seconds=2.0, shift=0.0):
     """Steady-state feature windows of one class held at one level."""
     from emg_classifier.pipeline import FeaturePipeline
-    from emg_hand_sim.forearm import SyntheticForearm
+    from emg_hand_sim.forearm.synthesis import SyntheticForearm
     arm = SyntheticForearm(ForearmConfig(session_seed=9, electrode_shift_deg=shift))
     p = FeaturePipeline()
     arm.set_intent(cls, level)
@@ -164,7 +164,7 @@ def test_metrics_on_a_known_example():
 
 
 def test_emg_train_from_csv_files(tmp_path, capsys):
-    from emg_hand_sim.forearm import SyntheticForearm
+    from emg_hand_sim.forearm.synthesis import SyntheticForearm
     folder = tmp_path / "csv"
     folder.mkdir()
     for rep in (1, 2):
@@ -185,7 +185,7 @@ def test_emg_train_from_a_bag(tmp_path):
     import array
     from rclpy.serialization import serialize_message
     from myo_hand.msg import EmgRaw, UserIntent
-    from emg_hand_sim.recording import BagWriter
+    from emg_hand_sim.forearm.recording import BagWriter
     rec = synthetic_session(ForearmConfig(), ["rest", "hand_open", "hand_close", "wrist_flexion"],
                             repetitions=2, levels=(0.5,), hold=2.0, rest=1.0)
     with BagWriter(tmp_path / "bag") as w:

@@ -4,7 +4,7 @@ import numpy as np
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.links import linked
+from emg_hand_sim.common.discovery import linked
 from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
@@ -94,7 +94,7 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     pub.publish(feat(good, k=4))
     spin_until(ros_node, lambda: len(svs.msgs) >= 2, 10, "two sensing vectors", [cl])
     assert cl.alive() and len(svs.msgs) == 2
-    graph.stop(cl)
+    cl.stop()
     log = cl.output()
     assert "NaN" in log and "39 values, expected 40" in log and "'VAR'" in log, log
 

@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
-from emg_hand_sim.contact import (Box, ContactParameters, Ellipsoid, EllipsoidPair,
+from emg_hand_sim.simulator.contact import (Box, ContactParameters, Ellipsoid, EllipsoidPair,
                                   contact_force, ellipsoid_box, ellipsoid_plane, ellipsoids_box)
 
 RNG = np.random.default_rng(2026)
@@ -141,7 +141,7 @@ def test_vectorised_box_contact_equals_the_face_by_face_one():
 
 def test_viscoelastic_force_and_friction():
     prm = ContactParameters(stiffness=1000.0, damping=2.0, friction=0.5, slip_velocity=0.01)
-    from emg_hand_sim.contact import ContactGeometry
+    from emg_hand_sim.simulator.contact import ContactGeometry
     g = ContactGeometry(-0.002, np.zeros(3), np.zeros(3), np.array([0.0, 0.0, 1.0]))
     fn, f = contact_force(g, np.zeros(3), prm)
     assert fn == pytest.approx(2.0) and np.allclose(f, [0, 0, 2.0])

@@ -1,4 +1,4 @@
-"""The compiled contact model (emg_hand_sim.contact_kernel) against its numpy reference
+"""The compiled contact model (emg_hand_sim.simulator.contact_kernel) against its numpy reference
 (contact.py's functions, themselves checked against brute-force searches in
 test_contact.py, and the simulator's ``contact_backend="numpy"`` path): the same
 primitives on random bodies, and the same contacts, forces and joint torques on the
@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from emg_hand_sim import contact_kernel as ck
-from emg_hand_sim.contact import Box, Ellipsoid, EllipsoidPair, _SEARCH, ellipsoids_box
-from emg_hand_sim.hand_model import DIGITS
-from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
+from emg_hand_sim.simulator import contact_kernel as ck
+from emg_hand_sim.simulator.contact import Box, Ellipsoid, EllipsoidPair, SEARCH_DIRECTIONS, ellipsoids_box
+from emg_hand_sim.hand.model import DIGITS
+from emg_hand_sim.simulator.contact_numpy import NumpyContacts
+from emg_hand_sim.simulator.simulation import HandSimulation, ObjectSpec, SimConfig
 
 
 def _ellipsoid(rng, spread=0.03):
@@ -48,7 +49,7 @@ def test_pair_solve_matches_the_reference_fresh_and_tracked(spread):
         for step in range(3):                       # the first solution, then tracked
             g = ref.solve(ei, ej)
             d = ck.pair_solve(ei.center, ei.matrix(), ej.center, ej.matrix(), u, step > 0,
-                              _SEARCH, ref.tol, ref.max_iter, xi, xj)
+                              SEARCH_DIRECTIONS, ref.tol, ref.max_iter, xi, xj)
             assert d == pytest.approx(g.delta, abs=1e-12)
             np.testing.assert_allclose(u, g.normal, atol=1e-9)
             np.testing.assert_allclose(xi, g.point_a, atol=1e-12)
@@ -60,17 +61,14 @@ def test_pair_solve_matches_the_reference_fresh_and_tracked(spread):
 
 def _compare_along(sim, steps, every=10):
     """Step the compiled simulator; every ``every`` steps compute the contacts of the
-    same state on both paths, from the same tracked normals, and compare them."""
+    same state on both back-ends, from copies of the same tracked normals, and compare."""
     kinds = Counter()
-    tracked = ("_obj_u", "_obj_has", "_pair_active", "_pair_u", "_pair_has")
+    reference = NumpyContacts(sim.contact_scene)
     for k in range(steps):
         if k % every == 0:
-            links = sim._link_states()
-            saved = {name: getattr(sim, name).copy() for name in tracked}
-            (ij_c, vec_c, s_c), tq_c = sim._contacts_compiled(links, dry=True)
-            (ij_n, vec_n, s_n), tq_n = sim._contacts_numpy(links)
-            for name, value in saved.items():          # numpy's path moved the tracks on
-                getattr(sim, name)[...] = value
+            args = (sim.link_states(), sim.object_state(), sim.dynamics.apparent_inertia)
+            (ij_c, vec_c, s_c), tq_c = sim.contact_backend(*args, sim.tracked.copy())
+            (ij_n, vec_n, s_n), tq_n = reference(*args, sim.tracked.copy())
             np.testing.assert_array_equal(ij_c, ij_n)
             np.testing.assert_allclose(vec_c, vec_n, rtol=1e-7, atol=1e-11)
             np.testing.assert_allclose(s_c[:, 0], s_n[:, 0], atol=1e-12)     # Δ [m]

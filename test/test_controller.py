@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from emg_hand_sim.hand_model import DIGITS
+from emg_hand_sim.hand.model import DIGITS
 from grasp_controller.controller import GraspController, Inputs
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.state_machine import State

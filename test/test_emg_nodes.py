@@ -147,7 +147,7 @@ def test_features_node_rejects_bad_chunks_and_keeps_running(graph, ros_node):
     spin_until(ros_node, lambda: len(feats.msgs) >= 25, 15, "25 feature windows", [fe])
     assert len(feats.msgs) == 25 and fe.alive()
     assert all(m.flags & 1 == 0 for m in feats.msgs)
-    graph.stop(fe)
+    fe.stop()
     log = fe.output()
     for text in ("7 channels", "NaN or infinite", "sample_rate changed", "goes back",
                  "150 values"):

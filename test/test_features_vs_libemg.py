@@ -7,7 +7,7 @@ import pytest
 
 from emg_classifier.dsp import StreamingFilter, plan_filters, sliding_windows
 from emg_classifier.features import FeatureConfig, FeatureExtractor, mdf, mnf, ssc, weng, zc
-from emg_hand_sim.forearm import ForearmConfig, SyntheticForearm
+from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm
 from refenv import libemg_features
 
 RTOL = 1e-9

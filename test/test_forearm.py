@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from emg_hand_sim.forearm import ForearmConfig, SyntheticForearm, all_classes
-from emg_hand_sim.scenario import Scenario, ScenarioError
+from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm, all_classes
+from emg_hand_sim.forearm.scenario import Scenario, ScenarioError
 
 
 def run(arm, plan):

@@ -11,7 +11,7 @@ import pytest
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.links import linked
+from emg_hand_sim.common.discovery import linked
 from harness import ROOT, Collector, share, spin_until, wait_linked, wait_matched
 
 GRASPS = list(yaml.safe_load((ROOT / "config" / "grasps.yaml").read_text()))
@@ -120,7 +120,7 @@ def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     # Input returns: an open signal opens.
     drive(ros_node, pub, [(0.3, "power", -0.6), (0.6, "power", 0.0)], alive)
     assert states.msgs[-1].state_name == "Neutral" and not states.msgs[-1].input_timed_out
-    graph.stop(ctl)
+    ctl.stop()
     out = ctl.output()
     assert out.count("no sensing vector for 0.5 s") == 1 and "resuming" in out
 
@@ -132,7 +132,7 @@ def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_n
     from myo_hand.msg import ActuatorCommand, ControllerState, SensingVector
     from sensor_msgs.msg import JointState
 
-    from emg_hand_sim.hand_model import HandModel
+    from emg_hand_sim.hand.model import HandModel
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     states = Collector(ros_node, ControllerState, "/grasp_controller/state")
     cmds = Collector(ros_node, ActuatorCommand, "/hand/actuator_command")
@@ -190,7 +190,7 @@ def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_n
     assert held and len(set(held)) == 1 and held[0] > 0.05
     assert states.msgs[-1].state_name == "Closing" and states.msgs[-1].hand_state_stale
     run(0.3, 0.0, True)
-    graph.stop(ctl)
+    ctl.stop()
     out = ctl.output()
     assert out.count("no joint state from the hand for 0.1 s") == 1, out
     assert out.count("joint states from the hand are back") == 1, out

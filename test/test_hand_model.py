@@ -6,8 +6,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from emg_hand_sim.hand_model import HandModel, RANGES
-from emg_hand_sim.urdf import write_urdf
+from emg_hand_sim.hand.model import HandModel, RANGES
+from emg_hand_sim.hand.urdf import write_urdf
 
 # Table I of Peerdeman et al., transcribed again here: (a, b, c) / (breadth, breadth, length).
 PAPER_TABLE_I = """
@@ -118,7 +118,7 @@ def test_urdf_matches_the_model_and_loads_in_pybullet(tmp_path):
 def test_digit_moving_excludes_the_palm():
     """Contacts count for a digit only on segments its flexion moves: the finger
     metacarpals and the thumb's carpal are the palm; the thumb's metacarpal moves (CMC)."""
-    from emg_hand_sim.hand_model import DIGITS, HandModel
+    from emg_hand_sim.hand.model import DIGITS, HandModel
     m = HandModel()
     assert m.digit_moving("thumb_metacarpal") == "thumb"
     assert m.digit_moving("thumb_carpal") is None

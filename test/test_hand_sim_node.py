@@ -5,7 +5,7 @@ import math
 import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.links import input_links, linked
+from emg_hand_sim.common.discovery import input_links, linked
 from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
@@ -14,7 +14,7 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from myo_hand.msg import ActuatorCommand, Contacts
-    from emg_hand_sim.hand_model import HandModel
+    from emg_hand_sim.hand.model import HandModel
     js = Collector(ros_node, JointState, "/joint_states")
     contacts = Collector(ros_node, Contacts, "/hand/contacts")
     poses = Collector(ros_node, PoseStamped, "/object/pose")
@@ -61,7 +61,7 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     ros_node.destroy_publisher(pub)
     spin_until(ros_node, lambda: input_links(sim.output()).get("/hand/actuator_command") == 0,
                20, "hand_sim to log its command input unlinked", [sim])
-    graph.stop(sim)
+    sim.stop()
     out = sim.output()
     assert "unknown name(s) ['pinky']" in out and "NaN" in out
 
@@ -104,4 +104,4 @@ def test_the_newest_command_applies_within_50_ms(graph, ros_node):
     assert after, "the new torque was never applied"
     lag = stamp(after[0].header.stamp) - t_step
     assert lag < 0.05, f"applied {lag * 1e3:.0f} ms of simulated time after the command"
-    graph.stop(sim)
+    sim.stop()

@@ -24,7 +24,7 @@ def test_every_executable_and_file_named_is_installed():
 
 
 def test_launch_file_starts_the_main_jobs_nodes():
-    from emg_hand_sim.demo import NODES as DEMO_NODES
+    from emg_hand_sim.system.demo import NODES as DEMO_NODES
     launched = {exe for exe, _, _ in launch_nodes()}
     # The main job adds only the recorder (on a ROS install: ros2 bag record -a).
     assert launched == set(DEMO_NODES) - {"bag_recorder"}

@@ -1,6 +1,6 @@
-"""The input-link lines of the nodes' logs (emg_hand_sim.links), as the main job and the
+"""The input-link lines of the nodes' logs (emg_hand_sim.common.discovery), as the main job and the
 tests read them back."""
-from emg_hand_sim.links import input_links, link_line, missing_links
+from emg_hand_sim.common.discovery import input_links, link_line, missing_links
 
 LOG = "\n".join([
     "[INFO] [1.0] [grasp_controller]: grasps lateral, tripod from /x/grasps.yaml",
@@ -24,7 +24,7 @@ def test_missing_links_names_what_is_short_with_what_is_seen():
 
 def test_every_nodes_inputs_are_in_the_readme():
     from pathlib import Path
-    from emg_hand_sim.links import INPUTS, linked
+    from emg_hand_sim.common.discovery import INPUTS, linked
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     text = " ".join(readme.split())            # the paragraph wraps
     for node, topics in INPUTS.items():

@@ -21,11 +21,11 @@ DIGITS = ("thumb", "index", "middle", "ring", "little")
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo")
-    run = subprocess.run([sys.executable, "-m", "emg_hand_sim.demo", "--out", str(out)],
+    run = subprocess.run([sys.executable, "-m", "emg_hand_sim.system.demo", "--out", str(out)],
                          capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
-    from emg_hand_sim.figures import grasp_summary, grasp_windows
-    from emg_hand_sim.recording import read_bag
+    from emg_hand_sim.system.figures import grasp_summary, grasp_windows
+    from emg_hand_sim.forearm.recording import read_bag
     bag = out / "bag"
     return {"out": out, "stdout": run.stdout, "msgs": read_bag(bag),
             "summary": grasp_summary(bag), "windows": grasp_windows(bag)}
@@ -47,7 +47,7 @@ def test_outputs_and_a_complete_bag(demo):
     # The pipeline at SCHED_FIFO where permitted, as each node's own log says; the
     # simulator at the default scheduling, niced.
     import os
-    from emg_hand_sim.demo import PIPELINE, PIPELINE_PRIORITY, realtime_permitted
+    from emg_hand_sim.system.scheduling import PIPELINE, PIPELINE_PRIORITY, realtime_permitted
     expect = (f"scheduling: SCHED_FIFO priority {PIPELINE_PRIORITY}"
               if realtime_permitted(PIPELINE_PRIORITY) else "scheduling: SCHED_OTHER")
     for name in PIPELINE:
@@ -77,15 +77,15 @@ def test_outputs_and_a_complete_bag(demo):
 
 
 def closing_digits(grasp):
-    from emg_hand_sim.hand_model import HandModel
+    from emg_hand_sim.hand.model import HandModel
     from grasp_controller.grasps import load_grasps
     return list(load_grasps(ROOT / "config" / "grasps.yaml", HandModel())[grasp].closing)
 
 
 @pytest.mark.parametrize("grasp", ["lateral", "tripod"])
 def test_grasp_as_in_the_paper(demo, grasp):
-    from emg_hand_sim.bond_graph import default_digit
-    from emg_hand_sim.hand_model import HandModel
+    from emg_hand_sim.hand.bond_graph import default_digit
+    from emg_hand_sim.hand.model import HandModel
     model = HandModel()
     msgs, summary = demo["msgs"], demo["summary"][grasp]
     a, b = demo["windows"][grasp]

@@ -3,8 +3,8 @@ import math
 
 import pytest
 
-from emg_hand_sim.params import Param, ParameterError, check, markdown_table, validate
-from emg_hand_sim.ratelimit import RateLimitedWarner
+from emg_hand_sim.common.params import Param, ParameterError, check, markdown_table, validate
+from emg_hand_sim.common.ratelimit import RateLimitedWarner
 
 SPECS = [
     Param("window_length", 0.2, "s", "analysis window", low=0.01, high=2.0),

@@ -9,8 +9,8 @@ from rclpy.serialization import serialize_message
 
 from emg_classifier.dsp import StreamingFilter, plan_filters, sliding_windows
 from emg_classifier.features import FeatureConfig, FeatureExtractor
-from emg_hand_sim.forearm import SyntheticForearm
-from emg_hand_sim.recording import BagWriter, load_samples, recording_from_bag
+from emg_hand_sim.forearm.synthesis import SyntheticForearm
+from emg_hand_sim.forearm.recording import BagWriter, load_samples, recording_from_bag
 from harness import Collector, share, spin_until, wait_matched
 
 

@@ -7,7 +7,7 @@ from harness import ROOT
 
 
 def run_demo(out, *extra):
-    r = subprocess.run([sys.executable, "-m", "emg_hand_sim.demo", "--out", str(out), *extra],
+    r = subprocess.run([sys.executable, "-m", "emg_hand_sim.system.demo", "--out", str(out), *extra],
                        capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
 
@@ -18,7 +18,7 @@ def sec(stamp):
 
 def decisions(bag):
     """{window end stamp [s]: (decision, grasp, hand)} and {raw chunk sequence: its stamp}."""
-    from emg_hand_sim.recording import read_bag
+    from emg_hand_sim.forearm.recording import read_bag
     msgs = read_bag(bag, {"/sensing_vector", "/emg/raw"})
     raw = {m.sequence: sec(m.header.stamp) for _, m in msgs["/emg/raw"]}
     svs = {sec(m.header.stamp): (m.decision, m.grasp, m.hand)
@@ -31,7 +31,7 @@ def state_runs(bag):
     while the close signal still lasts (Squeeze) or just after (Hold) is a race between the
     physics and the EMG stream, whose relative timing differs between runs by up to a step
     of the simulated clock; every other transition follows the user's signals."""
-    from emg_hand_sim.recording import read_bag
+    from emg_hand_sim.forearm.recording import read_bag
     st = [m for _, m in read_bag(bag, {"/grasp_controller/state"})["/grasp_controller/state"]]
     names = [("Hold" if m.state_name == "Squeeze" else m.state_name, m.grasp) for m in st]
     return [n for i, n in enumerate(names) if i == 0 or names[i - 1] != n]

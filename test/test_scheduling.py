@@ -1,4 +1,4 @@
-"""The pipeline's real-time scheduling in the graph (emg_hand_sim.demo): where the system
+"""The pipeline's real-time scheduling in the graph (emg_hand_sim.system.scheduling): where the system
 permits it, the pipeline's processes, and every thread they start (the middleware's
 included), run at SCHED_FIFO; where it does not, they run at the default scheduling and
 the graph says so."""
@@ -7,27 +7,27 @@ import sys
 
 import pytest
 
-from emg_hand_sim import demo
-from emg_hand_sim.nodes._ros import describe_scheduling
+from emg_hand_sim.common.node import describe_scheduling
+from emg_hand_sim.system import scheduling
+from emg_hand_sim.system.graph import NodeProcess
 
 # Prints: main thread FIFO?, a thread it starts FIFO?, that thread's priority, nice value.
 CHILD = ("import os, threading; r = []; t = threading.Thread(target=lambda: r.append("
          "(os.sched_getscheduler(0), os.sched_getparam(0).sched_priority))); t.start(); "
          "t.join(); print(os.sched_getscheduler(0) == os.SCHED_FIFO, r[0][0] == os.SCHED_FIFO,"
          " r[0][1], os.nice(0))")
-PERMITTED = demo.realtime_permitted(demo.PIPELINE_PRIORITY)
+PERMITTED = scheduling.realtime_permitted(scheduling.PIPELINE_PRIORITY)
 
 
 def run_child(tmp_path, **kw):
-    p = demo.Proc("child", [sys.executable, "-c", CHILD], tmp_path, **kw)
-    assert p.popen.wait(30) == 0
-    p.fh.close()
-    return (tmp_path / "child.log").read_text().split()
+    p = NodeProcess("child", [sys.executable, "-c", CHILD], tmp_path / "child.log", **kw)
+    assert p.wait_exit(30) == 0
+    return p.output().split()
 
 
 def test_the_permission_trial_leaves_the_caller_as_it_was():
     before = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
-    demo.realtime_permitted(demo.PIPELINE_PRIORITY)
+    scheduling.realtime_permitted(scheduling.PIPELINE_PRIORITY)
     assert (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) == before
     assert describe_scheduling().startswith("scheduling: SCHED_OTHER, nice ")
 
@@ -36,24 +36,24 @@ def test_without_permission_the_pipeline_runs_at_the_default_and_says_so(monkeyp
     def refuse(*_):
         raise PermissionError(1, "Operation not permitted")
     monkeypatch.setattr(os, "sched_setscheduler", refuse)
-    assert not demo.realtime_permitted(10)
-    priority, said = demo.pipeline_scheduling(10)
+    assert not scheduling.realtime_permitted(10)
+    priority, said = scheduling.pipeline_scheduling(10)
     assert priority == 0
     assert said.endswith("at the default scheduling (SCHED_FIFO priority 10 is not "
                          "permitted here)"), said
-    assert demo.pipeline_scheduling(0) == (0, said.split(" (SCHED")[0])
+    assert scheduling.pipeline_scheduling(0) == (0, said.split(" (SCHED")[0])
 
 
 @pytest.mark.skipif(not PERMITTED, reason="SCHED_FIFO is not permitted on this machine")
 def test_a_pipeline_process_and_its_threads_run_at_sched_fifo(tmp_path):
-    assert demo.pipeline_scheduling(10) == (
+    assert scheduling.pipeline_scheduling(10) == (
         10, "pipeline (emg_features, emg_classifier, grasp_controller) at SCHED_FIFO "
             "priority 10, the EMG source at 9")
     assert run_child(tmp_path, priority=10) == ["True", "True", "10", str(os.nice(0))]
 
 
 def test_the_source_runs_one_step_below_the_pipeline():
-    assert [demo.source_priority(p) for p in (0, 1, 2, 10, 99)] == [0, 1, 1, 9, 98]
+    assert [scheduling.source_priority(p) for p in (0, 1, 2, 10, 99)] == [0, 1, 1, 9, 98]
 
 
 def test_other_processes_keep_the_default_with_their_nice_value(tmp_path):

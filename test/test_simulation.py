@@ -3,7 +3,7 @@ contact model and Bullet's, recovery from an exploded state, offscreen pictures.
 import numpy as np
 import pytest
 
-from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
+from emg_hand_sim.simulator.simulation import HandSimulation, ObjectSpec, SimConfig
 
 
 def angles(sim, names):
@@ -147,7 +147,8 @@ def test_offscreen_picture(tmp_path):
     sim = HandSimulation()
     try:
         run(sim, 0.2)
-        out = sim.render(tmp_path / "hand.png", 320, 240)
+        from emg_hand_sim.system.render import render
+        out = render(sim, tmp_path / "hand.png", 320, 240)
         import matplotlib.image as mpimg
         img = mpimg.imread(out)
         assert img.shape[:2] == (240, 320)
@@ -157,7 +158,7 @@ def test_offscreen_picture(tmp_path):
 
 
 def test_render_command(tmp_path):
-    from emg_hand_sim.render import main
+    from emg_hand_sim.system.render import main
     out = tmp_path / "r.png"
     assert main([str(out), "--joint", "index_mcp_flex=1.0", "--joint", "thumb_cmc_abd=0.8"]) == 0
     assert out.stat().st_size > 1000

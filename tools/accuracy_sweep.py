@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT))
 from emg_classifier.model import ClassifierModel  # noqa: E402
 from emg_classifier.pipeline import PipelineConfig  # noqa: E402
 from emg_classifier.training import assess, synthetic_session, windows_of  # noqa: E402
-from emg_hand_sim.forearm import ForearmConfig  # noqa: E402
+from emg_hand_sim.forearm.synthesis import ForearmConfig  # noqa: E402
 
 SHIFTS = [0, 5, 10, 15, 20, 30]
 NOISE = [1, 4, 16]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from emg_hand_sim.params import markdown_table  # noqa: E402
+from emg_hand_sim.common.params import markdown_table  # noqa: E402
 
 NODES = {
     "emg_source": "emg_hand_sim.nodes.emg_source",

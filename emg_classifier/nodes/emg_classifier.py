@@ -10,17 +10,16 @@ rate-limited warning.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_classifier.model import ClassifierModel, ModelFileError, ModelMismatch
 from emg_classifier.sensing import SensingVectorBuilder
-from emg_hand_sim.nodes._ros import declare_validated, linked_subscription, main_for, warner
-from emg_hand_sim.nodes.emg_source import default_config_dir
-from emg_hand_sim.params import Param, ParameterError
+from emg_hand_sim.common import qos
+from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
+from emg_hand_sim.common.params import Param, ParameterError
+from emg_hand_sim.common.paths import config_path
 from myo_hand.msg import EmgFeatures, SensingVector
 
 PARAMS = [
@@ -34,16 +33,12 @@ PARAMS = [
     Param("initial_grasp", "", "", "grasp before any selection ('' none)"),
 ]
 
-QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
-
 
 class EmgClassifierNode(Node):
     def __init__(self):
         super().__init__("emg_classifier")
         p = declare_validated(self, PARAMS)
-        path = Path(p["model_file"] or "default_model.json")
-        if not path.is_absolute():
-            path = default_config_dir() / path
+        path = config_path(p["model_file"], "default_model.json")
         try:
             self.model = ClassifierModel.load(path)
         except ModelFileError as exc:
@@ -53,8 +48,9 @@ class EmgClassifierNode(Node):
                                             p["grasp_confirm"])
         self.checked = False
         self.warn = warner(self)
-        self.pub = self.create_publisher(SensingVector, "sensing_vector", QOS)
-        self.sub = linked_subscription(self, EmgFeatures, "emg/features", self.on_features, QOS)
+        self.pub = self.create_publisher(SensingVector, "sensing_vector", qos.STREAM)
+        self.sub = linked_subscription(self, EmgFeatures, "emg/features", self.on_features,
+                                       qos.STREAM)
         ev = self.model.evaluation.get("heldout", {})
         self.get_logger().info(
             f"model {path}: {len(self.model.classes)} classes, features "

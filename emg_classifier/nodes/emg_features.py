@@ -13,14 +13,14 @@ from collections import deque
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_classifier.dsp import plan_filters
 from emg_classifier.features import FEATURE_SETS, resolve_features
 from emg_classifier.pipeline import ChunkRejected, FeaturePipeline, PipelineConfig
-from emg_hand_sim.nodes._ros import (declare_validated, linked_subscription, main_for,
-                                     sec_to_stamp, stamp_to_sec, warner)
-from emg_hand_sim.params import Param, ParameterError
+from emg_hand_sim.common import qos
+from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
+from emg_hand_sim.common.params import Param, ParameterError
+from emg_hand_sim.common.stamps import sec_to_stamp, stamp_to_sec
 from myo_hand.msg import EmgFeatures, EmgRaw
 
 _D = PipelineConfig()
@@ -44,8 +44,6 @@ PARAMS = [
           low=0, high=12),
 ]
 
-QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
-
 
 class EmgFeaturesNode(Node):
     def __init__(self):
@@ -66,8 +64,8 @@ class EmgFeaturesNode(Node):
         self.cfg = PipelineConfig(**p)
         self.pipeline = FeaturePipeline(self.cfg)
         self.warn = warner(self)
-        self.pub = self.create_publisher(EmgFeatures, "emg/features", QOS)
-        self.sub = linked_subscription(self, EmgRaw, "emg/raw", self.on_raw, QOS)
+        self.pub = self.create_publisher(EmgFeatures, "emg/features", qos.STREAM)
+        self.sub = linked_subscription(self, EmgRaw, "emg/raw", self.on_raw, qos.STREAM)
         self.frame_id = ""
         self.chunks_in = 0
         self.last_sequence = None

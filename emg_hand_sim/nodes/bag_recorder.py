@@ -15,9 +15,9 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.nodes._ros import declare_validated, main_for
-from emg_hand_sim.params import Param, ParameterError
-from emg_hand_sim.recording import BagWriter
+from emg_hand_sim.common.node import declare_validated, main_for
+from emg_hand_sim.common.params import Param, ParameterError
+from emg_hand_sim.forearm.recording import BagWriter
 
 PARAMS = [
     Param("output", "", "", "bag directory to create (required; must not exist)"),

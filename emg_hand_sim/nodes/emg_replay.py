@@ -16,11 +16,11 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
-from emg_hand_sim.nodes._ros import (declare_validated, main_for, parse_wait_topics,
-                                     sec_to_stamp, stamp_to_sec)
-from emg_hand_sim.nodes.emg_source import INTENT_QOS, RAW_QOS
-from emg_hand_sim.params import Param, ParameterError
-from emg_hand_sim.recording import iter_bag, load_samples
+from emg_hand_sim.common import qos
+from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics
+from emg_hand_sim.common.params import Param, ParameterError
+from emg_hand_sim.common.stamps import sec_to_stamp, stamp_to_sec
+from emg_hand_sim.forearm.recording import iter_bag, load_samples
 from myo_hand.msg import EmgRaw, UserIntent
 
 PARAMS = [
@@ -69,8 +69,8 @@ class EmgReplay(Node):
         if not any(isinstance(m, EmgRaw) for _, m in self.items):
             raise ParameterError(f"parameter 'source' = '{path}': no raw EMG in it")
         self.wait_topics = parse_wait_topics(p["wait_for_topics"])
-        self.pub = self.create_publisher(EmgRaw, "emg/raw", RAW_QOS)
-        self.intent_pub = self.create_publisher(UserIntent, "emg/intent", INTENT_QOS)
+        self.pub = self.create_publisher(EmgRaw, "emg/raw", qos.STREAM)
+        self.intent_pub = self.create_publisher(UserIntent, "emg/intent", qos.CUES)
         self.next = 0
         self.t_start = None
         self.seq_offset = 0

@@ -9,18 +9,18 @@ from __future__ import annotations
 
 import array
 import math
-from pathlib import Path
 
 import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.forearm import ForearmConfig, SyntheticForearm, all_classes
-from emg_hand_sim.nodes._ros import (declare_validated, main_for, parse_wait_topics,
-                                     sec_to_stamp, warner)
-from emg_hand_sim.params import Param, ParameterError
-from emg_hand_sim.scenario import Scenario, ScenarioError
+from emg_hand_sim.common import qos
+from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics, warner
+from emg_hand_sim.common.params import Param, ParameterError
+from emg_hand_sim.common.paths import config_path
+from emg_hand_sim.common.stamps import sec_to_stamp
+from emg_hand_sim.forearm.scenario import Scenario, ScenarioError
+from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm, all_classes
 from myo_hand.msg import EmgRaw, UserIntent
 
 _FOREARM_DEFAULTS = ForearmConfig()
@@ -61,19 +61,6 @@ PARAMS = [
     Param("frame_id", "emg_armband", "", "frame_id of the raw EMG"),
 ]
 
-RAW_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
-INTENT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def default_config_dir() -> Path:
-    try:
-        from ament_index_python import get_package_share_directory
-        return Path(get_package_share_directory("myo_hand")) / "config"
-    except Exception:
-        return Path(__file__).resolve().parents[2] / "config"
-
-
 class EmgSource(Node):
     def __init__(self):
         super().__init__("emg_source")
@@ -87,9 +74,7 @@ class EmgSource(Node):
         self.names = [f"ch{i}" for i in range(cfg.channels)]
         self.scenario = None
         if p["intent_source"] == "scenario":
-            path = Path(p["scenario_file"] or "scenario_demo.yaml")
-            if not path.is_absolute():
-                path = default_config_dir() / path
+            path = config_path(p["scenario_file"], "scenario_demo.yaml")
             try:
                 self.scenario = Scenario.load(path, known_intents=all_classes())
             except ScenarioError as exc:
@@ -99,10 +84,11 @@ class EmgSource(Node):
                                    f"{self.scenario.duration:g} s")
         self.wait_topics = parse_wait_topics(p["wait_for_topics"])
         self.warn = warner(self)
-        self.pub = self.create_publisher(EmgRaw, "emg/raw", RAW_QOS)
-        self.intent_pub = self.create_publisher(UserIntent, "emg/intent", INTENT_QOS)
+        self.pub = self.create_publisher(EmgRaw, "emg/raw", qos.STREAM)
+        self.intent_pub = self.create_publisher(UserIntent, "emg/intent", qos.CUES)
         self.cmd_sub = self.create_subscription(UserIntent, "emg/intent_command",
-                                                self.on_intent_command, 10)
+                                                self.on_intent_command,
+                                                qos.INTENT_COMMAND)
         self.sequence = 0
         self.t0 = None            # clock time of sample 0
         self.scenario_t0 = None   # clock time the scenario started

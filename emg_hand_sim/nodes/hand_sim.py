@@ -1,4 +1,4 @@
-"""Node ``hand_sim``: the biomechanical hand on PyBullet (core: emg_hand_sim.simulation).
+"""Node ``hand_sim``: the biomechanical hand on PyBullet (core: emg_hand_sim.simulator.simulation).
 
 Steps the physics at ``physics_rate``; applies ``hand/actuator_command`` through the
 digits' bond graphs (flexion actuators) and the joint motors (preshape and wrist joints);
@@ -18,16 +18,16 @@ import time
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from emg_hand_sim.contact import ContactParameters
-from emg_hand_sim.hand_model import DIGITS
-from emg_hand_sim.nodes._ros import (LATEST_QOS, declare_validated, linked_subscription,
-                                     main_for, sec_to_stamp, warner)
-from emg_hand_sim.params import Param, ParameterError
-from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
+from emg_hand_sim.common import qos
+from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
+from emg_hand_sim.common.params import Param, ParameterError
+from emg_hand_sim.common.stamps import sec_to_stamp
+from emg_hand_sim.hand.model import DIGITS
+from emg_hand_sim.simulator.contact import ContactParameters
+from emg_hand_sim.simulator.simulation import HandSimulation, ObjectSpec, SimConfig
 from myo_hand.msg import ActuatorCommand, Contact, Contacts
 
 _O = ObjectSpec()
@@ -62,8 +62,6 @@ PARAMS = [
     Param("urdf_dir", "", "", "also write the hand's URDF here (for RViz / Foxglove)"),
 ]
 
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-
 
 class HandSimNode(Node):
     def __init__(self):
@@ -82,16 +80,18 @@ class HandSimNode(Node):
                         hand_breadth=p["hand_breadth"])
         self.sim = HandSimulation(cfg, obj, urdf_dir=p["urdf_dir"] or None)
         self.warn = warner(self)
-        self.js_pub = self.create_publisher(JointState, "joint_states", QOS)
-        self.contact_pub = self.create_publisher(Contacts, "hand/contacts", QOS)
-        self.pose_pub = self.create_publisher(PoseStamped, "object/pose", QOS)
-        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if p["publish_clock"] else None
+        self.js_pub = self.create_publisher(JointState, "joint_states", qos.CONTROL)
+        self.contact_pub = self.create_publisher(Contacts, "hand/contacts", qos.CONTROL)
+        self.pose_pub = self.create_publisher(PoseStamped, "object/pose", qos.CONTROL)
+        self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK) if p["publish_clock"] \
+            else None
         self._clock_msg = Clock()
         self.sub = linked_subscription(self, ActuatorCommand, "hand/actuator_command",
-                                       self.on_command, LATEST_QOS)
+                                       self.on_command, qos.LATEST)
         self.steps_per_publish = max(1, int(round(p["physics_rate"] / p["publish_rate"])))
         self.steps_per_clock = max(1, int(round(p["physics_rate"] / p["clock_rate"])))
         self.wall_start = None
+        self.sim_steps = 0
         self.sim_start = 0.0
         self.timer = self.create_timer(0.005, self.on_timer)
         self.get_logger().info(
@@ -143,9 +143,10 @@ class HandSimNode(Node):
             n = self.steps_per_publish
         for _ in range(max(0, n)):
             if not self.sim.step():
-                self.warn.warn("reset", "the simulation's state became non-finite or exploded:"
-                               " reset to the initial pose")
-            self.sim_steps = getattr(self, "sim_steps", 0) + 1
+                self.warn.warn("reset", f"the simulation's state became non-finite or "
+                               f"exploded ({self.sim.last_reset_reason}): reset to the "
+                               f"initial pose")
+            self.sim_steps += 1
             if self.clock_pub is not None and self.sim_steps % self.steps_per_clock == 0:
                 # /clock at clock_rate, also while the simulation is behind: the other
                 # nodes' timers and stamps follow it in steps of 1 / clock_rate.

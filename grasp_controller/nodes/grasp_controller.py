@@ -15,19 +15,18 @@ from __future__ import annotations
 
 import math
 from itertools import chain
-from pathlib import Path
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from emg_hand_sim.hand_model import DIGITS, HandModel
-from emg_hand_sim.nodes._ros import (LATEST_QOS, declare_validated, linked_subscription,
-                                     main_for, warner)
-from emg_hand_sim.nodes.emg_source import default_config_dir
-from emg_hand_sim.params import Param, ParameterError
+from emg_hand_sim.common import qos
+from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
+from emg_hand_sim.common.params import Param, ParameterError
+from emg_hand_sim.common.paths import config_path
+from emg_hand_sim.common.stamps import header_sec
+from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.state_machine import State
@@ -67,17 +66,13 @@ PARAMS = [
           "closing torques held, no contact decided, wrist stopped", low=0.01, high=60.0),
 ]
 
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-
 
 class GraspControllerNode(Node):
     def __init__(self):
         super().__init__("grasp_controller")
         p = declare_validated(self, PARAMS)
         self.hand_model = HandModel()
-        path = Path(p["grasp_file"] or "grasps.yaml")
-        if not path.is_absolute():
-            path = default_config_dir() / path
+        path = config_path(p["grasp_file"], "grasps.yaml")
         try:
             grasps = load_grasps(path, self.hand_model, p["max_torque"])
         except GraspLibraryError as exc:
@@ -93,12 +88,14 @@ class GraspControllerNode(Node):
         self.digit_force = {}
         self.object_speed = None
         self._last_pose = None
-        self.cmd_pub = self.create_publisher(ActuatorCommand, "hand/actuator_command", QOS)
-        self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state", QOS)
-        linked_subscription(self, SensingVector, "sensing_vector", self.on_sensing, QOS)
-        linked_subscription(self, JointState, "joint_states", self.on_joints, LATEST_QOS)
-        linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, LATEST_QOS)
-        linked_subscription(self, PoseStamped, "object/pose", self.on_pose, LATEST_QOS)
+        self.cmd_pub = self.create_publisher(ActuatorCommand, "hand/actuator_command",
+                                             qos.CONTROL)
+        self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state",
+                                               qos.CONTROL)
+        linked_subscription(self, SensingVector, "sensing_vector", self.on_sensing, qos.STREAM)
+        linked_subscription(self, JointState, "joint_states", self.on_joints, qos.LATEST)
+        linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, qos.LATEST)
+        linked_subscription(self, PoseStamped, "object/pose", self.on_pose, qos.LATEST)
         self.timer = self.create_timer(1.0 / p["rate"], self.on_timer)
         self.state_timer = self.create_timer(1.0 / p["state_rate"], self.publish_state)
         self.last_cmd = None
@@ -153,7 +150,7 @@ class GraspControllerNode(Node):
         self.digit_force = force
 
     def on_pose(self, msg: PoseStamped) -> None:
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = header_sec(msg.header)
         pos = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
         if self._last_pose is not None and t > self._last_pose[0]:
             self.object_speed = float(np.linalg.norm(pos - self._last_pose[1]) /

@@ -1,6 +1,6 @@
 """Figures drawn from a recorded bag (matplotlib, no display needed).
 
-    python -m emg_hand_sim.figures BAG OUT_DIR      # every figure the bag has data for
+    python -m emg_hand_sim.system.figures BAG OUT_DIR      # every figure the bag has data for
 """
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ def _plt():
 
 def plot_emg(bag, out) -> Path:
     """Raw EMG of one channel, MAV of every channel, and the intent cues over time."""
-    from emg_hand_sim.recording import read_bag, stamp_sec
+    from emg_hand_sim.common.stamps import header_sec
+    from emg_hand_sim.forearm.recording import read_bag
     plt = _plt()
     msgs = read_bag(bag, {"/emg/raw", "/emg/features", "/emg/intent"})
     raws = [m for _, m in msgs.get("/emg/raw", [])]
@@ -28,7 +29,7 @@ def plot_emg(bag, out) -> Path:
     intents = [m for _, m in msgs.get("/emg/intent", [])]
     if not raws:
         raise ValueError(f"{bag}: no raw EMG to plot")
-    t0 = stamp_sec(raws[0].header)
+    t0 = header_sec(raws[0].header)
     n_ch = len(raws[0].channel_names)
     x = np.vstack([np.asarray(m.data).reshape(m.num_samples, n_ch) for m in raws])
     t = t0 + np.arange(x.shape[0]) / raws[0].sample_rate - t0
@@ -38,7 +39,7 @@ def plot_emg(bag, out) -> Path:
     axes[0].set_ylabel(f"{raws[0].channel_names[0]} [uV]")
     axes[0].set_title("Synthetic surface EMG, features and intent")
     if feats:
-        te = np.array([stamp_sec(m.header) for m in feats]) - t0
+        te = np.array([header_sec(m.header) for m in feats]) - t0
         mav = np.array([np.asarray(m.values)[:len(m.channel_names)] for m in feats])
         for c in range(mav.shape[1]):
             axes[1].plot(te, mav[:, c] * 1e6, lw=0.8, label=feats[0].channel_names[c])
@@ -46,7 +47,7 @@ def plot_emg(bag, out) -> Path:
         axes[1].legend(ncol=8, fontsize=7, loc="upper right")
     names = sorted({m.intent for m in intents}) or ["rest"]
     if intents:
-        ti = [stamp_sec(m.header) - t0 for m in intents] + [t[-1]]
+        ti = [header_sec(m.header) - t0 for m in intents] + [t[-1]]
         yi = [names.index(m.intent) for m in intents]
         axes[2].step(ti, yi + [yi[-1]], where="post")
         axes[2].set_yticks(range(len(names)), names, fontsize=7)
@@ -91,28 +92,30 @@ STATE_NAMES = ["Neutral", "Closing", "Hold", "Extend", "Squeeze", "Opening"]
 
 def grasp_windows(bag) -> dict:
     """{grasp: (t_start, t_end)} from the controller's states, in bag stamp seconds."""
-    from emg_hand_sim.recording import read_bag, stamp_sec
+    from emg_hand_sim.common.stamps import header_sec
+    from emg_hand_sim.forearm.recording import read_bag
     msgs = [m for _, m in read_bag(bag, {"/grasp_controller/state"}).get(
         "/grasp_controller/state", [])]
     out = {}
     for m in msgs:
         if not m.grasp:
             continue
-        t = stamp_sec(m.header)
+        t = header_sec(m.header)
         a, b = out.get(m.grasp, (t, t))
         out[m.grasp] = (min(a, t), max(b, t))
     return out
 
 
 def _series(bag):
-    from emg_hand_sim.recording import read_bag, stamp_sec
+    from emg_hand_sim.common.stamps import header_sec
+    from emg_hand_sim.forearm.recording import read_bag
     msgs = read_bag(bag, {"/grasp_controller/state", "/sensing_vector", "/hand/contacts",
                           "/joint_states", "/object/pose"})
-    st = [(stamp_sec(m.header), m) for _, m in msgs.get("/grasp_controller/state", [])]
-    sv = [(stamp_sec(m.header), m) for _, m in msgs.get("/sensing_vector", [])]
-    ct = [(stamp_sec(m.header), m) for _, m in msgs.get("/hand/contacts", [])]
-    js = [(stamp_sec(m.header), m) for _, m in msgs.get("/joint_states", [])]
-    po = [(stamp_sec(m.header), m) for _, m in msgs.get("/object/pose", [])]
+    st = [(header_sec(m.header), m) for _, m in msgs.get("/grasp_controller/state", [])]
+    sv = [(header_sec(m.header), m) for _, m in msgs.get("/sensing_vector", [])]
+    ct = [(header_sec(m.header), m) for _, m in msgs.get("/hand/contacts", [])]
+    js = [(header_sec(m.header), m) for _, m in msgs.get("/joint_states", [])]
+    po = [(header_sec(m.header), m) for _, m in msgs.get("/object/pose", [])]
     return st, sv, ct, js, po
 
 
@@ -124,7 +127,7 @@ def _digit_force(contacts_msg, digit):
     (not the palm's) with bodies that are not the hand's."""
     global _HAND
     if _HAND is None:
-        from emg_hand_sim.hand_model import HandModel
+        from emg_hand_sim.hand.model import HandModel
         _HAND = HandModel()
     return sum(c.normal_force for c in contacts_msg.contacts
                if _HAND.digit_moving(c.body_a) == digit and c.body_b not in _HAND.segments)
@@ -200,9 +203,10 @@ def plot_fig8(bag, out, grasp="tripod") -> Path:
 def grasp_summary(bag) -> dict:
     """Per grasp: states visited (with times), contact time, hold force, whether the object
     stayed held, and the delay from the close cue to Closing."""
-    from emg_hand_sim.recording import read_bag, stamp_sec
+    from emg_hand_sim.common.stamps import header_sec
+    from emg_hand_sim.forearm.recording import read_bag
     st, sv, ct, js, po = _series(bag)
-    cues = [(stamp_sec(m.header), m.intent) for _, m in
+    cues = [(header_sec(m.header), m.intent) for _, m in
             read_bag(bag, {"/emg/intent"}).get("/emg/intent", [])]
     out = {}
     for grasp, (a, b) in grasp_windows(bag).items():

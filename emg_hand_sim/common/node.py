@@ -1,4 +1,4 @@
-"""Helpers shared by the node shells (rclpy): parameters, start-up, stamps, warnings.
+"""What every node shell shares (rclpy): parameters, logged input links, warnings, start-up.
 
 Modelled on the rclpy examples: a node class that declares its parameters and wires
 publishers and subscriptions, and a ``main`` that initialises rclpy, spins and shuts
@@ -17,24 +17,15 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.links import link_line
-from emg_hand_sim.params import Param, ParameterError, check
-from emg_hand_sim.ratelimit import RateLimitedWarner
-
-# For subscriptions where only the newest message counts (hand_sim's actuator commands,
-# the controller's view of the hand: joint states, contacts, object pose): a command or a
-# state is superseded by the next. With a deep queue the messages that pile up while a
-# callback runs are taken one per executor round, each late by the whole backlog (seen:
-# hand_sim 0.85 s behind the controller, the closing digits still at rest).
-LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
-
+from emg_hand_sim.common.discovery import link_line
+from emg_hand_sim.common.params import Param, ParameterError, check
+from emg_hand_sim.common.ratelimit import RateLimitedWarner
 
 class _InputLinks:
     """Polls the subscriptions' matched publisher counts on a steady-clock timer (it runs
     before a node on simulated time has a clock) and logs each change
-    (:mod:`emg_hand_sim.links`). Polled, not a matched-event handler per subscription: each
+    (:mod:`emg_hand_sim.common.discovery`). Polled, not a matched-event handler per subscription: each
     handler is one more waitable that the executor sets up in every wait, before every
     callback of the node."""
 
@@ -60,7 +51,7 @@ class _InputLinks:
 
 def linked_subscription(node: Node, msg_type, topic: str, callback, qos, **kwargs):
     """``node.create_subscription`` whose link is logged: each change in the number of
-    publishers the subscription takes messages from, at INFO (:mod:`emg_hand_sim.links`),
+    publishers the subscription takes messages from, at INFO (:mod:`emg_hand_sim.common.discovery`),
     the subscriber's own view of its link, which whoever starts the graph waits for."""
     links = getattr(node, "_input_links", None)
     if links is None:
@@ -113,15 +104,6 @@ def warner(node: Node, period: float = 2.0) -> RateLimitedWarner:
     """A rate-limited warning channel on the node's logger."""
     logger = node.get_logger()
     return RateLimitedWarner(lambda text: logger.warning(text), period=period)
-
-
-def stamp_to_sec(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
-def sec_to_stamp(t: float, stamp_type):
-    ns = int(round(t * 1e9))
-    return stamp_type(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def _finish(node) -> None:

@@ -20,19 +20,9 @@ from typing import Iterator
 
 import numpy as np
 
-PACKAGE = "myo_hand"
+from emg_hand_sim.common.paths import PACKAGE, msg_dir
+from emg_hand_sim.common.stamps import header_sec
 
-
-def msg_dir() -> Path:
-    """Directory of the package's .msg files (installed share, else the source tree)."""
-    try:
-        from ament_index_python import get_package_share_directory
-        d = Path(get_package_share_directory(PACKAGE)) / "msg"
-        if d.is_dir():
-            return d
-    except Exception:
-        pass
-    return Path(__file__).resolve().parents[1] / "msg"
 
 
 def typestore():
@@ -44,11 +34,6 @@ def typestore():
         types.update(get_types_from_msg(f.read_text(), f"{PACKAGE}/msg/{f.stem}"))
     store.register(types)
     return store
-
-
-def msg_definition(name: str) -> str:
-    """The .msg text of one of the package's messages (e.g. ``EmgRaw``)."""
-    return (msg_dir() / f"{name}.msg").read_text()
 
 
 @dataclass
@@ -78,10 +63,6 @@ def read_bag(path, topics=None) -> dict[str, list]:
         for conn, t, raw in reader.messages(connections=conns):
             out.setdefault(conn.topic, []).append((int(t), reader.deserialize(raw, conn.msgtype)))
     return out
-
-
-def stamp_sec(header) -> float:
-    return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
 @dataclass
@@ -158,9 +139,9 @@ def recording_from_bag(path, topic: str = "/emg/raw", intent_topic: str = "/emg/
             raise ValueError(f"{path}: chunks {last_seq + 1}..{m.sequence - 1} are missing")
         last_seq = m.sequence
         parts.append(np.asarray(m.data, dtype=float).reshape(m.num_samples, len(names)))
-    labels = [(stamp_sec(m.header), m.intent, float(m.level))
+    labels = [(header_sec(m.header), m.intent, float(m.level))
               for _, m in msgs.get(intent_topic, [])]
-    return Recording(np.vstack(parts), fs, names, start_time=stamp_sec(first.header),
+    return Recording(np.vstack(parts), fs, names, start_time=header_sec(first.header),
                      labels=labels or None)
 
 

@@ -1,5 +1,5 @@
 """The paper's contact model for one simulator step, compiled with numba: the same
-computation as :mod:`emg_hand_sim.contact` and ``HandSimulation``'s reference path
+computation as :mod:`emg_hand_sim.simulator.contact` and ``HandSimulation``'s reference path
 (``contact_backend="numpy"``), written as loops over plain floats so that it runs as
 machine code. Pure Python source, no rclpy; ``NUMBA_DISABLE_JIT=1`` runs it as Python.
 

@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from emg_hand_sim.simulator.geometry import cross_rows
+
 
 @dataclass
 class Ellipsoid:
@@ -130,16 +132,11 @@ def ellipsoids_box(centres, M, box: Box):
     return d, pa, pa - d[:, None] * n, -n
 
 
-def _cross(a, b):
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
 def _tangent_basis(u):
     a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = _cross(u, a)
+    t1 = cross_rows(u, a)
     t1 /= math.sqrt(float(t1 @ t1))
-    return t1, _cross(u, t1)
+    return t1, cross_rows(u, t1)
 
 
 def _fibonacci_sphere(n: int) -> np.ndarray:
@@ -150,7 +147,7 @@ def _fibonacci_sphere(n: int) -> np.ndarray:
     return np.stack([r * np.cos(ph), r * np.sin(ph), z], axis=1)
 
 
-_SEARCH = _fibonacci_sphere(200)
+SEARCH_DIRECTIONS = _fibonacci_sphere(200)
 
 
 class EllipsoidPair:
@@ -168,23 +165,12 @@ class EllipsoidPair:
         hj, xj = ej.support(-u, Mj)
         return -hi - hj, xi, xj
 
-    @staticmethod
-    def lower_bound(ei: Ellipsoid, ej: Ellipsoid) -> float:
-        """A cheap lower bound of Δ (the gap along the line of centres): if it is
-        positive, the ellipsoids are apart by at least that much."""
-        d = ej.center - ei.center
-        n = math.sqrt(float(d @ d))
-        if n == 0:
-            return -math.inf
-        u = d / n
-        return -ei.support(u)[0] - ej.support(-u)[0]
-
     def solve(self, ei: Ellipsoid, ej: Ellipsoid) -> ContactGeometry:
         Mi, Mj = ei.matrix(), ej.matrix()
         if self.u is None:
             # Initialisation: the best of a set of directions, from centre i towards j first.
             d = ej.center - ei.center
-            cands = _SEARCH if np.linalg.norm(d) == 0 else np.vstack([d / np.linalg.norm(d), _SEARCH])
+            cands = SEARCH_DIRECTIONS if np.linalg.norm(d) == 0 else np.vstack([d / np.linalg.norm(d), SEARCH_DIRECTIONS])
             vals = [self._s(ei, ej, Mi, Mj, u)[0] for u in cands]
             u = cands[int(np.argmax(vals))].copy()
         else:

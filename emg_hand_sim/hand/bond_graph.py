@@ -42,11 +42,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from emg_hand_sim.hand_model import DIGITS
+from emg_hand_sim.hand.model import DIGITS
+
+
+def one_junction_torque(r, tendon_force, k, theta, theta0, b, omega):
+    """The effort sum of a joint's 1-junction, the torque on the multibody [N m]:
+    tau_i = r_i F - k_i (theta_i - theta0_i) - b_i w_i (elementwise over joints)."""
+    return r * tendon_force - k * (theta - theta0) - b * omega
 
 
 @dataclass(frozen=True)
 class DigitBondGraph:
+    """One digit's bond graph: the TF moduli, C and R elements of its flexion joints."""
+
     joints: tuple[str, ...]
     r: np.ndarray            # [m] tendon moment arm per joint (TF moduli)
     k: np.ndarray            # [N m/rad] joint stiffness (C)
@@ -56,13 +64,14 @@ class DigitBondGraph:
     lower: tuple[float, ...] = ()  # [rad] the joints' extension stops (the open digit)
 
     def tendon_force(self, tau_a: float) -> float:
+        """F = tau_a / r_a [N], through TF(1/r_a)."""
         return tau_a / self.r_actuator
 
     def joint_torques(self, tau_a: float, theta, omega) -> np.ndarray:
         """Torques on the multibody at each joint [N m] (the 1-junction efforts)."""
-        theta = np.asarray(theta, float)
-        omega = np.asarray(omega, float)
-        return self.r * self.tendon_force(tau_a) - self.k * (theta - self.theta0) - self.b * omega
+        return one_junction_torque(self.r, self.tendon_force(tau_a), self.k,
+                                   np.asarray(theta, float), self.theta0, self.b,
+                                   np.asarray(omega, float))
 
     def holding_torque(self, theta) -> float:
         """The smallest actuator torque [N m] at which no joint's spring pulls it open from

@@ -16,43 +16,67 @@ from pathlib import Path
 
 import numpy as np
 
+CAMERA = dict(target=(0.09, 0.0, 0.02), distance=0.28, yaw=35.0, pitch=-30.0)
+
+
+def render(sim, path, width: int = 640, height: int = 480, target=(0.1, 0.0, 0.0),
+           distance: float = 0.35, yaw: float = 50.0, pitch: float = -35.0) -> Path:
+    """An offscreen PNG of a simulation's current state from PyBullet's CPU renderer
+    (TinyRenderer: no display, no GPU)."""
+    pb, c = sim.pb, sim.client
+    view = pb.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0, 2,
+                                                physicsClientId=c)
+    proj = pb.computeProjectionMatrixFOV(45, width / height, 0.01, 5.0, physicsClientId=c)
+    _, _, rgba, _, _ = pb.getCameraImage(width, height, view, proj,
+                                         renderer=pb.ER_TINY_RENDERER, physicsClientId=c)
+    img = np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3]
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    plt.imsave(path, img)
+    return path
+
 
 def render_state(out, joints: dict, object_position=None, object_orientation=None,
                  width=640, height=480, **camera) -> Path:
-    from emg_hand_sim.simulation import HandSimulation, ObjectSpec, SimConfig
+    """A picture of the hand at the joint angles [rad] and the object at its pose."""
+    from emg_hand_sim.simulator.simulation import HandSimulation, ObjectSpec, SimConfig
     spec = ObjectSpec()
     if object_position is not None:
         spec = ObjectSpec(position=tuple(object_position))
     sim = HandSimulation(SimConfig(), spec)
     try:
-        unknown = [j for j in joints if j not in sim.joint_index]
+        unknown = [j for j in joints if j not in sim.body.joint_index]
         if unknown:
             raise ValueError(f"unknown joint(s) {unknown}; joints: {', '.join(sim.joint_names)}")
         for name, q in joints.items():
-            sim.p.resetJointState(sim.hand, sim.joint_index[name], float(q),
+            sim.pb.resetJointState(sim.hand, sim.body.joint_index[name], float(q),
                                   physicsClientId=sim.client)
         if object_position is not None and sim.object is not None:
             orn = object_orientation if object_orientation is not None else (0, 0, 0, 1)
-            sim.p.resetBasePositionAndOrientation(sim.object, list(object_position), list(orn),
-                                                  physicsClientId=sim.client)
-        cam = dict(target=(0.09, 0.0, 0.02), distance=0.28, yaw=35.0, pitch=-30.0)
-        cam.update(camera)
-        return sim.render(out, width, height, **cam)
+            sim.pb.resetBasePositionAndOrientation(sim.object, list(object_position), list(orn),
+                                                   physicsClientId=sim.client)
+        return render(sim, out, width, height, **{**CAMERA, **camera})
     finally:
         sim.close()
 
 
 def state_from_bag(bag, at: float | None = None):
-    from emg_hand_sim.recording import read_bag, stamp_sec
+    """Joint angles, object position and orientation recorded in a bag at ``at`` s from
+    its first joint state (the last, when None)."""
+    from emg_hand_sim.common.stamps import header_sec
+    from emg_hand_sim.forearm.recording import read_bag
     msgs = read_bag(bag, {"/joint_states", "/object/pose"})
     js = [m for _, m in msgs.get("/joint_states", [])]
     if not js:
         raise ValueError(f"{bag}: no /joint_states")
-    t0 = stamp_sec(js[0].header)
-    pick = js[-1] if at is None else [m for m in js if stamp_sec(m.header) - t0 <= at][-1]
-    t = stamp_sec(pick.header)
+    t0 = header_sec(js[0].header)
+    pick = js[-1] if at is None else [m for m in js if header_sec(m.header) - t0 <= at][-1]
+    t = header_sec(pick.header)
     joints = dict(zip(pick.name, pick.position))
-    poses = [m for _, m in msgs.get("/object/pose", []) if stamp_sec(m.header) <= t]
+    poses = [m for _, m in msgs.get("/object/pose", []) if header_sec(m.header) <= t]
     pos = orn = None
     if poses:
         q = poses[-1].pose

@@ -1,0 +1,1 @@
+"""The forearm: synthetic surface EMG, scripted intent scenarios and recordings."""

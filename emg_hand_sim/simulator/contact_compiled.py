@@ -1,0 +1,70 @@
+"""The paper's contact model for one step as machine code: the default back-end
+(``contact_backend="compiled"``), :mod:`emg_hand_sim.simulator.contact_kernel` on arrays
+packed once. Signature: :mod:`emg_hand_sim.simulator.contact_model`."""
+from __future__ import annotations
+
+import numpy as np
+
+from emg_hand_sim.simulator import contact_kernel as ck
+from emg_hand_sim.simulator.contact import EllipsoidPair, SEARCH_DIRECTIONS
+from emg_hand_sim.simulator.contact_model import ContactScene, TrackedNormals
+
+
+class CompiledContacts:
+    """The contact model's compiled back-end."""
+
+    def __init__(self, scene: ContactScene):
+        self.scene = scene
+        S, P = len(scene.seg_links), len(scene.pair_i)
+        depth = max([len(ch) for ch in scene.seg_chain] + [1])
+        self.chain = np.full((S, depth, 2), -1, dtype=np.int64)
+        for s, ch in enumerate(scene.seg_chain):
+            for m, (jk, piv) in enumerate(ch):
+                self.chain[s, m] = (jk, piv)
+        self.seg_links = np.array(scene.seg_links, dtype=np.int64)
+        self.joint_ids = np.array(scene.joint_ids, dtype=np.int64)
+        self.seg_bound, self.pair_bound = scene.seg_bound, scene.pair_bound
+        self.prm = self._parameters(scene)
+        self.obj = self._object(scene)
+        self.search = np.ascontiguousarray(SEARCH_DIRECTIONS)
+        rows = S + P          # at most one contact per segment with the object, per pair
+        self.ij = np.zeros((rows, 2), dtype=np.int64)
+        self.vec = np.zeros((rows, 4, 3))
+        self.s = np.zeros((rows, 2))
+
+    @staticmethod
+    def _parameters(scene: ContactScene) -> np.ndarray:
+        prm, solver = scene.params, EllipsoidPair()   # the solver's defaults
+        out = np.zeros(ck.PRM_SIZE)
+        out[[ck.PRM_STIFFNESS, ck.PRM_DAMPING, ck.PRM_FRICTION, ck.PRM_SLIP, ck.PRM_H,
+             ck.PRM_BALANCE, ck.PRM_TOL, ck.PRM_MAX_ITER]] = (
+            prm.stiffness, prm.damping, prm.friction, prm.slip_velocity, scene.dt,
+            float(scene.balance_external), solver.tol, solver.max_iter)
+        return out
+
+    @staticmethod
+    def _object(scene: ContactScene) -> np.ndarray:
+        out = np.zeros(ck.OBJ_SIZE)
+        if scene.obj_shape:
+            out[ck.OBJ_PRESENT] = 1.0
+            out[ck.OBJ_SHAPE] = ck.SHAPE_BOX if scene.obj_shape == "box" else ck.SHAPE_SPHERE
+            out[ck.OBJ_HALF:ck.OBJ_HALF + 3] = np.resize(scene.obj_half, 3)
+            out[ck.OBJ_REACH] = scene.object_reach
+            out[ck.OBJ_MASS] = scene.obj_mass
+            out[ck.OBJ_INERTIA_MIN] = scene.obj_inertia_min
+        return out
+
+    def __call__(self, links, obj_state, inertia, tracked: TrackedNormals):
+        """The step's contact rows and the contacts' joint torques."""
+        s, o = self.scene, self.obj
+        if obj_state is not None:
+            opos, oquat, ov, ow = obj_state
+            o[ck.OBJ_POS:ck.OBJ_ANG + 3] = tuple(opos) + tuple(oquat) + tuple(ov) + tuple(ow)
+        torque = np.zeros(len(s.joint_ids))
+        n = ck.find_contacts(links, self.seg_links, s.seg_radii, self.seg_bound, o,
+                             tracked.obj_u, tracked.obj_has, s.pair_i, s.pair_j,
+                             self.pair_bound, tracked.pair_active, tracked.pair_u,
+                             tracked.pair_has, inertia, self.chain, self.joint_ids,
+                             s.axis_local, self.prm, self.search, self.ij, self.vec, self.s,
+                             torque)
+        return (self.ij[:n].copy(), self.vec[:n].copy(), self.s[:n].copy()), torque

@@ -1,0 +1,347 @@
+"""The hand on PyBullet: the Table I multibody, bond-graph actuation and the paper's
+contact model (or Bullet's own contact, for comparison). Pure Python: no rclpy.
+
+Each physics step (default 1 kHz):
+
+1. the flexion joints of each digit get the torques of the digit's bond graph for the
+   commanded actuator torque (:mod:`emg_hand_sim.simulator.actuation`);
+2. the preshape and wrist joints follow their position / velocity commands (Bullet's
+   joint motors, with a torque limit);
+3. with ``contact_model="ellipsoid"``, the signed distance Δ of every hand ellipsoid to
+   the object (analytic against the box's faces; tracked ellipsoid-ellipsoid for a
+   sphere) and between the fingertips of different digits gives viscoelastic forces,
+   applied to both bodies at the contact points; Bullet's collision between hand and
+   object is off. With ``contact_model="bullet"``, Bullet's own contact acts instead
+   (the ellipsoids' convex hulls);
+4. Bullet integrates the multibody (the bond graphs' I elements).
+
+A non-finite or exploding state resets the simulation to its initial pose
+(:attr:`HandSimulation.last_reset_reason` says why).
+"""
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from emg_hand_sim.hand.bond_graph import hand_bond_graphs
+from emg_hand_sim.hand.model import DEFAULT_BREADTH, DEFAULT_LENGTH, DIGITS, HandModel
+from emg_hand_sim.hand.urdf import write_urdf
+from emg_hand_sim.simulator import scene
+from emg_hand_sim.simulator.actuation import FlexionActuators, JointMotors
+from emg_hand_sim.simulator.contact import ContactParameters
+from emg_hand_sim.simulator.contact_model import (ContactRecord, ContactScene, TrackedNormals,
+                                                  no_contacts, segment_chains,
+                                                  self_contact_pairs)
+from emg_hand_sim.simulator.dynamics import JointDynamics, link_states
+from emg_hand_sim.simulator.geometry import dot3
+from emg_hand_sim.simulator.scene import ObjectSpec
+
+GRAVITY = 9.81                  # [m/s^2]
+INERTIA_UPDATE_STEPS = 5        # the apparent inertia and gravity torques every 5 steps
+MAX_OBJECT_SPEED = 50.0         # [m/s] beyond these the object's state "exploded"
+MAX_OBJECT_SPIN = 500.0         # [rad/s]
+BACKENDS = ("compiled", "numpy")
+
+__all__ = ["ContactRecord", "HandSimulation", "ObjectSpec", "SimConfig", "GRAVITY"]
+
+
+@dataclass
+class SimConfig:
+    """The simulator's settings."""
+
+    physics_rate: float = 1000.0            # [Hz]
+    contact_model: str = "ellipsoid"        # "ellipsoid" or "bullet"
+    contact: ContactParameters = field(default_factory=ContactParameters)
+    gravity: float = GRAVITY                # [m/s^2]
+    preshape_max_torque: float = 0.5        # [N m] of the position-controlled hand joints
+    wrist_max_torque: float = 5.0           # [N m] of the wrist joints
+    preshape_speed: float = 2.0             # [rad/s] default speed limit
+    # [rad/s] beyond this the state "exploded" (Bullet clamps joint speeds at 100 rad/s)
+    max_speed: float = 95.0
+    hand_length: float = DEFAULT_LENGTH     # [m]
+    hand_breadth: float = DEFAULT_BREADTH   # [m]
+    self_contact: bool = True
+    # "compiled": the contact model as machine code (contact_compiled, numba); "numpy":
+    # the same computation vectorised in numpy, kept as its reference.
+    contact_backend: str = "compiled"
+    # Let the joints' implicit integration hold gravity's and the contacts' torques over
+    # the step, so that the equilibria under load are the bond graph's own. Without it
+    # (False) the implicit scaling weakens the tendon against gravity and contact by
+    # 1 + 4 h D / J (about 7 at an index MCP, 200 at its DIP): kept only to compare.
+    balance_external: bool = True
+    # [m] a table under the hand catches a dropped object (Bullet's contact; the hand
+    # ignores it)
+    table_height: float = -0.08
+
+
+class HandSimulation:
+    """The simulated hand: commands in, one physics step at a time, state out."""
+
+    def __init__(self, config: SimConfig = SimConfig(), obj: ObjectSpec | None = ObjectSpec(),
+                 urdf_dir=None):
+        import pybullet
+        if config.contact_backend not in BACKENDS:
+            raise ValueError(f"contact_backend '{config.contact_backend}': "
+                             "'compiled' or 'numpy'")
+        self.pb = pybullet
+        self.cfg = config
+        self.model = HandModel(config.hand_length, config.hand_breadth)
+        self.dt = 1.0 / config.physics_rate
+        self._tmp = tempfile.TemporaryDirectory(prefix="myo_hand_urdf_")
+        self.urdf = write_urdf(self.model, urdf_dir or self._tmp.name)
+        self.client = pybullet.connect(pybullet.DIRECT)
+        self.obj_spec = obj
+        self._build()
+
+    # ------------------------------------------------------------------ set-up
+    def _build(self) -> None:
+        pb, c, cfg = self.pb, self.client, self.cfg
+        scene.start_world(pb, c, self.dt, cfg.gravity)
+        self.body = scene.load_hand(pb, c, self.urdf, self.model)
+        self.hand = self.body.body
+        self.joint_names, self.joint_ids = self.body.joint_names, self.body.joint_ids
+        self.link_index = self.body.link_index
+        self.segments = list(self.model.segments.values())
+        self.driven = list(self.model.preshape_joints())
+        self.dynamics = JointDynamics(pb, c, self.hand, self.joint_ids, cfg.gravity)
+        self._build_actuation()
+        self.object = self.table = None
+        if self.obj_spec is not None:
+            self.object = scene.make_object(pb, c, self.body, self.obj_spec,
+                                            cfg.contact.friction, cfg.contact_model == "bullet")
+            self.table = scene.make_table(pb, c, self.body, cfg.table_height)
+        self._build_contact_model()
+        self.applied = np.zeros(len(self.joint_ids))
+        self._contact_torque = np.zeros(len(self.joint_ids))
+        self._no_torque = np.zeros(len(self.joint_ids))
+        self._steps = 0
+        self.time = 0.0
+        self.resets = 0
+        self.last_reset_reason = ""
+        self._initial_state = pb.saveState(physicsClientId=c)
+
+    def _build_actuation(self) -> None:
+        position = self.body.position_of()
+        self.digits = hand_bond_graphs(self.model)
+        flex = {d: [position[self.body.joint_index[j]] for j in bg.joints]
+                for d, bg in self.digits.items()}
+        self.flexion = FlexionActuators(self.digits, flex, self.dt)
+        self.actuator_torque = {d: 0.0 for d in DIGITS}
+        joints = {j: (self.body.joint_index[j], position[self.body.joint_index[j]])
+                  for j in self.driven}
+        ranges = {j: (self.model.joint(j).lower, self.model.joint(j).upper)
+                  for j in self.driven}
+        limits = {j: self.cfg.wrist_max_torque if j.startswith("wrist")
+                  else self.cfg.preshape_max_torque for j in self.driven}
+        self.motors = JointMotors(self.pb, self.client, self.hand, joints, ranges, limits,
+                                  self.cfg.preshape_speed)
+        self._driven_pos = [joints[j][1] for j in self.driven]
+
+    def _build_contact_model(self) -> None:
+        pairs = self_contact_pairs(self.segments) if self.cfg.self_contact else []
+        o = self.obj_spec
+        cs = ContactScene(
+            seg_links=[self.link_index[s.name] for s in self.segments],
+            seg_radii=np.array([s.radii for s in self.segments]),
+            seg_chain=segment_chains(self.model, self.segments, self.joint_names),
+            pair_i=np.array([a for a, _ in pairs], dtype=np.int64),
+            pair_j=np.array([b for _, b in pairs], dtype=np.int64),
+            joint_ids=self.joint_ids, axis_local=self.dynamics.axis_local,
+            params=self.cfg.contact, dt=self.dt, balance_external=self.cfg.balance_external)
+        if o is not None:
+            cs.obj_shape, cs.obj_half, cs.obj_mass = o.shape, np.asarray(o.size, float), o.mass
+            cs.obj_inertia_min = scene.object_min_inertia(self.pb, self.client, self.object,
+                                                          o.mass)
+        self.contact_scene = cs
+        self.tracked = TrackedNormals.empty(len(self.segments), len(pairs))
+        self._contact_rows, self._contacts = no_contacts(), []
+        self.contact_backend = None
+        if self.cfg.contact_model == "ellipsoid":
+            self.contact_backend = make_backend(self.cfg.contact_backend, cs)
+            # Compile (or load from numba's cache) now rather than in the first step.
+            self.contact_backend(self.link_states(), self.object_state(),
+                                 self.dynamics.apparent_inertia, self.tracked.copy())
+
+    # ------------------------------------------------------------------ commands
+    def set_actuator_torque(self, digit: str, torque: float) -> None:
+        """The commanded torque [N m] of a digit's flexion actuator (its bond graph's MSe)."""
+        if digit not in self.actuator_torque:
+            raise KeyError(f"unknown actuator '{digit}'; actuators: {', '.join(DIGITS)}")
+        self.actuator_torque[digit] = float(torque)
+
+    def set_joint_target(self, joint: str, mode: str, position: float = 0.0,
+                         velocity: float = 0.0) -> None:
+        """A position [rad] (at most ``velocity`` [rad/s]) or velocity target of a driven
+        joint."""
+        if joint not in self.driven:
+            raise KeyError(f"'{joint}' is not a directly driven joint; driven: "
+                           f"{', '.join(self.driven)}")
+        self.motors.targets[joint] = (mode, float(position), float(velocity))
+
+    # ------------------------------------------------------------------ state
+    def _read_joints(self):
+        st = self.pb.getJointStates(self.hand, self.joint_ids, physicsClientId=self.client)
+        return st, np.array([s[0] for s in st]), np.array([s[1] for s in st])
+
+    def joint_states(self):
+        """(position [rad], velocity [rad/s], effort [N m]) of every joint: the effort of a
+        flexion joint is its bond-graph torque, of a driven joint its motor's torque."""
+        st, pos, vel = self._read_joints()
+        eff = self.applied.copy()
+        for k in self._driven_pos:
+            eff[k] = st[k][3]
+        return pos, vel, eff
+
+    def link_states(self) -> np.ndarray:
+        """Every link's state (:func:`~emg_hand_sim.simulator.dynamics.link_states`)."""
+        return link_states(self.pb, self.client, self.hand, self.dynamics.links)
+
+    def object_state(self):
+        """The object's position, orientation, velocity, angular velocity; None without
+        one."""
+        if self.object is None:
+            return None
+        pos, orn = self.pb.getBasePositionAndOrientation(self.object,
+                                                         physicsClientId=self.client)
+        v, w = self.pb.getBaseVelocity(self.object, physicsClientId=self.client)
+        return pos, orn, v, w
+
+    def object_pose(self):
+        """The object's position [m] and orientation (x, y, z, w); (None, None) without one."""
+        if self.object is None:
+            return None, None
+        pos, orn, _, _ = self.object_state()
+        return np.array(pos), np.array(orn)
+
+    def reset(self) -> None:
+        """Back to the initial pose, every command cleared."""
+        self.pb.restoreState(self._initial_state, physicsClientId=self.client)
+        scene.release_motors(self.pb, self.client, self.body)
+        self.tracked.forget()
+        self.actuator_torque = {d: 0.0 for d in DIGITS}
+        self.motors.reset()         # the motors were switched off above
+        self.resets += 1
+
+    # ------------------------------------------------------------------ step
+    def step(self) -> bool:
+        """One physics step; False if the state had to be reset."""
+        pb, c = self.pb, self.client
+        _, pos, vel = self._read_joints()
+        links = None
+        if self._steps % INERTIA_UPDATE_STEPS == 0:
+            links = self.link_states()
+            self.dynamics.update_inertia(pos)
+            if self.cfg.balance_external:
+                self.dynamics.update_gravity(links)
+        self._steps += 1
+        # The paper's contact first: its forces on the phalanges enter the joints' balance.
+        if self.contact_backend is not None:
+            self._apply_contacts(self.link_states() if links is None else links)
+        else:
+            self._read_bullet_contacts()
+        external = self.dynamics.gravity_torque + self._contact_torque \
+            if self.cfg.balance_external else self._no_torque
+        torques = np.zeros(len(self.joint_ids))
+        self.flexion.torques(self.actuator_torque, pos, vel, self.dynamics.apparent_inertia,
+                             external, torques)
+        pb.setJointMotorControlArray(self.hand, self.joint_ids, pb.TORQUE_CONTROL,
+                                     forces=torques.tolist(), physicsClientId=c)
+        self.applied = torques
+        self.motors.send(pos)
+        pb.stepSimulation(physicsClientId=c)
+        self.time += self.dt
+        reason = self._exploded()
+        if reason:
+            self.last_reset_reason = reason
+            self.reset()
+            return False
+        return True
+
+    def _exploded(self) -> str | None:
+        """Why the state after a step cannot go on (non-finite, too fast), or None."""
+        _, pos, vel = self._read_joints()
+        if not np.isfinite(pos).all() or not np.isfinite(vel).all():
+            return "non-finite joint state"
+        if not (np.abs(vel) < self.cfg.max_speed).all():
+            k = int(np.argmax(np.abs(vel)))
+            return f"{self.joint_names[k]} at {vel[k]:.0f} rad/s"
+        if self.object is not None:
+            v, w = self.pb.getBaseVelocity(self.object, physicsClientId=self.client)
+            # False for a non-finite velocity, too.
+            if not (dot3(v, v) < MAX_OBJECT_SPEED ** 2 and dot3(w, w) < MAX_OBJECT_SPIN ** 2):
+                return "the object's velocity exploded"
+        return None
+
+    def _apply_contacts(self, links) -> None:
+        """The paper's contact model for one step: every hand ellipsoid against the
+        object, and the fingertips of neighbouring digits against each other; each
+        contact's force applied to both bodies at its points."""
+        rows, torque = self.contact_backend(links, self.object_state(),
+                                            self.dynamics.apparent_inertia, self.tracked)
+        self._contact_rows, self._contacts, self._contact_torque = rows, None, torque
+        ij, vec, _ = rows
+        pb, c, hand, obj = self.pb, self.client, self.hand, self.object
+        seg_links = self.contact_scene.seg_links
+        for (i, j), (pa, pb_, _, f) in zip(ij.tolist(), vec.tolist()):
+            pb.applyExternalForce(hand, seg_links[i], (-f[0], -f[1], -f[2]), pa,
+                                  pb.WORLD_FRAME, physicsClientId=c)
+            if j < 0:
+                pb.applyExternalForce(obj, -1, f, pb_, pb.WORLD_FRAME, physicsClientId=c)
+            else:
+                pb.applyExternalForce(hand, seg_links[j], f, pb_, pb.WORLD_FRAME,
+                                      physicsClientId=c)
+
+    @property
+    def contacts(self) -> list[ContactRecord]:
+        """The contacts of the last step, hand segment (a) against the object or another
+        segment (b); force on b [N]."""
+        if self._contacts is None:
+            ij, vec, sv = self._contact_rows
+            self._contacts = [
+                ContactRecord(self.segments[i].name,
+                              self.obj_spec.name if j < 0 else self.segments[j].name,
+                              pa, pb, n, float(delta), float(fn), f)
+                for (i, j), (pa, pb, n, f), (delta, fn) in zip(ij.tolist(), vec, sv)]
+        return self._contacts
+
+    def _read_bullet_contacts(self) -> None:
+        self._contacts = []
+        if self.object is None:
+            return
+        link_names = {v: k for k, v in self.link_index.items()}
+        for cp in self.pb.getContactPoints(self.hand, self.object, physicsClientId=self.client):
+            n = -np.array(cp[7])                 # Bullet's normal is on B towards A
+            fn = cp[9]
+            self._contacts.append(ContactRecord(link_names.get(cp[3], "?"), self.obj_spec.name,
+                                                np.array(cp[5]), np.array(cp[6]), n, cp[8],
+                                                fn, fn * n))
+
+    def digit_contact_force(self) -> dict:
+        """Total normal contact force [N] per digit (against the object and other digits)
+        on the segments the digit moves (not the palm's)."""
+        out = {d: 0.0 for d in DIGITS}
+        for cr in self.contacts:
+            for name in (cr.body_a, cr.body_b):
+                d = self.model.digit_moving(name)
+                if d is not None:
+                    out[d] += cr.normal_force
+        return out
+
+    def close(self) -> None:
+        """Disconnect from Bullet and remove the written URDF."""
+        try:
+            self.pb.disconnect(physicsClientId=self.client)
+        except Exception:      # already disconnected
+            pass
+        self._tmp.cleanup()
+
+
+def make_backend(name: str, contact_scene: ContactScene):
+    """The contact model's back-end ``name`` ('compiled' or 'numpy') for the scene."""
+    if name == "compiled":
+        from emg_hand_sim.simulator.contact_compiled import CompiledContacts
+        return CompiledContacts(contact_scene)
+    from emg_hand_sim.simulator.contact_numpy import NumpyContacts
+    return NumpyContacts(contact_scene)
