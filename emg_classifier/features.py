@@ -134,8 +134,7 @@ FEATURE_SETS: dict[str, tuple[str, ...]] = {
 FEATURES = ("MAV", "RMS", "WL", "ZC", "SSC", "MNF", "MDF", "WENG")
 
 #: Units of each feature, as documented in the README.
-FEATURE_UNITS = {"MAV": "V", "RMS": "V", "WL": "V", "ZC": "count", "SSC": "count",
-                 "MNF": "Hz", "MDF": "Hz", "WENG": "ln(V^2)"}
+BLOCK_SUMMED = {"MAV", "RMS", "WL", "ZC", "SSC"}   # sums over the window of per-sample terms
 
 
 def resolve_features(spec) -> tuple[str, ...]:
@@ -283,13 +282,29 @@ class FeatureExtractor:
         n = (x.shape[0] - N) // inc + 1
         if n <= 0:
             return np.zeros((0, len(self.names), x.shape[1]))
-        td = {"MAV", "RMS", "WL", "ZC", "SSC"}
-        if N % inc != 0 or not (set(self.features) & td):
+        if N % inc != 0 or not (set(self.features) & BLOCK_SUMMED):
             return self.extract(sliding_windows(x, N, inc))
+        out = self._block_summed(x, n)
+        rest = [f for f in self.features if f not in BLOCK_SUMMED]
+        if rest:
+            sub = FeatureExtractor(FeatureConfig(**{**self.cfg.__dict__, "features": tuple(rest)}))
+            other = sub.extract(sliding_windows(x, N, inc))
+        cols, j = [], 0
+        for f in self.features:
+            if f in BLOCK_SUMMED:
+                cols.append(out[f][:, None])
+            else:
+                width = self._weng_levels + 1 if f == "WENG" else 1
+                cols.append(other[:, j:j + width])
+                j += width
+        return np.concatenate(cols, axis=1)
+
+    def _block_summed(self, x: np.ndarray, n: int) -> dict:
+        """The features of :data:`BLOCK_SUMMED` over the n sliding windows of x, each
+        (n, C), from the sums of the blocks of one increment."""
+        N, inc = self.cfg.window, self.cfg.increment
         k = N // inc
         used = (n - 1) * inc + N
-        C = x.shape[1]
-        nb = used // inc                       # blocks of one increment
         sums = _block_sums(x[:used], inc, self.cfg.zc_threshold, self.cfg.ssc_threshold,
                            set(self.features))
 
@@ -317,16 +332,4 @@ class FeatureExtractor:
         if "SSC" in self.features:
             out["SSC"] = (window("ssc") - sums["ssc_first"][np.arange(n)]
                           - sums["ssc_last"][last_blk])
-        rest = [f for f in self.features if f not in td]
-        if rest:
-            sub = FeatureExtractor(FeatureConfig(**{**self.cfg.__dict__, "features": tuple(rest)}))
-            other = sub.extract(sliding_windows(x, N, inc))
-        cols, j = [], 0
-        for f in self.features:
-            if f in td:
-                cols.append(out[f][:, None])
-            else:
-                width = self._weng_levels + 1 if f == "WENG" else 1
-                cols.append(other[:, j:j + width])
-                j += width
-        return np.concatenate(cols, axis=1)
+        return out

@@ -105,25 +105,34 @@ class FeaturePipeline:
         is accepted: the windows that span it carry ``FLAG_GAP``.
         """
         names = tuple(channel_names)
-        if not names:
-            raise ChunkRejected("channels", "chunk has no channel names")
-        if not (isinstance(sample_rate, (int, float)) and math.isfinite(sample_rate)
-                and sample_rate > 0):
-            raise ChunkRejected("sample_rate", f"sample_rate {sample_rate!r} Hz is not positive")
-        arr = np.asarray(data, dtype=float)
-        if arr.size != num_samples * len(names):
-            raise ChunkRejected("size", f"data has {arr.size} values, expected num_samples "
-                                f"{num_samples} x {len(names)} channels = "
-                                f"{num_samples * len(names)}")
-        if num_samples == 0:
-            raise ChunkRejected("size", "chunk has no samples")
-        if not np.all(np.isfinite(arr)):
-            bad = int(np.count_nonzero(~np.isfinite(arr)))
-            raise ChunkRejected("non_finite", f"chunk has {bad} NaN or infinite sample(s)")
-        if not math.isfinite(stamp):
-            raise ChunkRejected("stamp", f"stamp {stamp!r} is not finite")
+        arr = check_chunk(sample_rate, names, num_samples, data, stamp)
         if self.stream is None:
             self._start(sample_rate, names)
+        self._check_stream(sample_rate, names)
+        gap = self._continuity(stamp, sequence)
+        # Accepted.
+        x = arr.reshape(num_samples, len(names))
+        start_index = self.windower.samples_seen
+        if start_index == 0:
+            # Windows on the source's grid, not on when we started listening: the stream
+            # began sequence x num_samples samples before this chunk, so a replay, or a
+            # node started late, cuts the same windows as one that saw the first chunk.
+            self.windower.set_phase(int((-sequence * num_samples) % self.increment))
+        if gap:
+            self._gaps.append(start_index)
+        self._chunks.append((start_index, stamp))
+        self._expected_stamp = stamp + num_samples / self.stream[0]
+        self._last_sequence = sequence
+        out = self._windows(self.filter.process(x))
+        # Forget chunks no window can reach any more.
+        oldest_needed = self.windower.samples_seen - self.window
+        while len(self._chunks) > 1 and self._chunks[1][0] <= oldest_needed:
+            self._chunks.popleft()
+        self.windows_out += len(out)
+        return out
+
+    def _check_stream(self, sample_rate: float, names: tuple) -> None:
+        """The chunk belongs to the stream: its channels and sample rate."""
         fs, known = self.stream
         if len(names) != len(known):
             raise ChunkRejected("channels", f"chunk has {len(names)} channels, the stream "
@@ -134,8 +143,12 @@ class FeaturePipeline:
         if abs(sample_rate - fs) > 1e-9 * fs:
             raise ChunkRejected("sample_rate", f"sample_rate changed from {fs:g} Hz to "
                                 f"{sample_rate:g} Hz")
+
+    def _continuity(self, stamp: float, sequence: int) -> bool:
+        """Whether a gap precedes the chunk (a later stamp or a sequence jump); a chunk
+        that goes back is rejected."""
         gap = False
-        tol = self.cfg.gap_tolerance / fs
+        tol = self.cfg.gap_tolerance / self.stream[0]
         if self._expected_stamp is not None:
             if stamp < self._expected_stamp - tol:
                 raise ChunkRejected("stamp_backwards", f"stamp {stamp:.6f} s goes back "
@@ -148,20 +161,10 @@ class FeaturePipeline:
                 raise ChunkRejected("sequence", f"sequence {sequence} does not follow "
                                     f"{self._last_sequence}")
             gap = True
-        # Accepted.
-        x = arr.reshape(num_samples, len(names))
-        start_index = self.windower.samples_seen
-        if start_index == 0:
-            # Windows on the source's grid, not on when we started listening: the stream
-            # began sequence x num_samples samples before this chunk, so a replay, or a
-            # node started late, cuts the same windows as one that saw the first chunk.
-            self.windower.set_phase(int((-sequence * num_samples) % self.increment))
-        if gap:
-            self._gaps.append(start_index)
-        self._chunks.append((start_index, stamp))
-        self._expected_stamp = stamp + num_samples / fs
-        self._last_sequence = sequence
-        y = self.filter.process(x)
+        return gap
+
+    def _windows(self, y: np.ndarray) -> list[FeatureWindow]:
+        """The windows the filtered samples ``y`` complete, flagged."""
         out = []
         for end, window in self.windower.push(y):
             first = end - self.window
@@ -177,11 +180,6 @@ class FeaturePipeline:
             out.append(FeatureWindow(self._next_index, self._time_of(first),
                                      self._time_of(end - 1), values, flags))
             self._next_index += 1
-        # Forget chunks no window can reach any more.
-        oldest_needed = self.windower.samples_seen - self.window
-        while len(self._chunks) > 1 and self._chunks[1][0] <= oldest_needed:
-            self._chunks.popleft()
-        self.windows_out += len(out)
         return out
 
     def _time_of(self, index: int) -> float:
@@ -194,3 +192,27 @@ class FeaturePipeline:
             else:
                 break
         return base_stamp + (index - base_index) / fs
+
+
+def check_chunk(sample_rate, names: tuple, num_samples: int, data, stamp) -> np.ndarray:
+    """A chunk's samples as an array, if the chunk keeps the raw-EMG contract on its own:
+    channel names, a positive sample rate, as many values as samples x channels, finite
+    samples and stamp; else :class:`ChunkRejected`."""
+    if not names:
+        raise ChunkRejected("channels", "chunk has no channel names")
+    if not (isinstance(sample_rate, (int, float)) and math.isfinite(sample_rate)
+            and sample_rate > 0):
+        raise ChunkRejected("sample_rate", f"sample_rate {sample_rate!r} Hz is not positive")
+    arr = np.asarray(data, dtype=float)
+    if arr.size != num_samples * len(names):
+        raise ChunkRejected("size", f"data has {arr.size} values, expected num_samples "
+                            f"{num_samples} x {len(names)} channels = "
+                            f"{num_samples * len(names)}")
+    if num_samples == 0:
+        raise ChunkRejected("size", "chunk has no samples")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.count_nonzero(~np.isfinite(arr)))
+        raise ChunkRejected("non_finite", f"chunk has {bad} NaN or infinite sample(s)")
+    if not math.isfinite(stamp):
+        raise ChunkRejected("stamp", f"stamp {stamp!r} is not finite")
+    return arr

@@ -35,7 +35,9 @@ SELECT = "select_"
 
 
 @dataclass
-class SensingVector:
+class SensingVectorValues:
+    """The values of one sensing vector (the message ``SensingVector`` carries them)."""
+
     grasp: str
     hand: float
     wrist_rotation: float
@@ -46,6 +48,8 @@ class SensingVector:
 
 
 class SensingVectorBuilder:
+    """Decisions, votes and grasp selection over successive feature windows."""
+
     def __init__(self, model: ClassifierModel, vote_window: int = 3,
                  rejection_threshold: float = 0.0, initial_grasp: str = "",
                  grasp_confirm: int = 1):
@@ -59,9 +63,8 @@ class SensingVectorBuilder:
         self.grasp = initial_grasp
         self._votes: deque[str] = deque(maxlen=vote_window)
         self._classes = model.classes
-        self._rest = "rest" if "rest" in self._classes else None
 
-    def update(self, values: np.ndarray) -> SensingVector:
+    def update(self, values: np.ndarray) -> SensingVectorValues:
         """One features window (F, C) in message layout -> the sensing vector."""
         m = self.model
         x = m.vectorize(values)
@@ -78,7 +81,7 @@ class SensingVectorBuilder:
         p /= p.sum()
         confidence = float(p[self._classes.index(decision)]) if decision in self._classes \
             else float(1.0 - p.max())
-        out = SensingVector(self.grasp, 0.0, 0.0, 0.0, decision, confidence, rejected)
+        out = SensingVectorValues(self.grasp, 0.0, 0.0, 0.0, decision, confidence, rejected)
         if decision.startswith(SELECT):
             run = self._select_run
             self._select_run = (decision, run[1] + 1 if run[0] == decision else 1)

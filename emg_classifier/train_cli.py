@@ -85,9 +85,71 @@ def hold_out_last(data: LabelledWindows) -> tuple[LabelledWindows, LabelledWindo
     return data.subset(~test), data.subset(test)
 
 
+def synthetic_sets(a, cfg: dict, pipe, shifts, ex):
+    """Training and held-out windows of a synthetic calibration session, and its name."""
+    proto = cfg.get("protocol", {})
+    classes = cfg.get("classes")
+    kw = dict(repetitions=int(proto.get("repetitions", 3)),
+              levels=tuple(proto.get("levels", (0.3, 0.7))),
+              hold=float(proto.get("hold", 3.0)), rest=float(proto.get("rest", 1.5)))
+    rec = synthetic_session(forearm_of(cfg.get("forearm", {})), classes, **kw)
+    train_set = augmented_windows(rec, pipe, shifts, ex)
+    kw["repetitions"] = int(proto.get("heldout_repetitions", 1))
+    held = synthetic_session(forearm_of(cfg.get("heldout_forearm", cfg.get("forearm", {}))),
+                             classes, seed_order=1, **kw)
+    return (train_set, windows_of(held, pipe, ex),
+            f"synthetic forearm session ({a.config or default_config()})")
+
+
+def bag_sets(a, cfg: dict, pipe, shifts, ex):
+    """Training and held-out windows of a calibration bag (its last repetition of each
+    class held out, unless a held-out bag is given), and its name."""
+    if not a.path:
+        raise SystemExit("emg-train bag: give the calibration bag")
+    rec = recording_from_bag(a.path)
+    if not rec.labels:
+        raise SystemExit(f"emg-train: {a.path} has no intent cues on /emg/intent")
+    if a.heldout:
+        return (augmented_windows(rec, pipe, shifts, ex),
+                windows_of(recording_from_bag(a.heldout), pipe, ex), f"bag {a.path}")
+    train_set, test_set = hold_out_last(windows_of(rec, pipe, ex))
+    if shifts != [0.0]:
+        print("emg-train: shift augmentation needs a separate held-out bag; not used",
+              file=sys.stderr)
+    return train_set, test_set, f"bag {a.path}"
+
+
+def csv_sets(a, cfg: dict, pipe, shifts, ex):
+    """Training and held-out windows of a folder of ``<class>_<rep>.csv`` files (the last
+    repetition of each class held out, unless a held-out folder is given), and its name."""
+    if not a.path or a.sample_rate <= 0:
+        raise SystemExit("emg-train csv: give the folder and --sample-rate")
+    sessions = csv_sessions(a.path, a.sample_rate)
+    if a.heldout:
+        train_recs = [r for _, r in sessions]
+        test_recs = [r for _, r in csv_sessions(a.heldout, a.sample_rate)]
+    else:
+        last = {}
+        for rep, r in sessions:
+            last[r.labels[0][1]] = max(last.get(r.labels[0][1], rep), rep)
+        train_recs = [r for rep, r in sessions if rep != last[r.labels[0][1]]]
+        test_recs = [r for rep, r in sessions if rep == last[r.labels[0][1]]]
+        if not train_recs:
+            raise SystemExit("emg-train csv: need at least two repetitions per class")
+    # Each file starts with the class held: no transition to exclude but the filters'.
+    train_set = LabelledWindows.concat([augmented_windows(r, pipe, shifts, 0.0)
+                                        for r in train_recs])
+    test_set = LabelledWindows.concat([windows_of(r, pipe, 0.0) for r in test_recs])
+    return train_set, test_set, f"CSV sessions {a.path}"
+
+
+SOURCES = {"synthetic": synthetic_sets, "bag": bag_sets, "csv": csv_sets}
+
+
 def run(argv=None) -> int:
+    """``emg-train``: train, evaluate on the held-out windows, write the model."""
     ap = argparse.ArgumentParser(prog="emg-train", description=__doc__.split("\n\n")[0])
-    ap.add_argument("source", choices=("synthetic", "bag", "csv"))
+    ap.add_argument("source", choices=tuple(SOURCES))
     ap.add_argument("path", nargs="?", help="bag or CSV folder (bag, csv)")
     ap.add_argument("--config", default=None, help="calibration config (YAML)")
     ap.add_argument("--heldout", default=None, help="held-out bag or CSV folder")
@@ -97,56 +159,8 @@ def run(argv=None) -> int:
     cfg = load_config(a.config or default_config())
     pipe = pipeline_of(cfg)
     tcfg, shifts = training_of(cfg)
-    ex = tcfg.transition_exclusion
-    if a.source == "synthetic":
-        proto = cfg.get("protocol", {})
-        classes = cfg.get("classes")
-        kw = dict(repetitions=int(proto.get("repetitions", 3)),
-                  levels=tuple(proto.get("levels", (0.3, 0.7))),
-                  hold=float(proto.get("hold", 3.0)), rest=float(proto.get("rest", 1.5)))
-        rec = synthetic_session(forearm_of(cfg.get("forearm", {})), classes, **kw)
-        train_set = augmented_windows(rec, pipe, shifts, ex)
-        kw["repetitions"] = int(proto.get("heldout_repetitions", 1))
-        held = synthetic_session(forearm_of(cfg.get("heldout_forearm", cfg.get("forearm", {}))),
-                                 classes, seed_order=1, **kw)
-        test_set = windows_of(held, pipe, ex)
-        desc = f"synthetic forearm session ({a.config or default_config()})"
-    elif a.source == "bag":
-        if not a.path:
-            raise SystemExit("emg-train bag: give the calibration bag")
-        rec = recording_from_bag(a.path)
-        if not rec.labels:
-            raise SystemExit(f"emg-train: {a.path} has no intent cues on /emg/intent")
-        if a.heldout:
-            train_set = augmented_windows(rec, pipe, shifts, ex)
-            test_set = windows_of(recording_from_bag(a.heldout), pipe, ex)
-        else:
-            full = windows_of(rec, pipe, ex)
-            train_set, test_set = hold_out_last(full)
-            if shifts != [0.0]:
-                print("emg-train: shift augmentation needs a separate held-out bag; not used",
-                      file=sys.stderr)
-        desc = f"bag {a.path}"
-    else:
-        if not a.path or a.sample_rate <= 0:
-            raise SystemExit("emg-train csv: give the folder and --sample-rate")
-        sessions = csv_sessions(a.path, a.sample_rate)
-        if a.heldout:
-            train_recs = [r for _, r in sessions]
-            test_recs = [r for _, r in csv_sessions(a.heldout, a.sample_rate)]
-        else:
-            last = {}
-            for rep, r in sessions:
-                last[r.labels[0][1]] = max(last.get(r.labels[0][1], rep), rep)
-            train_recs = [r for rep, r in sessions if rep != last[r.labels[0][1]]]
-            test_recs = [r for rep, r in sessions if rep == last[r.labels[0][1]]]
-            if not train_recs:
-                raise SystemExit("emg-train csv: need at least two repetitions per class")
-        # Each file starts with the class held: no transition to exclude but the filters'.
-        train_set = LabelledWindows.concat([augmented_windows(r, pipe, shifts, 0.0)
-                                            for r in train_recs])
-        test_set = LabelledWindows.concat([windows_of(r, pipe, 0.0) for r in test_recs])
-        desc = f"CSV sessions {a.path}"
+    train_set, test_set, desc = SOURCES[a.source](a, cfg, pipe, shifts,
+                                                  tcfg.transition_exclusion)
     model = train(train_set, pipe, tcfg, description=desc)
     ev_train = assess(model, train_set)
     ev_test = assess(model, test_set)

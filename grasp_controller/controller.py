@@ -102,7 +102,7 @@ class GraspController:
     def __init__(self, grasps: dict, params: ControllerParams = ControllerParams(),
                  hand: HandModel | None = None):
         self.grasps = grasps
-        self.p = params
+        self.params = params
         self.hand = hand or HandModel()
         self.sm = GraspStateMachine()
         # The digits' bond graphs (those of the simulated hand): their springs' pull.
@@ -133,145 +133,176 @@ class GraspController:
         return sum(inp.joint_velocity.get(j, 0.0) for j in self.hand.flexion_joints(d))
 
     def update(self, inp: Inputs) -> Command:
-        p = self.p
+        """One control period: the state machine's transitions, then the torques and joint
+        commands of the state it is in."""
         t = inp.t
         dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
         self._last_t = t
-        changed = False
-        timed_out = inp.sensing_time is None or t - inp.sensing_time > p.input_timeout
-        self.timed_out = timed_out
-        stale = inp.state_time is None or t - inp.state_time > p.state_timeout
-        self.state_stale = stale
-        g = self.grasp
-        touching = [d for d, f in inp.digit_force.items() if f > p.contact_force]
-        if not timed_out:
+        self.timed_out = inp.sensing_time is None or t - inp.sensing_time > self.params.input_timeout
+        self.state_stale = inp.state_time is None or t - inp.state_time > self.params.state_timeout
+        touching = [d for d, f in inp.digit_force.items() if f > self.params.contact_force]
+        if not self.timed_out:
             if inp.grasp and inp.grasp != self.sm.grasp and inp.grasp in self.grasps:
                 self.sm.feed(Input.GRASP, t, inp.grasp)
-                g = self.grasp
             self.hand_input = inp.hand if inp.hand is not None else 0.0
-        # Contact events from the closing digits.
-        state = self.sm.state
-        closing = list(g.closing) if g else []
-        if stale:
-            # No evidence either way: stall and touch times start afresh, and the loss of
-            # the object is timed from when the hand is heard again.
-            self._stalled_since = {}
-            self._touch_since = {}
-            self._contact_seen = t
-        elif state == State.CLOSING and g:
-            for d in closing:
-                moving = abs(self.digit_speed(d, inp)) > p.stall_speed
-                self._stalled_since[d] = None if moving else (self._stalled_since.get(d) or t)
-            in_c = [d for d in closing if d in touching]
-            started = [d for d in closing if t - self.sm.entered_at >= g.closing[d]]
-            stalled = [d for d in closing if self._stalled_since.get(d) is not None
-                       and t - self._stalled_since[d] >= p.stall_time]
-            for d in closing:
-                if d in in_c:
-                    self._touch_since.setdefault(d, t)
-                else:
-                    self._touch_since.pop(d, None)
-            # Contact is a touch the closing has made firm: the object stops the digit. A
-            # digit that already rested against the object (the thumb's metacarpal on the
-            # box before the lateral grasp closes) does not end Closing by that touch.
-            counted = [d for d in in_c if d in stalled
-                       or t - self._touch_since[d] >= p.contact_time]
-            settled = any(t - self._touch_since[d] >= p.settle_time for d in counted)
-            if counted and len(started) == len(closing) and (
-                    all(d in in_c or d in stalled for d in closing) or settled):
-                changed |= self.sm.feed(Input.CONTACT, t)
-        elif state in (State.HOLD, State.SQUEEZE):
-            if any(d in touching for d in closing):
-                self._contact_seen = t
-            elif t - self._contact_seen > p.loss_time:
-                changed |= self.sm.feed(Input.LOST, t)
+        changed = self._contact_events(inp, touching)
         # The user's signal (not while input is missing: no new motion then).
-        if not timed_out:
-            changed |= self.sm.feed(classify(inp.hand, p.threshold), t)
-        state = self.sm.state
+        if not self.timed_out:
+            changed |= self.sm.feed(classify(inp.hand, self.params.threshold), t)
         if changed:
-            if state == State.CLOSING:
-                self._stalled_since = {}
-                self._touch_since = {}
-                for d in DIGITS:
-                    if g and d in g.closing:
-                        self.torque[d] = 0.0
-                        self.spring[d] = 0.0
-                        self.integral[d] = 0.0
-            if state == State.HOLD and self.sm.previous == State.CLOSING:
+            self._entered(inp)
+        self.torque = self._torques(inp, touching, dt)
+        closing = list(self.grasp.closing) if self.grasp else []
+        return Command(self.torque, self._preshape() + self._wrist(inp), self.sm.state,
+                       changed, self.timed_out, sorted(set(touching) & set(closing)),
+                       self.state_stale)
+
+    def _contact_events(self, inp: Inputs, touching: list) -> bool:
+        """Feed CONTACT (Closing) or LOST (Hold, Squeeze) when the closing digits say so;
+        whether the state changed. Without the hand's state nothing is decided: stall and
+        touch times start afresh, and the loss is timed from when the hand is heard."""
+        t, g = inp.t, self.grasp
+        if self.state_stale:
+            self._stalled_since, self._touch_since = {}, {}
+            self._contact_seen = t
+            return False
+        if self.sm.state == State.CLOSING and g:
+            return self._closing_made_contact(inp, touching) and self.sm.feed(Input.CONTACT, t)
+        if self.sm.state in (State.HOLD, State.SQUEEZE):
+            if any(d in touching for d in (g.closing if g else ())):
                 self._contact_seen = t
-                for d in closing:
-                    self.hold[d] = g.hold_torque
-                    # The springs' share at the posture where the digit first touched the
-                    # object (its torque since, in equilibrium with the object), or, for a
-                    # digit that touches nothing, where it stopped. Fixed for the Hold and
-                    # after a Squeeze: recomputed as the digit flexes further, it would feed
-                    # back on itself, and the digit would wrap on and push the object away.
-                    if self.spring[d] == 0.0:
-                        self.spring[d] = self.spring_torque(d, inp)
-        # Torques.
+            elif t - self._contact_seen > self.params.loss_time:
+                return self.sm.feed(Input.LOST, t)
+        return False
+
+    def _closing_made_contact(self, inp: Inputs, touching: list) -> bool:
+        """Whether Closing has made contact: a touching closing digit has stopped (or
+        touched for ``contact_time``), every closing digit has started, and every one
+        touches or has stopped, or one has touched for ``settle_time``."""
+        prm, t, g = self.params, inp.t, self.grasp
+        closing = list(g.closing)
+        for d in closing:
+            moving = abs(self.digit_speed(d, inp)) > prm.stall_speed
+            self._stalled_since[d] = None if moving else (self._stalled_since.get(d) or t)
+            if d in touching:
+                self._touch_since.setdefault(d, t)
+            else:
+                self._touch_since.pop(d, None)
+        in_c = [d for d in closing if d in touching]
+        started = [d for d in closing if t - self.sm.entered_at >= g.closing[d]]
+        stalled = [d for d in closing if self._stalled_since.get(d) is not None
+                   and t - self._stalled_since[d] >= prm.stall_time]
+        # Contact is a touch the closing has made firm: the object stops the digit. A digit
+        # that already rested against the object (the thumb's metacarpal on the box before
+        # the lateral grasp closes) does not end Closing by that touch.
+        counted = [d for d in in_c if d in stalled or t - self._touch_since[d] >= prm.contact_time]
+        settled = any(t - self._touch_since[d] >= prm.settle_time for d in counted)
+        return bool(counted) and len(started) == len(closing) and (
+            all(d in in_c or d in stalled for d in closing) or settled)
+
+    def _entered(self, inp: Inputs) -> None:
+        """What entering the new state resets: a Closing starts its digits from 0; a Hold
+        reached from Closing fixes each closing digit's hold torque and spring share."""
+        g, state = self.grasp, self.sm.state
+        if state == State.CLOSING:
+            self._stalled_since, self._touch_since = {}, {}
+            for d in (g.closing if g else ()):
+                self.torque[d] = self.spring[d] = self.integral[d] = 0.0
+        if state == State.HOLD and self.sm.previous == State.CLOSING:
+            self._contact_seen = inp.t
+            for d in g.closing:
+                self.hold[d] = g.hold_torque
+                # The springs' share at the posture where the digit first touched the object
+                # (its torque since, in equilibrium with the object), or, for a digit that
+                # touches nothing, where it stopped. Fixed for the Hold and after a Squeeze:
+                # recomputed as the digit flexes further, it would feed back on itself, and
+                # the digit would wrap on and push the object away.
+                if self.spring[d] == 0.0:
+                    self.spring[d] = self.spring_torque(d, inp)
+
+    def _torques(self, inp: Inputs, touching: list, dt: float) -> dict:
+        """Every actuator's torque [N m] in the current state, within [0, max_torque]."""
+        g, state, prm = self.grasp, self.sm.state, self.params
         tq = dict(self.torque)
         for d in DIGITS:
-            flexed = g is not None and d in g.flexed
-            if flexed:
-                tq[d] = 0.0 if state == State.EXTEND else p.flexed_torque
+            if g is not None and d in g.flexed:
+                tq[d] = 0.0 if state == State.EXTEND else prm.flexed_torque
                 continue
             if not g or d not in g.closing:
                 tq[d] = 0.0
                 continue
             if state == State.CLOSING:
-                if timed_out or stale:
-                    continue                               # keep the current torque
-                if t - self.sm.entered_at < g.closing[d]:
-                    tq[d] = 0.0
-                elif d in touching:
-                    if self._touch_since.get(d) == t or self.spring[d] == 0.0:
-                        self.spring[d] = self.spring_torque(d, inp)    # at the first touch
-                    self.hold[d] = g.hold_torque
-                    tq[d] = self.spring[d] + self.hold[d]
-                else:
-                    # The springs' pull at the current posture fed forward; the integral
-                    # supplies the rest (friction at speed, weight), within [0, max_torque].
-                    ff = self.spring_torque(d, inp)
-                    err = p.closing_speed - self.digit_speed(d, inp)
-                    self.integral[d] = float(np.clip(self.integral[d] + p.closing_gain * err * dt,
-                                                     -ff, p.max_torque - ff))
-                    tq[d] = ff + self.integral[d]
+                tq[d] = self._closing_torque(d, inp, touching, dt, tq[d])
             elif state == State.HOLD:
-                if self.hold[d] <= 0:
-                    self.hold[d] = g.hold_torque
-                slipping = inp.object_speed is not None and inp.object_speed > p.slip_speed
-                if slipping and not timed_out and not stale:
-                    self.hold[d] += p.slip_gain * dt
-                if not timed_out:
-                    tq[d] = self.spring[d] + self.hold[d]
+                tq[d] = self._hold_torque(d, inp, dt, tq[d])
             elif state == State.SQUEEZE:
-                if not timed_out:
-                    base = min(self.spring[d] + max(self.hold[d], g.hold_torque), p.max_torque)
-                    tq[d] = base + abs(self.hand_input) * (p.max_torque - base)
+                if not self.timed_out:
+                    base = min(self.spring[d] + max(self.hold[d], g.hold_torque), prm.max_torque)
+                    tq[d] = base + abs(self.hand_input) * (prm.max_torque - base)
             else:
                 tq[d] = 0.0
-            tq[d] = float(np.clip(tq[d], 0.0, p.max_torque))
-            self.hold[d] = min(self.hold[d], p.max_torque)
-        self.torque = tq
-        # Preshape and wrist.
+            tq[d] = float(np.clip(tq[d], 0.0, prm.max_torque))
+            self.hold[d] = min(self.hold[d], prm.max_torque)
+        return tq
+
+    def _closing_torque(self, d: str, inp: Inputs, touching: list, dt: float,
+                        current: float) -> float:
+        """A closing digit's torque: 0 before its delay; Hold's torque once it touches; else
+        the springs' pull at its posture fed forward plus the speed loop's integral (which
+        supplies the rest: friction at speed, weight), within [0, max_torque]. Held where
+        it is without input or the hand's state."""
+        prm, t, g = self.params, inp.t, self.grasp
+        if self.timed_out or self.state_stale:
+            return current
+        if t - self.sm.entered_at < g.closing[d]:
+            return 0.0
+        if d in touching:
+            if self._touch_since.get(d) == t or self.spring[d] == 0.0:
+                self.spring[d] = self.spring_torque(d, inp)    # at the first touch
+            self.hold[d] = g.hold_torque
+            return self.spring[d] + self.hold[d]
+        ff = self.spring_torque(d, inp)
+        err = prm.closing_speed - self.digit_speed(d, inp)
+        self.integral[d] = float(np.clip(self.integral[d] + prm.closing_gain * err * dt,
+                                         -ff, prm.max_torque - ff))
+        return ff + self.integral[d]
+
+    def _hold_torque(self, d: str, inp: Inputs, dt: float, current: float) -> float:
+        """A holding digit's torque: its springs' share plus the grip, raised while the
+        object slips (not without input or the hand's state); kept without input."""
+        prm = self.params
+        if self.hold[d] <= 0:
+            self.hold[d] = self.grasp.hold_torque
+        slipping = inp.object_speed is not None and inp.object_speed > prm.slip_speed
+        if slipping and not self.timed_out and not self.state_stale:
+            self.hold[d] += prm.slip_gain * dt
+        return current if self.timed_out else self.spring[d] + self.hold[d]
+
+    def _preshape(self) -> list:
+        """The grasp's preshape joints' position commands; Extend opens wider (thumb fully
+        abducted, fingers spread twice as far)."""
         joints = []
-        if g:
-            for j, q in g.preshape.items():
-                if state == State.EXTEND:
-                    jt = self.hand.joint(j)
-                    if j == "thumb_cmc_abd":
-                        q = jt.upper
-                    elif j.endswith("_mcp_abd") and not j.startswith("thumb"):
-                        q = float(np.clip(2.0 * q, jt.lower, jt.upper))
-                joints.append((j, "position", q, p.preshape_speed))
-        for j, value in (("wrist_rotation", inp.wrist_rotation), ("wrist_flexion", inp.wrist_flexion)):
-            w = 0.0 if timed_out or stale or not math.isfinite(value) \
-                else value * p.max_wrist_speed
+        for j, q in (self.grasp.preshape.items() if self.grasp else ()):
+            if self.sm.state == State.EXTEND:
+                jt = self.hand.joint(j)
+                if j == "thumb_cmc_abd":
+                    q = jt.upper
+                elif j.endswith("_mcp_abd") and not j.startswith("thumb"):
+                    q = float(np.clip(2.0 * q, jt.lower, jt.upper))
+            joints.append((j, "position", q, self.params.preshape_speed))
+        return joints
+
+    def _wrist(self, inp: Inputs) -> list:
+        """The wrist joints' velocity commands: the signal x ``max_wrist_speed``, 0 without
+        input or the hand's state, and 0 at a joint limit in the direction of motion."""
+        joints = []
+        for j, value in (("wrist_rotation", inp.wrist_rotation),
+                         ("wrist_flexion", inp.wrist_flexion)):
+            w = 0.0 if self.timed_out or self.state_stale or not math.isfinite(value) \
+                else value * self.params.max_wrist_speed
             jt = self.hand.joint(j)
             q = inp.joint_position.get(j, 0.0)
             if (q >= jt.upper and w > 0) or (q <= jt.lower and w < 0):
                 w = 0.0
             joints.append((j, "velocity", 0.0, w))
-        return Command(tq, joints, state, changed, timed_out, sorted(set(touching) & set(closing)),
-                       stale)
+        return joints

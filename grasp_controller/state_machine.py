@@ -41,20 +41,49 @@ class Input(IntEnum):
     GRASP = 5
 
 
-N, C, H, E, S, O = State
 TRANSITIONS: dict[tuple[State, Input], State] = {
-    (N, Input.OPEN): E, (N, Input.CLOSE): C, (N, Input.NONE): N,
-    (N, Input.CONTACT): N, (N, Input.LOST): N, (N, Input.GRASP): N,
-    (C, Input.OPEN): N, (C, Input.CLOSE): C, (C, Input.NONE): C,
-    (C, Input.CONTACT): H, (C, Input.LOST): C, (C, Input.GRASP): C,
-    (H, Input.OPEN): O, (H, Input.CLOSE): S, (H, Input.NONE): H,
-    (H, Input.CONTACT): H, (H, Input.LOST): C, (H, Input.GRASP): H,
-    (S, Input.OPEN): O, (S, Input.CLOSE): S, (S, Input.NONE): H,
-    (S, Input.CONTACT): S, (S, Input.LOST): C, (S, Input.GRASP): S,
-    (E, Input.OPEN): E, (E, Input.CLOSE): C, (E, Input.NONE): N,
-    (E, Input.CONTACT): E, (E, Input.LOST): E, (E, Input.GRASP): E,
-    (O, Input.OPEN): O, (O, Input.CLOSE): C, (O, Input.NONE): N,
-    (O, Input.CONTACT): O, (O, Input.LOST): O, (O, Input.GRASP): O,
+    # Neutral
+    (State.NEUTRAL, Input.OPEN): State.EXTEND,
+    (State.NEUTRAL, Input.CLOSE): State.CLOSING,
+    (State.NEUTRAL, Input.NONE): State.NEUTRAL,
+    (State.NEUTRAL, Input.CONTACT): State.NEUTRAL,
+    (State.NEUTRAL, Input.LOST): State.NEUTRAL,
+    (State.NEUTRAL, Input.GRASP): State.NEUTRAL,
+    # Closing
+    (State.CLOSING, Input.OPEN): State.NEUTRAL,
+    (State.CLOSING, Input.CLOSE): State.CLOSING,
+    (State.CLOSING, Input.NONE): State.CLOSING,
+    (State.CLOSING, Input.CONTACT): State.HOLD,
+    (State.CLOSING, Input.LOST): State.CLOSING,
+    (State.CLOSING, Input.GRASP): State.CLOSING,
+    # Hold
+    (State.HOLD, Input.OPEN): State.OPENING,
+    (State.HOLD, Input.CLOSE): State.SQUEEZE,
+    (State.HOLD, Input.NONE): State.HOLD,
+    (State.HOLD, Input.CONTACT): State.HOLD,
+    (State.HOLD, Input.LOST): State.CLOSING,
+    (State.HOLD, Input.GRASP): State.HOLD,
+    # Squeeze
+    (State.SQUEEZE, Input.OPEN): State.OPENING,
+    (State.SQUEEZE, Input.CLOSE): State.SQUEEZE,
+    (State.SQUEEZE, Input.NONE): State.HOLD,
+    (State.SQUEEZE, Input.CONTACT): State.SQUEEZE,
+    (State.SQUEEZE, Input.LOST): State.CLOSING,
+    (State.SQUEEZE, Input.GRASP): State.SQUEEZE,
+    # Extend
+    (State.EXTEND, Input.OPEN): State.EXTEND,
+    (State.EXTEND, Input.CLOSE): State.CLOSING,
+    (State.EXTEND, Input.NONE): State.NEUTRAL,
+    (State.EXTEND, Input.CONTACT): State.EXTEND,
+    (State.EXTEND, Input.LOST): State.EXTEND,
+    (State.EXTEND, Input.GRASP): State.EXTEND,
+    # Opening
+    (State.OPENING, Input.OPEN): State.OPENING,
+    (State.OPENING, Input.CLOSE): State.CLOSING,
+    (State.OPENING, Input.NONE): State.NEUTRAL,
+    (State.OPENING, Input.CONTACT): State.OPENING,
+    (State.OPENING, Input.LOST): State.OPENING,
+    (State.OPENING, Input.GRASP): State.OPENING,
 }
 
 PAPER = {
@@ -74,32 +103,32 @@ PAPER = {
 #: Why each non-trivial row is what it is: the paper's words, or our choice where it is
 #: silent. Rows not listed keep the state (the input means nothing there).
 REASONS: dict[tuple[State, Input], str] = {
-    (N, Input.CLOSE): PAPER["close"] + " (only with a grasp selected: guard)",
-    (N, Input.OPEN): PAPER["extend"] + "; an open signal in the open hand opens it wider",
-    (N, Input.GRASP): PAPER["neutral"] + ": a new grasp is preshaped",
-    (C, Input.NONE): PAPER["auto"],
-    (C, Input.OPEN): PAPER["interrupt"],
-    (C, Input.CONTACT): PAPER["contact"],
-    (C, Input.GRASP): "our choice: no grasp change while closing (the hand is not open)",
-    (H, Input.NONE): PAPER["hold"],
-    (H, Input.CLOSE): PAPER["squeeze"],
-    (H, Input.OPEN): "our choice (the figure implies an opening): an open signal releases",
-    (H, Input.LOST): "our choice: the object left the hand; close again until contact",
-    (H, Input.GRASP): "our choice: no grasp change while holding",
-    (S, Input.NONE): PAPER["dashed"] + " (Squeeze is dashed: back to Hold)",
-    (S, Input.OPEN): "our choice: release, as from Hold",
-    (S, Input.LOST): "our choice: as from Hold",
-    (S, Input.GRASP): "our choice: no grasp change while squeezing",
-    (O, Input.CONTACT): "our choice: contact while releasing does not re-grasp by itself",
-    (E, Input.NONE): PAPER["dashed"] + " (Extend is dashed: back to Neutral, the preshape)",
-    (E, Input.CLOSE): "our choice: close from the wider opening on a large object",
-    (E, Input.GRASP): "our choice: the hand is open, so the new grasp's preshape applies",
-    (O, Input.NONE): PAPER["dashed"] + " (Opening: back to Neutral once the signal ends)",
-    (O, Input.CLOSE): "our choice: re-grasp during the release",
-    (O, Input.GRASP): "our choice: the hand is open(ing), so the new grasp's preshape applies",
+    (State.NEUTRAL, Input.CLOSE): PAPER["close"] + " (only with a grasp selected: guard)",
+    (State.NEUTRAL, Input.OPEN): PAPER["extend"] + "; an open signal in the open hand opens it wider",
+    (State.NEUTRAL, Input.GRASP): PAPER["neutral"] + ": a new grasp is preshaped",
+    (State.CLOSING, Input.NONE): PAPER["auto"],
+    (State.CLOSING, Input.OPEN): PAPER["interrupt"],
+    (State.CLOSING, Input.CONTACT): PAPER["contact"],
+    (State.CLOSING, Input.GRASP): "our choice: no grasp change while closing (the hand is not open)",
+    (State.HOLD, Input.NONE): PAPER["hold"],
+    (State.HOLD, Input.CLOSE): PAPER["squeeze"],
+    (State.HOLD, Input.OPEN): "our choice (the figure implies an opening): an open signal releases",
+    (State.HOLD, Input.LOST): "our choice: the object left the hand; close again until contact",
+    (State.HOLD, Input.GRASP): "our choice: no grasp change while holding",
+    (State.SQUEEZE, Input.NONE): PAPER["dashed"] + " (Squeeze is dashed: back to Hold)",
+    (State.SQUEEZE, Input.OPEN): "our choice: release, as from Hold",
+    (State.SQUEEZE, Input.LOST): "our choice: as from Hold",
+    (State.SQUEEZE, Input.GRASP): "our choice: no grasp change while squeezing",
+    (State.OPENING, Input.CONTACT): "our choice: contact while releasing does not re-grasp by itself",
+    (State.EXTEND, Input.NONE): PAPER["dashed"] + " (Extend is dashed: back to Neutral, the preshape)",
+    (State.EXTEND, Input.CLOSE): "our choice: close from the wider opening on a large object",
+    (State.EXTEND, Input.GRASP): "our choice: the hand is open, so the new grasp's preshape applies",
+    (State.OPENING, Input.NONE): PAPER["dashed"] + " (Opening: back to Neutral once the signal ends)",
+    (State.OPENING, Input.CLOSE): "our choice: re-grasp during the release",
+    (State.OPENING, Input.GRASP): "our choice: the hand is open(ing), so the new grasp's preshape applies",
 }
 
-OPEN_STATES = (N, E, O)
+OPEN_STATES = (State.NEUTRAL, State.EXTEND, State.OPENING)
 
 
 def classify(hand: float | None, threshold: float) -> Input:

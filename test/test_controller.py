@@ -59,7 +59,7 @@ def test_lateral_sequence_torques():
     c = GraspController(GRASPS)
     cmd = c.update(inputs(0.0, 0.0, "lateral"))
     assert cmd.state == State.NEUTRAL and c.sm.grasp == "lateral"
-    assert cmd.actuator_torque["index"] == c.p.flexed_torque       # fingers held flexed
+    assert cmd.actuator_torque["index"] == c.params.flexed_torque       # fingers held flexed
     assert dict((j, q) for j, m, q, _ in cmd.joints if m == "position")["thumb_cmc_abd"] == 0.15
     cmd = c.update(inputs(0.01, 0.5))
     assert cmd.state == State.CLOSING
@@ -106,12 +106,12 @@ def test_contact_ends_closing_only_once_the_object_stops_the_digit():
         t += 0.01
     t_stop = t
     # (Touching and moving for contact_time is contact too: a contact that chatters.)
-    assert t_stop < c.p.contact_time
+    assert t_stop < c.params.contact_time
     while cmd.state == State.CLOSING and t < 2.0:
         cmd = c.update(inputs(t, 0.0, force={"thumb": 0.5}))
         t += 0.01
     assert cmd.state == State.HOLD
-    assert t - t_stop == pytest.approx(c.p.stall_time, abs=0.015)
+    assert t - t_stop == pytest.approx(c.params.stall_time, abs=0.015)
     # Touching and never still (chattering): contact after contact_time of touch.
     c = GraspController(GRASPS)
     c.update(inputs(0.0, 0.0, "lateral"))
@@ -122,7 +122,7 @@ def test_contact_ends_closing_only_once_the_object_stops_the_digit():
         c.update(inputs(t, 0.0, force={"thumb": 0.5}, vel=wobble))
         t, k = t + 0.01, k + 1
     assert c.sm.state == State.HOLD
-    assert t - 0.02 == pytest.approx(c.p.contact_time, abs=0.015)
+    assert t - 0.02 == pytest.approx(c.params.contact_time, abs=0.015)
 
 
 def test_slip_raises_the_hold_torque_up_to_the_maximum():
@@ -137,7 +137,7 @@ def test_slip_raises_the_hold_torque_up_to_the_maximum():
     for k in range(30, 400):
         cmd = c.update(inputs(k * 0.01, 0.0, "power", force=touch, obj=0.05))
     assert cmd.actuator_torque["index"] > before
-    assert max(cmd.actuator_torque.values()) <= c.p.max_torque
+    assert max(cmd.actuator_torque.values()) <= c.params.max_torque
 
 
 def test_loss_of_input_keeps_the_grip_and_starts_nothing():
@@ -178,7 +178,7 @@ def test_no_closing_and_no_decisions_without_the_hands_state():
     moving = {"thumb_cmc_flex": 1.0}
     tq = [c.update(inputs(0.6 + k * 0.01, vel=moving)).actuator_torque["thumb"]
           for k in range(1, 20)]
-    assert not c.state_stale and 0.0 < tq[0] < tq[-1] <= c.p.max_torque
+    assert not c.state_stale and 0.0 < tq[0] < tq[-1] <= c.params.max_torque
     # A joint state older than state_timeout: the torque is held, no contact is decided
     # from the stale touch, and once the hand is heard again the touch counts afresh.
     last, stale_steps = 0.8, 0
@@ -186,7 +186,7 @@ def test_no_closing_and_no_decisions_without_the_hands_state():
         t = 0.8 + k * 0.01
         cmd = c.update(inputs(t, force={"thumb": 1.0}, state_time=last))
         assert cmd.state == State.CLOSING
-        assert cmd.state_stale == (t - last > c.p.state_timeout)
+        assert cmd.state_stale == (t - last > c.params.state_timeout)
         if cmd.state_stale:
             assert cmd.actuator_torque["thumb"] == held
             stale_steps += 1
@@ -195,7 +195,7 @@ def test_no_closing_and_no_decisions_without_the_hands_state():
     assert stale_steps > 30 and held > 0
     for k in range(1, 31):              # touching and stopped: Contact after stall_time
         cmd = c.update(inputs(1.3 + k * 0.01, force={"thumb": 1.0}))
-        if k * 0.01 < c.p.stall_time - 1e-9:
+        if k * 0.01 < c.params.stall_time - 1e-9:
             assert cmd.state == State.CLOSING
     assert cmd.state == State.HOLD
     # Holding with a stale state, touching nothing, the object moving: no loss decided, no
@@ -210,7 +210,7 @@ def test_no_closing_and_no_decisions_without_the_hands_state():
     for k in range(1, 40):
         t = 2.4 + k * 0.01
         cmd = c.update(inputs(t))
-        if t - last_stale < c.p.loss_time - 1e-9:
+        if t - last_stale < c.params.loss_time - 1e-9:
             assert cmd.state == State.HOLD
     assert cmd.state == State.CLOSING
 
@@ -227,7 +227,7 @@ def test_unknown_grasp_ignored_and_wrist_limits():
     assert w["wrist_rotation"] == 0.0                  # at its limit
     inp.wrist_rotation = -0.5
     assert {j: v for j, m, _, v in c.update(inp).joints if m == "velocity"}["wrist_rotation"] \
-        == pytest.approx(-0.5 * c.p.max_wrist_speed)
+        == pytest.approx(-0.5 * c.params.max_wrist_speed)
 
 
 @settings(max_examples=150, deadline=None)
@@ -246,7 +246,7 @@ def test_invariants_of_the_controller(seq):
                               digit_force={d: 1.0 for d in DIGITS} if touch else {},
                               object_speed=obj, wrist_rotation=0.5,
                               state_time=t - (1.0 if drop_state else 0.0)))
-        assert all(0.0 <= v <= c.p.max_torque for v in cmd.actuator_torque.values())
+        assert all(0.0 <= v <= c.params.max_torque for v in cmd.actuator_torque.values())
         assert cmd.state_stale == drop_state
         if drop_state:
             # No decision on feedback: no Contact (Closing -> Hold), no Lost (-> Closing

@@ -37,15 +37,15 @@ PARAMS = [
 class EmgClassifierNode(Node):
     def __init__(self):
         super().__init__("emg_classifier")
-        p = declare_validated(self, PARAMS)
-        path = config_path(p["model_file"], "default_model.json")
+        params = declare_validated(self, PARAMS)
+        path = config_path(params["model_file"], "default_model.json")
         try:
             self.model = ClassifierModel.load(path)
         except ModelFileError as exc:
             raise ParameterError(f"parameter 'model_file': {exc}") from exc
-        self.builder = SensingVectorBuilder(self.model, p["vote_window"],
-                                            p["rejection_threshold"], p["initial_grasp"],
-                                            p["grasp_confirm"])
+        self.builder = SensingVectorBuilder(self.model, params["vote_window"],
+                                            params["rejection_threshold"], params["initial_grasp"],
+                                            params["grasp_confirm"])
         self.checked = False
         self.warn = warner(self)
         self.pub = self.create_publisher(SensingVector, "sensing_vector", qos.STREAM)

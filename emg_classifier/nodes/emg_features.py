@@ -48,20 +48,20 @@ PARAMS = [
 class EmgFeaturesNode(Node):
     def __init__(self):
         super().__init__("emg_features")
-        p = declare_validated(self, PARAMS)
+        params = declare_validated(self, PARAMS)
         try:
-            resolve_features(p["features"])
+            resolve_features(params["features"])
         except ValueError as exc:
             raise ParameterError(f"parameter 'features': {exc}") from exc
-        if p["window_increment"] > p["window_length"]:
-            raise ParameterError(f"parameter 'window_increment' = {p['window_increment']} s "
-                                 f"must not exceed window_length = {p['window_length']} s")
+        if params["window_increment"] > params["window_length"]:
+            raise ParameterError(f"parameter 'window_increment' = {params['window_increment']} s "
+                                 f"must not exceed window_length = {params['window_length']} s")
         try:
             import pywt
-            pywt.Wavelet(p["wavelet"])
+            pywt.Wavelet(params["wavelet"])
         except ValueError as exc:
-            raise ParameterError(f"parameter 'wavelet' = {p['wavelet']!r}: {exc}") from exc
-        self.cfg = PipelineConfig(**p)
+            raise ParameterError(f"parameter 'wavelet' = {params['wavelet']!r}: {exc}") from exc
+        self.cfg = PipelineConfig(**params)
         self.pipeline = FeaturePipeline(self.cfg)
         self.warn = warner(self)
         self.pub = self.create_publisher(EmgFeatures, "emg/features", qos.STREAM)

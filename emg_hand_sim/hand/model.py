@@ -143,6 +143,12 @@ class HandModel:
         return HAND_MASS_FRACTION * self.body_mass
 
     def _build(self):
+        self.segments = self._segments()
+        self.joints = self._wrist_joints() + [j for f in FINGERS for j in self._finger_joints(f)]
+        self.joints += self._thumb_joints()
+
+    def _segments(self) -> dict:
+        """Every segment of Table I, the hand's mass shared in proportion to volume."""
         volumes = {(d, b): ellipsoid_mass(self.radii(d, b), 1.0)
                    for d, bones in TABLE_I.items() for b in bones}
         total = sum(volumes.values())
@@ -152,62 +158,60 @@ class HandModel:
             m = self.hand_mass * v / total
             segs[f"{digit}_{bone}"] = Segment(f"{digit}_{bone}", digit, bone, r, m,
                                               ellipsoid_inertia(m, r))
-        self.segments = segs
-        joints = []
-        B, L = self.breadth, self.length
-        # Wrist: forearm -> wrist_link (rotation about z) -> palm (flexion about x).
-        joints.append(Joint("wrist_rotation", "forearm", "wrist_link", (0, 0, 1), (0, 0, 0),
-                            (0, 0, 0), *RANGES["wrist_rotation"], "wrist"))
-        joints.append(Joint("wrist_flexion", "wrist_link", "palm", (-1, 0, 0), (0, 0, 0),
-                            (0, 0, 0), *RANGES["wrist_flexion"], "wrist"))
-        # Fingers: metacarpals fixed in the palm, side by side across x (index radial).
+        return segs
+
+    @staticmethod
+    def _wrist_joints() -> list:
+        """Wrist: forearm -> wrist_link (rotation about z) -> palm (flexion about x)."""
+        return [Joint("wrist_rotation", "forearm", "wrist_link", (0, 0, 1), (0, 0, 0),
+                      (0, 0, 0), *RANGES["wrist_rotation"], "wrist"),
+                Joint("wrist_flexion", "wrist_link", "palm", (-1, 0, 0), (0, 0, 0),
+                      (0, 0, 0), *RANGES["wrist_flexion"], "wrist")]
+
+    def _finger_joints(self, f: str) -> list:
+        """A finger: its metacarpal fixed in the palm, side by side across x (index
+        radial); MCP abduction (about y, the palmar axis; positive towards the thumb for
+        every finger) then flexion (about x); PIP and DIP flexion."""
+        B, L, segs = self.breadth, self.length, self.segments
         x_pos = {"index": 0.30 * B, "middle": 0.08 * B, "ring": -0.14 * B, "little": -0.34 * B}
         carpus = 0.04 * L     # carpal bones between the wrist centre and the metacarpal bases
-        for f in FINGERS:
-            mc = segs[f"{f}_metacarpal"]
-            base = (x_pos[f], 0.0, carpus)
-            joints.append(Joint(f"{f}_metacarpal_fixed", "palm", mc.name, (0, 0, 0), base,
-                                (0, 0, 0), 0.0, 0.0, "fixed", f))
-            # MCP: abduction (about y, the palmar axis) then flexion (about x).
-            # Abduction positive towards the thumb (radial) for every finger.
-            joints.append(Joint(f"{f}_mcp_abd", mc.name, f"{f}_mcp_link", (0, 1, 0),
-                                (0, 0, mc.length), (0, 0, 0), *RANGES["mcp_abd"],
-                                "abduction", f))
-            prox = segs[f"{f}_proximal"]
-            inter = segs[f"{f}_intermediate"]
-            joints.append(Joint(f"{f}_mcp_flex", f"{f}_mcp_link", prox.name, (-1, 0, 0),
-                                (0, 0, 0), (0, 0, 0), *RANGES["mcp_flex"], "flexion", f))
-            joints.append(Joint(f"{f}_pip_flex", prox.name, inter.name, (-1, 0, 0),
-                                (0, 0, prox.length), (0, 0, 0), *RANGES["pip_flex"],
-                                "flexion", f))
-            joints.append(Joint(f"{f}_dip_flex", inter.name, f"{f}_distal", (-1, 0, 0),
-                                (0, 0, inter.length), (0, 0, 0), *RANGES["dip_flex"],
-                                "flexion", f))
-        # Thumb: carpal fixed at the radial, palmar side of the wrist, pointing obliquely.
-        carpal = segs["thumb_carpal"]
-        joints.append(Joint("thumb_carpal_fixed", "palm", carpal.name, (0, 0, 0),
-                            (0.42 * B, 0.04 * B, 0.0), (0.0, 0.0, 0.0), 0.0, 0.0, "fixed",
-                            "thumb"))
-        # CMC at the carpal's distal end; the thumb column leans 40 deg radially at rest,
-        # in the plane of the palm. Abduction (opposition: the thumb out of the palm's
-        # plane, palmar) about the column's -x; flexion (across the palm, ulnar) and the
-        # MCP / IP flexion about -y; MCP abduction about -x.
-        joints.append(Joint("thumb_cmc_abd", carpal.name, "thumb_cmc_link", (-1, 0, 0),
-                            (0, 0, carpal.length), (0.0, 40 * D, 0.0),
-                            *RANGES["thumb_cmc_abd"], "abduction", "thumb"))
-        mc = segs["thumb_metacarpal"]
-        joints.append(Joint("thumb_cmc_flex", "thumb_cmc_link", mc.name, (0, -1, 0), (0, 0, 0),
-                            (0, 0, 0), *RANGES["thumb_cmc_flex"], "flexion", "thumb"))
-        joints.append(Joint("thumb_mcp_abd", mc.name, "thumb_mcp_link", (-1, 0, 0),
-                            (0, 0, mc.length), (0, 0, 0), *RANGES["thumb_mcp_abd"],
-                            "abduction", "thumb"))
+        mc, prox = segs[f"{f}_metacarpal"], segs[f"{f}_proximal"]
+        inter = segs[f"{f}_intermediate"]
+        return [
+            Joint(f"{f}_metacarpal_fixed", "palm", mc.name, (0, 0, 0), (x_pos[f], 0.0, carpus),
+                  (0, 0, 0), 0.0, 0.0, "fixed", f),
+            Joint(f"{f}_mcp_abd", mc.name, f"{f}_mcp_link", (0, 1, 0), (0, 0, mc.length),
+                  (0, 0, 0), *RANGES["mcp_abd"], "abduction", f),
+            Joint(f"{f}_mcp_flex", f"{f}_mcp_link", prox.name, (-1, 0, 0), (0, 0, 0),
+                  (0, 0, 0), *RANGES["mcp_flex"], "flexion", f),
+            Joint(f"{f}_pip_flex", prox.name, inter.name, (-1, 0, 0), (0, 0, prox.length),
+                  (0, 0, 0), *RANGES["pip_flex"], "flexion", f),
+            Joint(f"{f}_dip_flex", inter.name, f"{f}_distal", (-1, 0, 0),
+                  (0, 0, inter.length), (0, 0, 0), *RANGES["dip_flex"], "flexion", f)]
+
+    def _thumb_joints(self) -> list:
+        """The thumb: its carpal fixed at the radial, palmar side of the wrist, pointing
+        obliquely; the CMC at the carpal's distal end, the thumb column leaning 40 deg
+        radially at rest, in the plane of the palm. Abduction (opposition: the thumb out of
+        the palm's plane, palmar) about the column's -x; flexion (across the palm, ulnar)
+        and the MCP / IP flexion about -y; MCP abduction about -x."""
+        B, segs = self.breadth, self.segments
+        carpal, mc = segs["thumb_carpal"], segs["thumb_metacarpal"]
         prox = segs["thumb_proximal"]
-        joints.append(Joint("thumb_mcp_flex", "thumb_mcp_link", prox.name, (0, -1, 0),
-                            (0, 0, 0), (0, 0, 0), *RANGES["thumb_mcp_flex"], "flexion", "thumb"))
-        joints.append(Joint("thumb_ip_flex", prox.name, "thumb_distal", (0, -1, 0),
-                            (0, 0, prox.length), (0, 0, 0), *RANGES["thumb_ip_flex"],
-                            "flexion", "thumb"))
-        self.joints = joints
+        return [
+            Joint("thumb_carpal_fixed", "palm", carpal.name, (0, 0, 0),
+                  (0.42 * B, 0.04 * B, 0.0), (0.0, 0.0, 0.0), 0.0, 0.0, "fixed", "thumb"),
+            Joint("thumb_cmc_abd", carpal.name, "thumb_cmc_link", (-1, 0, 0),
+                  (0, 0, carpal.length), (0.0, 40 * D, 0.0), *RANGES["thumb_cmc_abd"],
+                  "abduction", "thumb"),
+            Joint("thumb_cmc_flex", "thumb_cmc_link", mc.name, (0, -1, 0), (0, 0, 0),
+                  (0, 0, 0), *RANGES["thumb_cmc_flex"], "flexion", "thumb"),
+            Joint("thumb_mcp_abd", mc.name, "thumb_mcp_link", (-1, 0, 0), (0, 0, mc.length),
+                  (0, 0, 0), *RANGES["thumb_mcp_abd"], "abduction", "thumb"),
+            Joint("thumb_mcp_flex", "thumb_mcp_link", prox.name, (0, -1, 0), (0, 0, 0),
+                  (0, 0, 0), *RANGES["thumb_mcp_flex"], "flexion", "thumb"),
+            Joint("thumb_ip_flex", prox.name, "thumb_distal", (0, -1, 0), (0, 0, prox.length),
+                  (0, 0, 0), *RANGES["thumb_ip_flex"], "flexion", "thumb")]
 
     # ------------------------------------------------------------------ queries
     @property

@@ -40,25 +40,25 @@ def message_class(type_name: str):
 class BagRecorder(Node):
     def __init__(self):
         super().__init__("bag_recorder")
-        p = declare_validated(self, PARAMS)
-        self.p = p
-        if not p["output"]:
+        params = declare_validated(self, PARAMS)
+        self.params = params
+        if not params["output"]:
             raise ParameterError("parameter 'output' is required: the bag directory to create")
-        out = Path(p["output"])
+        out = Path(params["output"])
         if out.exists():
             raise ParameterError(f"parameter 'output' = '{out}' exists already")
-        self.wanted = {t for t in p["topics"] if t}
-        self.exclude = set(p["exclude"])
-        self.writer = BagWriter(out, storage=p["storage"])
+        self.wanted = {t for t in params["topics"] if t}
+        self.exclude = set(params["exclude"])
+        self.writer = BagWriter(out, storage=params["storage"])
         self.subs = {}
         self.skipped = set()
         self.closed = False
         self.received = 0
-        self.timer = self.create_timer(p["discovery_period"], self.discover,
+        self.timer = self.create_timer(params["discovery_period"], self.discover,
                                        clock=None)
         self.discover()
         self.get_logger().info(f"recording {'every topic' if not self.wanted else sorted(self.wanted)}"
-                               f" to {out} ({p['storage']})")
+                               f" to {out} ({params['storage']})")
 
     def discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -79,7 +79,7 @@ class BagRecorder(Node):
                           for i in infos)
             # KEEP_ALL: a reliable publisher waits for us rather than overwrite what we have
             # not written yet.
-            qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=self.p["queue_depth"],
+            qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=self.params["queue_depth"],
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                              else DurabilityPolicy.VOLATILE)

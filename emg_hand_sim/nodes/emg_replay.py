@@ -49,12 +49,12 @@ PARAMS = [
 class EmgReplay(Node):
     def __init__(self):
         super().__init__("emg_replay")
-        p = declare_validated(self, PARAMS)
-        self.p = p
-        if not p["source"]:
+        params = declare_validated(self, PARAMS)
+        self.params = params
+        if not params["source"]:
             raise ParameterError("parameter 'source' is required: a bag, .csv or .npz path")
-        path = Path(p["source"])
-        fmt = p["format"]
+        path = Path(params["source"])
+        fmt = params["format"]
         if fmt == "auto":
             suffix = path.suffix.lower()
             fmt = "csv" if suffix in (".csv", ".txt") else "npz" if suffix == ".npz" else "bag"
@@ -68,7 +68,7 @@ class EmgReplay(Node):
             raise ParameterError(f"parameter 'source' = '{path}': {exc}") from exc
         if not any(isinstance(m, EmgRaw) for _, m in self.items):
             raise ParameterError(f"parameter 'source' = '{path}': no raw EMG in it")
-        self.wait_topics = parse_wait_topics(p["wait_for_topics"])
+        self.wait_topics = parse_wait_topics(params["wait_for_topics"])
         self.pub = self.create_publisher(EmgRaw, "emg/raw", qos.STREAM)
         self.intent_pub = self.create_publisher(UserIntent, "emg/intent", qos.CUES)
         self.next = 0
@@ -78,15 +78,15 @@ class EmgReplay(Node):
         self.timer = self.create_timer(0.005, self.on_timer)
         n_raw = sum(isinstance(m, EmgRaw) for _, m in self.items)
         self.get_logger().info(f"replaying {n_raw} raw EMG chunks ({self.duration:.2f} s) from "
-                               f"{path} ({fmt}) at {p['rate']:g}x")
+                               f"{path} ({fmt}) at {params['rate']:g}x")
 
     def _load_bag(self, path: Path) -> None:
-        topics = {self.p["bag_topic"]}
-        if self.p["replay_intent"]:
-            topics.add(self.p["bag_intent_topic"])
+        topics = {self.params["bag_topic"]}
+        if self.params["replay_intent"]:
+            topics.add(self.params["bag_intent_topic"])
         msgs = []
         for bm in iter_bag(path, topics):
-            if bm.topic == self.p["bag_topic"]:
+            if bm.topic == self.params["bag_topic"]:
                 msgs.append(deserialize_message(bm.raw, EmgRaw))
             else:
                 msgs.append(deserialize_message(bm.raw, UserIntent))
@@ -101,12 +101,12 @@ class EmgReplay(Node):
         self.first_stamp = t0
 
     def _load_samples(self, path: Path) -> None:
-        rec = load_samples(path, self.p["sample_rate"])
+        rec = load_samples(path, self.params["sample_rate"])
         fs = rec.sample_rate
-        n = max(1, int(round(self.p["chunk_duration"] * fs)))
+        n = max(1, int(round(self.params["chunk_duration"] * fs)))
         for k, i in enumerate(range(0, rec.samples.shape[0] - n + 1, n)):
             m = EmgRaw()
-            m.header.frame_id = self.p["frame_id"]
+            m.header.frame_id = self.params["frame_id"]
             m.sample_rate = fs
             m.channel_names = rec.channel_names
             m.num_samples = n
@@ -123,16 +123,16 @@ class EmgReplay(Node):
     def on_timer(self) -> None:
         now = self.now()
         if self.t_start is None:
-            if now <= 0 or self.pub.get_subscription_count() < self.p["wait_for_subscribers"]:
+            if now <= 0 or self.pub.get_subscription_count() < self.params["wait_for_subscribers"]:
                 return
             if not all(self.count_subscribers(t) >= n for t, n in self.wait_topics):
                 return
             self.t_start = now
-        elapsed = (now - self.t_start) * self.p["rate"]
+        elapsed = (now - self.t_start) * self.params["rate"]
         while self.next < len(self.items) and self.items[self.next][0] <= elapsed:
             offset, msg = self.items[self.next]
             self.next += 1
-            if self.p["restamp"]:
+            if self.params["restamp"]:
                 # The recorded timeline, shifted to start now; not scaled by the playback
                 # rate, so that stamps stay consistent with the sample rate.
                 msg.header.stamp = sec_to_stamp(self.t_start + offset, type(msg.header.stamp))
@@ -143,11 +143,11 @@ class EmgReplay(Node):
             else:
                 self.intent_pub.publish(msg)
         if self.next >= len(self.items):
-            if self.p["loop"]:
+            if self.params["loop"]:
                 self.next = 0
                 self.seq_offset += sum(isinstance(m, EmgRaw) for _, m in self.items)
                 self.t_start = now + 1e-3
-            elif self.p["exit_when_done"]:
+            elif self.params["exit_when_done"]:
                 self.get_logger().info("replay finished")
                 self.timer.cancel()
                 self.pub.wait_for_all_acked(Duration(seconds=5.0))

@@ -64,17 +64,17 @@ PARAMS = [
 class EmgSource(Node):
     def __init__(self):
         super().__init__("emg_source")
-        p = declare_validated(self, PARAMS)
-        self.p = p
+        params = declare_validated(self, PARAMS)
+        self.params = params
         forearm_keys = set(ForearmConfig.field_names())
-        cfg = ForearmConfig(**{k: p[k] for k in p if k in forearm_keys})
+        cfg = ForearmConfig(**{k: params[k] for k in params if k in forearm_keys})
         self.arm = SyntheticForearm(cfg)
         self.fs = cfg.sample_rate
-        self.chunk = max(1, int(round(p["chunk_duration"] * self.fs)))
+        self.chunk = max(1, int(round(params["chunk_duration"] * self.fs)))
         self.names = [f"ch{i}" for i in range(cfg.channels)]
         self.scenario = None
-        if p["intent_source"] == "scenario":
-            path = config_path(p["scenario_file"], "scenario_demo.yaml")
+        if params["intent_source"] == "scenario":
+            path = config_path(params["scenario_file"], "scenario_demo.yaml")
             try:
                 self.scenario = Scenario.load(path, known_intents=all_classes())
             except ScenarioError as exc:
@@ -82,7 +82,7 @@ class EmgSource(Node):
             self.get_logger().info(f"scenario '{self.scenario.name}' from {path}: "
                                    f"{len(self.scenario.steps)} steps, "
                                    f"{self.scenario.duration:g} s")
-        self.wait_topics = parse_wait_topics(p["wait_for_topics"])
+        self.wait_topics = parse_wait_topics(params["wait_for_topics"])
         self.warn = warner(self)
         self.pub = self.create_publisher(EmgRaw, "emg/raw", qos.STREAM)
         self.intent_pub = self.create_publisher(UserIntent, "emg/intent", qos.CUES)
@@ -97,7 +97,7 @@ class EmgSource(Node):
         self.timer = self.create_timer(self.chunk / self.fs, self.on_timer)
         self.get_logger().info(
             f"{cfg.channels} channels at {self.fs:g} Hz, chunks of {self.chunk} samples, "
-            f"intent from {p['intent_source']}")
+            f"intent from {params['intent_source']}")
 
     def on_intent_command(self, msg: UserIntent) -> None:
         if msg.intent not in self.arm.weights:
@@ -128,11 +128,11 @@ class EmgSource(Node):
             # a period later: it had started counting before the clock did.
             self.timer.reset()
         if self.scenario is not None and self.scenario_t0 is None:
-            ready = (self.pub.get_subscription_count() >= self.p["wait_for_subscribers"]
+            ready = (self.pub.get_subscription_count() >= self.params["wait_for_subscribers"]
                      and all(self.count_subscribers(t) >= n for t, n in self.wait_topics))
             if ready:
                 # On a sample: the scenario's steps then begin on the samples they name.
-                first = math.ceil((now + self.p["start_delay"] - self.t0) * self.fs - 1e-9)
+                first = math.ceil((now + self.params["start_delay"] - self.t0) * self.fs - 1e-9)
                 self.scenario_t0 = self.t0 + first / self.fs
         # Publish every chunk that is due by now (catches up after a late timer).
         due = int(math.floor((now - self.t0) * self.fs + 1e-9)) - self.arm.samples_done
@@ -140,7 +140,7 @@ class EmgSource(Node):
             t_first = self.t0 + self.arm.samples_done / self.fs
             self.publish_chunk(self.generate_chunk(), t_first)
             due -= self.chunk
-        if (self.p["exit_when_done"] and self.scenario is not None and self.scenario_t0 is not None
+        if (self.params["exit_when_done"] and self.scenario is not None and self.scenario_t0 is not None
                 and self.scenario.finished(now - self.scenario_t0)):
             self.get_logger().info("scenario finished")
             self.timer.cancel()
@@ -176,7 +176,7 @@ class EmgSource(Node):
     def publish_intent(self, intent, t: float) -> None:
         msg = UserIntent()
         msg.header.stamp = sec_to_stamp(t, type(msg.header.stamp))
-        msg.header.frame_id = self.p["frame_id"]
+        msg.header.frame_id = self.params["frame_id"]
         msg.intent, msg.level = intent[0], float(intent[1])
         self.intent_pub.publish(msg)
         self.published_intent = intent
@@ -184,7 +184,7 @@ class EmgSource(Node):
     def publish_chunk(self, x: np.ndarray, t_first: float) -> None:
         msg = EmgRaw()
         msg.header.stamp = sec_to_stamp(t_first, type(msg.header.stamp))
-        msg.header.frame_id = self.p["frame_id"]
+        msg.header.frame_id = self.params["frame_id"]
         msg.sample_rate = self.fs
         msg.channel_names = self.names
         msg.num_samples = x.shape[0]

@@ -66,38 +66,38 @@ PARAMS = [
 class HandSimNode(Node):
     def __init__(self):
         super().__init__("hand_sim")
-        p = declare_validated(self, PARAMS)
-        self.p = p
-        shape = p["object_shape"]
-        if shape == "box" and len(p["object_size"]) != 3:
+        params = declare_validated(self, PARAMS)
+        self.params = params
+        shape = params["object_shape"]
+        if shape == "box" and len(params["object_size"]) != 3:
             raise ParameterError("parameter 'object_size' needs 3 half extents for a box")
-        obj = None if shape == "none" else ObjectSpec(shape, tuple(p["object_size"]),
-                                                     p["object_mass"], tuple(p["object_position"]))
-        cfg = SimConfig(physics_rate=p["physics_rate"], contact_model=p["contact_model"],
-                        contact=ContactParameters(p["contact_stiffness"], p["contact_damping"],
-                                                  p["friction"], _C.slip_velocity),
-                        gravity=p["gravity"], hand_length=p["hand_length"],
-                        hand_breadth=p["hand_breadth"])
-        self.sim = HandSimulation(cfg, obj, urdf_dir=p["urdf_dir"] or None)
+        obj = None if shape == "none" else ObjectSpec(shape, tuple(params["object_size"]),
+                                                     params["object_mass"], tuple(params["object_position"]))
+        cfg = SimConfig(physics_rate=params["physics_rate"], contact_model=params["contact_model"],
+                        contact=ContactParameters(params["contact_stiffness"], params["contact_damping"],
+                                                  params["friction"], _C.slip_velocity),
+                        gravity=params["gravity"], hand_length=params["hand_length"],
+                        hand_breadth=params["hand_breadth"])
+        self.sim = HandSimulation(cfg, obj, urdf_dir=params["urdf_dir"] or None)
         self.warn = warner(self)
         self.js_pub = self.create_publisher(JointState, "joint_states", qos.CONTROL)
         self.contact_pub = self.create_publisher(Contacts, "hand/contacts", qos.CONTROL)
         self.pose_pub = self.create_publisher(PoseStamped, "object/pose", qos.CONTROL)
-        self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK) if p["publish_clock"] \
+        self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK) if params["publish_clock"] \
             else None
         self._clock_msg = Clock()
         self.sub = linked_subscription(self, ActuatorCommand, "hand/actuator_command",
                                        self.on_command, qos.LATEST)
-        self.steps_per_publish = max(1, int(round(p["physics_rate"] / p["publish_rate"])))
-        self.steps_per_clock = max(1, int(round(p["physics_rate"] / p["clock_rate"])))
+        self.steps_per_publish = max(1, int(round(params["physics_rate"] / params["publish_rate"])))
+        self.steps_per_clock = max(1, int(round(params["physics_rate"] / params["clock_rate"])))
         self.wall_start = None
         self.sim_steps = 0
         self.sim_start = 0.0
         self.timer = self.create_timer(0.005, self.on_timer)
         self.get_logger().info(
             f"hand: {len(self.sim.joint_names)} joints ({len(self.sim.model.hand_joints)} of the "
-            f"hand + wrist), contact model '{p['contact_model']}', object {shape}, physics "
-            f"{p['physics_rate']:g} Hz, real-time factor {p['real_time_factor']:g}; URDF "
+            f"hand + wrist), contact model '{params['contact_model']}', object {shape}, physics "
+            f"{params['physics_rate']:g} Hz, real-time factor {params['real_time_factor']:g}; URDF "
             f"{self.sim.urdf}")
 
     def on_command(self, msg: ActuatorCommand) -> None:
@@ -129,7 +129,7 @@ class HandSimNode(Node):
                                       else "velocity", q, w)
 
     def on_timer(self) -> None:
-        rtf = self.p["real_time_factor"]
+        rtf = self.params["real_time_factor"]
         now = time.monotonic()
         if self.wall_start is None:
             self.wall_start = now

@@ -70,15 +70,15 @@ PARAMS = [
 class GraspControllerNode(Node):
     def __init__(self):
         super().__init__("grasp_controller")
-        p = declare_validated(self, PARAMS)
+        params = declare_validated(self, PARAMS)
         self.hand_model = HandModel()
-        path = config_path(p["grasp_file"], "grasps.yaml")
+        path = config_path(params["grasp_file"], "grasps.yaml")
         try:
-            grasps = load_grasps(path, self.hand_model, p["max_torque"])
+            grasps = load_grasps(path, self.hand_model, params["max_torque"])
         except GraspLibraryError as exc:
             raise ParameterError(f"parameter 'grasp_file': {exc}") from exc
-        params = ControllerParams(**{k: p[k] for k in ControllerParams.__dataclass_fields__
-                                     if k in p})
+        params = ControllerParams(**{k: params[k] for k in ControllerParams.__dataclass_fields__
+                                     if k in params})
         self.ctrl = GraspController(grasps, params)
         self.warn = warner(self)
         self.latest = None
@@ -96,8 +96,8 @@ class GraspControllerNode(Node):
         linked_subscription(self, JointState, "joint_states", self.on_joints, qos.LATEST)
         linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, qos.LATEST)
         linked_subscription(self, PoseStamped, "object/pose", self.on_pose, qos.LATEST)
-        self.timer = self.create_timer(1.0 / p["rate"], self.on_timer)
-        self.state_timer = self.create_timer(1.0 / p["state_rate"], self.publish_state)
+        self.timer = self.create_timer(1.0 / params["rate"], self.on_timer)
+        self.state_timer = self.create_timer(1.0 / params["state_rate"], self.publish_state)
         self.last_cmd = None
         self._missing, self._said_lost = {}, set()    # input / hand state (_say_changes)
         self.get_logger().info(f"grasps {', '.join(grasps)} from {path}")
@@ -189,13 +189,13 @@ class GraspControllerNode(Node):
         """Say when the sensing vectors or the hand's joint states stop coming (once they
         have come: rate-limited, in case they come and go), and when they come back after
         that was said."""
-        p = self.ctrl.p
+        prm = self.ctrl.params
         for key, missing, heard, lost, back in (
                 ("input", cmd.timed_out, self.sensing_time is not None,
-                 f"no sensing vector for {p.input_timeout:g} s: starting no new motion, "
+                 f"no sensing vector for {prm.input_timeout:g} s: starting no new motion, "
                  f"keeping the grip", "sensing vectors are back: resuming"),
                 ("state", cmd.state_stale, self.state_time is not None,
-                 f"no joint state from the hand for {p.state_timeout:g} s: closing torques "
+                 f"no joint state from the hand for {prm.state_timeout:g} s: closing torques "
                  f"held, no contact decided, wrist stopped",
                  "joint states from the hand are back: resuming")):
             if missing == self._missing.get(key):
