@@ -35,6 +35,8 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-sklearn</test_depend>
+  <test_depend>python3-flake8</test_depend>
+  <test_depend>python3-flake8-docstrings</test_depend>
 
   <member_of_group>rosidl_interface_packages</member_of_group>
 

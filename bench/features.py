@@ -80,8 +80,11 @@ def main() -> None:
     per_chunk = np.array(per_chunk[50:])
     per_increment = per_chunk.sum() / max(1, windows_out) * 1e3 * (3000 - 50) / 3000
 
-    rate = lambda t: N_WINDOWS / t
-    print(f"windows: {N_WINDOWS} (8 ch x 2000 Hz, 200 ms / 50 ms), features: {', '.join(FEATURES)}")
+    def rate(t):
+        return N_WINDOWS / t
+
+    print(f"windows: {N_WINDOWS} (8 ch x 2000 Hz, 200 ms / 50 ms), "
+          f"features: {', '.join(FEATURES)}")
     print(f"libemg {versions[0]} (numpy {versions[1]}): {rate(t_libemg):,.0f} windows/s")
     print(f"ours, sliding (offline path): {rate(t_slide):,.0f} windows/s")
     print(f"ours, per-window batch: {rate(t_direct):,.0f} windows/s")

@@ -198,7 +198,9 @@ def run(hop: dict, priority: int) -> dict:
     return report(probe, msgs, hop)
 
 
-def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
+def bag_rows(msgs: dict, threshold: float) -> list:
+    """Per decision change in the bag, on the simulated clock: (windowing, total delay,
+    first joint motion after the EMG) [s]."""
     cues = [(header_sec(m.header), m.intent) for _, m in msgs["/emg/intent"]]
     # Simulated clock (bag): windowing and voting, total delay, first joint motion. Each on
     # its publisher's own stamp: the EMG's, the controller's clock when it sent the command,
@@ -208,7 +210,6 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
     cmds = [(header_sec(m.header), command_key(m)) for _, m in msgs["/hand/actuator_command"]]
     js = [(header_sec(m.header), np.array(m.position)) for _, m in msgs["/joint_states"]]
     sim_rows = []
-    threshold = controller_threshold()
     for i, dec in decision_changes([(m.decision, m.hand) for m in svs], threshold):
         t_emg = header_sec(svs[i].header)
         cue = [t for t, c in cues if c == dec and t <= t_emg]
@@ -223,6 +224,13 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
                      np.max(np.abs(q - base[-1])) > 0.01), None)
         sim_rows.append((t_emg - cue[-1], t_cmd - cue[-1],
                          None if t_js is None else t_js - t_emg))
+    return sim_rows
+
+
+def probe_rows(probe: "Probe", threshold: float) -> tuple[list, int, int]:
+    """Per decision change the probe saw, on the wall clock: (chunking, pipeline from the
+    raw chunk's publication, to the sensing vector's publication, and the four stages)
+    [s]; the changes seen, and how many changed no command."""
     # Wall clock (probe): chunking, and the pipeline's processing and transport.
     wall_rows, unanswered = [], 0
     changes = decision_changes([(d, h) for _, _, d, h, _ in probe.sv], threshold)
@@ -243,21 +251,39 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
         wall_rows.append((s + d - t_emg, w_cmd - p_raw, p_sv - p_raw,
                           # per stage, between the publishers' own stamps
                           p_feat - p_raw, p_sv - p_feat, p_cmd - p_sv, w_cmd - p_cmd))
+    return wall_rows, len(changes), unanswered
+
+
+def nothing_found(probe: "Probe", msgs: dict, n_bag: int, n_probe: int) -> str:
+    """What the bag and the probe got, when no decision change was found in one of them."""
+    from collections import Counter
+    svs = [m for _, m in msgs["/sensing_vector"]]
+    cmds, cues = msgs["/hand/actuator_command"], msgs["/emg/intent"]
+    return (
+        f"no sensing-vector changes found (bag {n_bag}, probe {n_probe})"
+        f": the bag has {len(svs)} sensing vectors (decisions "
+        f"{dict(Counter(m.decision for m in svs))}, max |H| "
+        f"{max((abs(m.hand) for m in svs), default=0):.2f}), {len(cmds)} commands, "
+        f"{len(cues)} cues; the probe got {len(probe.raw)} raw chunks, "
+        f"{len(probe.features)} features, {len(probe.sv)} sensing vectors, "
+        f"{len(probe.cmd)} commands")
+
+
+def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
+    """Print the run's figures; the headline figures."""
+    threshold = controller_threshold()
+    sim_rows = bag_rows(msgs, threshold)
+    wall_rows, n_changes, unanswered = probe_rows(probe, threshold)
     if not sim_rows or not wall_rows:
-        from collections import Counter
-        raise SystemExit(
-            f"no sensing-vector changes found (bag {len(sim_rows)}, probe "
-            f"{len(wall_rows)}): the bag has {len(svs)} sensing vectors (decisions "
-            f"{dict(Counter(m.decision for m in svs))}, max |H| "
-            f"{max((abs(m.hand) for m in svs), default=0):.2f}), {len(cmds)} commands, "
-            f"{len(cues)} cues; the probe got {len(probe.raw)} raw chunks, "
-            f"{len(probe.features)} features, {len(probe.sv)} sensing vectors, "
-            f"{len(probe.cmd)} commands")
-    ms = lambda rows, k: np.array([r[k] for r in rows if r[k] is not None]) * 1e3  # noqa: E731
+        raise SystemExit(nothing_found(probe, msgs, len(sim_rows), len(wall_rows)))
+
+    def ms(rows, k):
+        return np.array([r[k] for r in rows if r[k] is not None]) * 1e3
+
     wv, total, js_d = ms(sim_rows, 0), ms(sim_rows, 1), ms(sim_rows, 2)
     chunking, from_pub, to_sv_pub, st_feat, st_cls, st_ctrl, st_hop = (
         ms(wall_rows, k) for k in range(7))
-    print(f"{len(changes)} changes of the decision to hand_close / hand_open seen by the "
+    print(f"{n_changes} changes of the decision to hand_close / hand_open seen by the "
           f"probe: {len(wall_rows)} changed the actuator command, {unanswered} changed nothing "
           f"within {RESPONSE_WINDOW * 1e3:.0f} ms (the controller had nothing to do); "
           f"{len(sim_rows)} in the bag")
@@ -294,6 +320,14 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
           f"Weir 2007: 125 ms); of which after the deciding window's last sample (chunking, "
           f"the source's timer, pipeline, /clock steps of 5 ms): median "
           f"{np.median(after):.1f} ms, max {after.max():.1f} ms")
+    print_deliveries(probe)
+    return {"p99": float(np.percentile(from_pub, 99)), "median": float(np.median(from_pub)),
+            "total_max": float(total.max())}
+
+
+def print_deliveries(probe: "Probe") -> None:
+    """Every delivery to the probe from 1 s into the scenario, and the late ones grouped
+    in bursts."""
     # From 1 s after the scenario's first raw chunk on: until then discovery is still
     # settling, and a reader matched late gets a writer's queued messages in one batch.
     t_start = (probe.raw[0][0] if probe.raw else 0.0) + 1.0
@@ -323,8 +357,6 @@ def report(probe: "Probe", msgs: dict, hop: dict) -> dict:
     late = np.array(probe.late) * 1e3
     print(f"(arrival times from the middleware's receive stamps; the probe's callbacks ran "
           f"a median {np.median(late):.2f} ms, p99 {np.percentile(late, 99):.2f} ms later)")
-    return {"p99": float(np.percentile(from_pub, 99)), "median": float(np.median(from_pub)),
-            "total_max": float(total.max())}
 
 
 def main() -> None:

@@ -2,7 +2,8 @@
 against bare Bullet stepping of the same multibody, in one run (one core).
 
 10 simulated seconds: 1 s at rest with the box on the palm, then the four fingers
-close on it (0.03 N m each) and hold it against the palm. The reference steps the same loaded URDF and object
+close on it (0.03 N m each) and hold it against the palm. The reference steps the same loaded
+URDF and object
 with Bullet alone (no bond graphs, no custom contact, no state read-back). The same
 scenario also runs on the contact model's numpy reference path (``contact_backend=
 "numpy"``), to show what the compiled kernel (emg_hand_sim.simulator.contact_kernel) saves.
@@ -23,7 +24,7 @@ SECONDS = 10.0
 
 
 def run_scenario(sim, n: int) -> float:
-    """n steps of the scenario, the fingers closing on the box from the first second on;
+    """Run n steps of the scenario, the fingers closing on the box from the first second on;
     the wall time [s] they took."""
     t0 = time.perf_counter()
     for k in range(n):
@@ -89,7 +90,8 @@ def main() -> None:
     parts = breakdown(n)
     rtf, rtf_bare = SECONDS / t_model, SECONDS / t_bare
     print(f"{SECONDS:g} s simulated at 1 kHz: paper's model {t_model:.2f} s wall "
-          f"({t_model / n * 1e6:.0f} us per step, {contacts} contacts at the end, {resets} resets)")
+          f"({t_model / n * 1e6:.0f} us per step, {contacts} contacts at the end, "
+          f"{resets} resets)")
     print(f"the same on the contact model's numpy reference path: {t_numpy:.2f} s wall "
           f"({t_numpy / n * 1e6:.0f} us per step, {t_numpy / t_model:.2f}x the compiled)")
     print(f"bare Bullet stepping of the same multibody: {t_bare:.2f} s wall "

@@ -8,7 +8,7 @@ output as filtering the whole recording at once (from rest, zero initial state).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal

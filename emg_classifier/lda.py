@@ -24,7 +24,6 @@ singular within-class scatter without shrinkage) raises :class:`DegenerateTraini
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from scipy import linalg
@@ -121,7 +120,8 @@ class LDA:
             ev = np.linalg.eigvalsh(corr)
             if ev[0] < 1e-10 * ev[-1]:
                 raise DegenerateTrainingData(
-                    f"within-class scatter is singular (condition {ev[-1] / max(ev[0], 1e-300):.2g},"
+                    f"within-class scatter is singular (condition "
+                    f"{ev[-1] / max(ev[0], 1e-300):.2g},"
                     f" {n} windows for {p} features); use shrinkage or more windows")
         else:
             cov = np.zeros((p, p))

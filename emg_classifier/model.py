@@ -150,5 +150,6 @@ class ClassifierModel:
         n_in = len(m.feature_names) * len(m.channel_names)
         if m.lda.coef_.shape[1] != n_in:
             raise ModelFileError(f"model file {path}: LDA has {m.lda.coef_.shape[1]} inputs for "
-                                 f"{len(m.feature_names)} features x {len(m.channel_names)} channels")
+                                 f"{len(m.feature_names)} features x "
+                                 f"{len(m.channel_names)} channels")
         return m

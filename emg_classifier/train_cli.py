@@ -30,7 +30,6 @@ import numpy as np
 import yaml
 
 from emg_classifier.evaluation import format_report
-from emg_classifier.model import ClassifierModel
 from emg_classifier.pipeline import PipelineConfig
 from emg_classifier.training import (LabelledWindows, TrainingConfig, assess, augmented_windows,
                                      csv_sessions, synthetic_session, train, windows_of)

@@ -8,7 +8,6 @@ after a change of cue are left out (the user is still changing contraction then)
 """
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, fields
 from pathlib import Path

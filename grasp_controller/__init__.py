@@ -1,1 +1,2 @@
-"""The grasp state machine of Peerdeman et al. Fig. 3, preshaping and torques (pure Python core)."""
+"""The grasp state machine of Peerdeman et al. Fig. 3, preshaping and torques (pure Python
+core)."""

@@ -62,8 +62,9 @@ class ControllerParams:
     stall_speed: float = 0.05         # [rad/s] a closing digit below it has stopped
     stall_time: float = 0.2           # [s]
     settle_time: float = 0.3          # [s] a closing digit touching this long: Hold
-    contact_time: float = 1.0         # [s] a closing digit touching this long is in
-                                      # contact, stopped or not (contact that chatters)
+    # [s] a closing digit touching this long is in contact, stopped or not (contact
+    # that chatters)
+    contact_time: float = 1.0
     loss_time: float = 0.3            # [s] no contact this long in Hold: lost
     slip_speed: float = 0.01          # [m/s]
     slip_gain: float = 0.05           # [N m / s]
@@ -138,8 +139,9 @@ class GraspController:
         t = inp.t
         dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
         self._last_t = t
-        self.timed_out = inp.sensing_time is None or t - inp.sensing_time > self.params.input_timeout
-        self.state_stale = inp.state_time is None or t - inp.state_time > self.params.state_timeout
+        prm = self.params
+        self.timed_out = inp.sensing_time is None or t - inp.sensing_time > prm.input_timeout
+        self.state_stale = inp.state_time is None or t - inp.state_time > prm.state_timeout
         touching = [d for d, f in inp.digit_force.items() if f > self.params.contact_force]
         if not self.timed_out:
             if inp.grasp and inp.grasp != self.sm.grasp and inp.grasp in self.grasps:

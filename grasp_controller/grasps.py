@@ -65,7 +65,8 @@ def load_grasps(path, hand: HandModel | None = None, max_torque: float = math.in
             raise GraspLibraryError(f"{where}: no closing actuators")
         for a, delay in closing.items():
             if not isinstance(delay, (int, float)) or delay < 0:
-                raise GraspLibraryError(f"{where}: closing delay of {a} = {delay!r} s must be >= 0")
+                raise GraspLibraryError(
+                    f"{where}: closing delay of {a} = {delay!r} s must be >= 0")
         ht = g.get("hold_torque")
         if not isinstance(ht, (int, float)) or not (0 < ht <= max_torque):
             raise GraspLibraryError(f"{where}: hold_torque {ht!r} N m outside (0, {max_torque:g}]")

@@ -104,28 +104,36 @@ PAPER = {
 #: silent. Rows not listed keep the state (the input means nothing there).
 REASONS: dict[tuple[State, Input], str] = {
     (State.NEUTRAL, Input.CLOSE): PAPER["close"] + " (only with a grasp selected: guard)",
-    (State.NEUTRAL, Input.OPEN): PAPER["extend"] + "; an open signal in the open hand opens it wider",
+    (State.NEUTRAL, Input.OPEN):
+        PAPER["extend"] + "; an open signal in the open hand opens it wider",
     (State.NEUTRAL, Input.GRASP): PAPER["neutral"] + ": a new grasp is preshaped",
     (State.CLOSING, Input.NONE): PAPER["auto"],
     (State.CLOSING, Input.OPEN): PAPER["interrupt"],
     (State.CLOSING, Input.CONTACT): PAPER["contact"],
-    (State.CLOSING, Input.GRASP): "our choice: no grasp change while closing (the hand is not open)",
+    (State.CLOSING, Input.GRASP):
+        "our choice: no grasp change while closing (the hand is not open)",
     (State.HOLD, Input.NONE): PAPER["hold"],
     (State.HOLD, Input.CLOSE): PAPER["squeeze"],
-    (State.HOLD, Input.OPEN): "our choice (the figure implies an opening): an open signal releases",
+    (State.HOLD, Input.OPEN):
+        "our choice (the figure implies an opening): an open signal releases",
     (State.HOLD, Input.LOST): "our choice: the object left the hand; close again until contact",
     (State.HOLD, Input.GRASP): "our choice: no grasp change while holding",
     (State.SQUEEZE, Input.NONE): PAPER["dashed"] + " (Squeeze is dashed: back to Hold)",
     (State.SQUEEZE, Input.OPEN): "our choice: release, as from Hold",
     (State.SQUEEZE, Input.LOST): "our choice: as from Hold",
     (State.SQUEEZE, Input.GRASP): "our choice: no grasp change while squeezing",
-    (State.OPENING, Input.CONTACT): "our choice: contact while releasing does not re-grasp by itself",
-    (State.EXTEND, Input.NONE): PAPER["dashed"] + " (Extend is dashed: back to Neutral, the preshape)",
+    (State.OPENING, Input.CONTACT):
+        "our choice: contact while releasing does not re-grasp by itself",
+    (State.EXTEND, Input.NONE):
+        PAPER["dashed"] + " (Extend is dashed: back to Neutral, the preshape)",
     (State.EXTEND, Input.CLOSE): "our choice: close from the wider opening on a large object",
-    (State.EXTEND, Input.GRASP): "our choice: the hand is open, so the new grasp's preshape applies",
-    (State.OPENING, Input.NONE): PAPER["dashed"] + " (Opening: back to Neutral once the signal ends)",
+    (State.EXTEND, Input.GRASP):
+        "our choice: the hand is open, so the new grasp's preshape applies",
+    (State.OPENING, Input.NONE):
+        PAPER["dashed"] + " (Opening: back to Neutral once the signal ends)",
     (State.OPENING, Input.CLOSE): "our choice: re-grasp during the release",
-    (State.OPENING, Input.GRASP): "our choice: the hand is open(ing), so the new grasp's preshape applies",
+    (State.OPENING, Input.GRASP):
+        "our choice: the hand is open(ing), so the new grasp's preshape applies",
 }
 
 OPEN_STATES = (State.NEUTRAL, State.EXTEND, State.OPENING)

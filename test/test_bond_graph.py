@@ -21,7 +21,8 @@ def test_joint_torques_read_off_the_junctions():
     bg, *_ = digit("index")
     tau = bg.joint_torques(0.05, [0.1, 0.2, 0.3], [1.0, -1.0, 0.5])
     F = 0.05 / bg.r_actuator
-    expect = bg.r * F - bg.k * (np.array([0.1, 0.2, 0.3]) - bg.theta0) - bg.b * np.array([1, -1, .5])
+    expect = bg.r * F - bg.k * (np.array([0.1, 0.2, 0.3]) - bg.theta0) \
+        - bg.b * np.array([1, -1, .5])
     assert np.allclose(tau, expect)
     # Power through the transformers is conserved: tau_a w_a = F sum r_i w_i.
     assert bg.power_in(0.05, [1.0, -1.0, 0.5]) == pytest.approx(F * np.dot(bg.r, [1, -1, .5]))

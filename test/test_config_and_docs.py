@@ -1,9 +1,12 @@
-"""Config files, README and install agree with the code: every parameter of every node has
-its default in config/<node>.yaml and its row in the README; every message is documented;
-every executable of setup.cfg is installed and starts; the extra rosdep keys are the
-package's."""
+"""Config files, docs and install agree with the code: every parameter of every node has
+its default in config/<node>.yaml and its row in docs/parameters.md (generated); every
+message field is documented; the controller's tables are the state machine's; the
+README's topic table gives each topic's QoS profile; every executable of setup.cfg is
+installed, starts and is named in the README; the extra rosdep keys are the package's;
+the README stays an entry point."""
 import configparser
 import importlib
+import re
 import sys
 from pathlib import Path
 
@@ -12,16 +15,16 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
-from readme_params import NODES  # noqa: E402
+from docs_params import NODES, text as parameters_text  # noqa: E402
+import docs_states  # noqa: E402
 
 README = (ROOT / "README.md").read_text()
+DOCS = ROOT / "docs"
 
 
-@pytest.mark.parametrize("node", sorted(NODES))
-def test_every_parameter_documented(node):
-    specs = importlib.import_module(NODES[node]).PARAMS
-    for p in specs:
-        assert f"| `{p.name}` | `{p.default!r}` |" in README, (node, p.name)
+def test_parameters_doc_is_generated_from_the_code():
+    assert (DOCS / "parameters.md").read_text() == parameters_text(), \
+        "docs/parameters.md is stale: run tools/docs_params.py"
 
 
 # emg_replay and bag_recorder need a path to run, so they ship no parameter file.
@@ -36,20 +39,44 @@ def test_config_file_matches_defaults(node):
 
 
 def test_every_message_documented():
+    doc = (DOCS / "messages.md").read_text()
     for msg in (ROOT / "msg").glob("*.msg"):
-        assert f"`{msg.stem}`" in README, msg.stem
+        assert f"`{msg.stem}`" in doc, msg.stem
+        assert f"[`{msg.stem}`](msg/{msg.stem}.msg)" in README, msg.stem
         for line in msg.read_text().splitlines():
             line = line.split("#")[0].strip()
             if line and "=" not in line:
                 field = line.split()[-1]
-                assert f"`{field}`" in README, (msg.stem, field)
+                assert f"`{field}`" in doc, (msg.stem, field)
+
+
+def test_controller_doc_holds_the_state_machines_tables():
+    doc = (DOCS / "controller.md").read_text()
+    for part in (docs_states.transition_table(), docs_states.reasons_table(),
+                 docs_states.diagram()):
+        assert part in doc, "docs/controller.md is stale: run tools/docs_states.py"
+
+
+def _qos_text(profile) -> str:
+    from rclpy.qos import DurabilityPolicy
+    durability = "transient local" if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL \
+        else "volatile"
+    return f"reliable, keep last {profile.depth}, {durability}"
+
+
+def test_readme_topic_table_gives_each_topics_profile():
+    from emg_hand_sim.common.qos import TOPIC_QOS
+    rows = dict(re.findall(r"^\| `/([^`]+)` \|.*\| ([^|]+) \|$", README, flags=re.M))
+    assert set(rows) == set(TOPIC_QOS), set(rows) ^ set(TOPIC_QOS)
+    for topic, profile in TOPIC_QOS.items():
+        assert rows[topic].strip() == _qos_text(profile), topic
 
 
 def test_console_scripts_installed():
     from harness import executable
     cfg = configparser.ConfigParser()
     cfg.read(ROOT / "setup.cfg")
-    scripts = [l.split("=")[0].strip() for l in
+    scripts = [line.split("=")[0].strip() for line in
                cfg["options.entry_points"]["console_scripts"].strip().splitlines()]
     assert len(scripts) >= 4
     for s in scripts:
@@ -60,13 +87,23 @@ def test_console_scripts_installed():
 def test_extra_rosdep_keys_are_package_dependencies():
     # tools/rosdep.yaml defines the keys of package.xml that rosdistro lacks: each one is
     # a dependency of the package, resolvable on Ubuntu (Jazzy's platform), and named in
-    # the README's install steps.
+    # the install steps.
     import xml.etree.ElementTree as ET
+    doc = (DOCS / "running.md").read_text()
     deps = {e.text for e in ET.parse(ROOT / "package.xml").getroot()
             if e.tag.endswith("depend")}
     extra = yaml.safe_load((ROOT / "tools" / "rosdep.yaml").read_text())
     assert extra and set(extra) <= deps, set(extra) - deps
     for key, rules in extra.items():
         assert "ubuntu" in rules, key
-        assert f"`{key}`" in README, key
-    assert "tools/rosdep.yaml" in README
+        assert f"`{key}`" in doc, key
+    assert "tools/rosdep.yaml" in README and "tools/rosdep.yaml" in doc
+
+
+def test_readme_is_an_entry_point():
+    lines = README.splitlines()
+    assert len(lines) <= 250, len(lines)
+    assert not re.search(r"(?<![\w/])#\d|\btried\b|\bearlier sessions?\b", README), \
+        "history belongs in CHANGELOG.rst"
+    for link in re.findall(r"\]\(((?:docs|msg)/[^)#]+)", README):
+        assert (ROOT / link).exists(), link

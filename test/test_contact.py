@@ -8,7 +8,8 @@ from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
 from emg_hand_sim.simulator.contact import (Box, ContactParameters, Ellipsoid, EllipsoidPair,
-                                  contact_force, ellipsoid_box, ellipsoid_plane, ellipsoids_box)
+                                            contact_force, ellipsoid_box, ellipsoid_plane,
+                                            ellipsoids_box)
 
 RNG = np.random.default_rng(2026)
 
@@ -42,7 +43,10 @@ def test_ellipsoid_plane_analytic_vs_brute_force():
         d = float(RNG.uniform(-0.03, 0.03))
         g = ellipsoid_plane(e, n, d)
         # Brute force: the minimum of n.x - d over the surface (its deepest point).
-        f = lambda q: float(n @ e.surface_point(q[0], q[1]) - d)
+
+        def f(q):
+            return float(n @ e.surface_point(q[0], q[1]) - d)
+
         best = min((minimize(f, RNG.uniform([0, 0], [math.pi, 2 * math.pi]),
                              method="Nelder-Mead", options={"xatol": 1e-12, "fatol": 1e-15,
                                                             "maxiter": 5000})

@@ -10,15 +10,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from emg_hand_sim.simulator import contact_kernel as ck
-from emg_hand_sim.simulator.contact import Box, Ellipsoid, EllipsoidPair, SEARCH_DIRECTIONS, ellipsoids_box
+from emg_hand_sim.simulator.contact import (SEARCH_DIRECTIONS, Box, Ellipsoid, EllipsoidPair,
+                                            ellipsoids_box)
 from emg_hand_sim.hand.model import DIGITS
 from emg_hand_sim.simulator.contact_numpy import NumpyContacts
 from emg_hand_sim.simulator.simulation import HandSimulation, ObjectSpec, SimConfig
 
 
 def _ellipsoid(rng, spread=0.03):
-    return Ellipsoid(rng.uniform(-spread, spread, 3), Rotation.random(random_state=rng).as_matrix(),
-                     rng.uniform(0.004, 0.02, 3))
+    return Ellipsoid(rng.uniform(-spread, spread, 3),
+                     Rotation.random(random_state=rng).as_matrix(), rng.uniform(0.004, 0.02, 3))
 
 
 def test_box_contact_matches_the_vectorised_reference():

@@ -20,7 +20,8 @@ def test_library_has_the_papers_grasps_and_more():
     lat, tri = GRASPS["lateral"], GRASPS["tripod"]
     # Section IV: lateral = minimal thumb opposition, all fingers fully flexed.
     assert lat.preshape["thumb_cmc_abd"] < 0.3
-    assert set(lat.flexed) == {"index", "middle", "ring", "little"} and set(lat.closing) == {"thumb"}
+    assert set(lat.flexed) == {"index", "middle", "ring", "little"}
+    assert set(lat.closing) == {"thumb"}
     # Tripod: little and ring flexed, index and middle abducted, thumb opposed.
     assert set(tri.flexed) == {"ring", "little"}
     assert tri.preshape["index_mcp_abd"] > 0 and tri.preshape["middle_mcp_abd"] > 0
@@ -50,7 +51,8 @@ def inputs(t, hand=0.0, grasp="lateral", force=None, vel=None, sensing_time=None
            pos=None, state_time=None):
     """The controller's inputs at t: a sensing vector and a joint state from the hand just
     received unless told otherwise."""
-    return Inputs(t=t, hand=hand, grasp=grasp, sensing_time=t if sensing_time is None else sensing_time,
+    return Inputs(t=t, hand=hand, grasp=grasp,
+                  sensing_time=t if sensing_time is None else sensing_time,
                   digit_force=force or {}, joint_velocity=vel or {}, object_speed=obj,
                   joint_position=pos or {}, state_time=t if state_time is None else state_time)
 
@@ -83,7 +85,8 @@ def test_lateral_sequence_torques():
     # Back in Hold, wherever the Squeeze took the thumb: the torque of before, in balance
     # with the object where the thumb first touched it.
     cmd = c.update(inputs(0.42, 0.0, force={"thumb": 0.5},
-                          pos={"thumb_cmc_flex": 0.6, "thumb_mcp_flex": 0.5, "thumb_ip_flex": 0.4}))
+                          pos={"thumb_cmc_flex": 0.6, "thumb_mcp_flex": 0.5,
+                               "thumb_ip_flex": 0.4}))
     assert cmd.state == State.HOLD
     assert cmd.actuator_torque["thumb"] == pytest.approx(springs + grip)
     cmd = c.update(inputs(0.43, -0.5, force={"thumb": 0.5}))
@@ -181,7 +184,7 @@ def test_no_closing_and_no_decisions_without_the_hands_state():
     assert not c.state_stale and 0.0 < tq[0] < tq[-1] <= c.params.max_torque
     # A joint state older than state_timeout: the torque is held, no contact is decided
     # from the stale touch, and once the hand is heard again the touch counts afresh.
-    last, stale_steps = 0.8, 0
+    last, stale_steps, held = 0.8, 0, None
     for k in range(1, 50):
         t = 0.8 + k * 0.01
         cmd = c.update(inputs(t, force={"thumb": 1.0}, state_time=last))
@@ -231,7 +234,8 @@ def test_unknown_grasp_ignored_and_wrist_limits():
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.lists(st.tuples(st.floats(-1, 1), st.sampled_from(["", "lateral", "tripod", "power", "x"]),
+@given(st.lists(st.tuples(st.floats(-1, 1),
+                          st.sampled_from(["", "lateral", "tripod", "power", "x"]),
                           st.booleans(), st.booleans(), st.floats(0, 0.2), st.booleans()),
                 min_size=1, max_size=80))
 def test_invariants_of_the_controller(seq):
@@ -264,5 +268,6 @@ def test_invariants_of_the_controller(seq):
             assert prev_state in (State.NEUTRAL, State.EXTEND, State.OPENING)
         if drop_input:
             assert cmd.timed_out
-            assert cmd.state == prev_state or (prev_state == State.CLOSING and cmd.state == State.HOLD) \
+            assert cmd.state == prev_state \
+                or (prev_state == State.CLOSING and cmd.state == State.HOLD) \
                 or (prev_state in (State.HOLD, State.SQUEEZE) and cmd.state == State.CLOSING)

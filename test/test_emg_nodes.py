@@ -41,15 +41,18 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     # Every window of the chunks published reaches us: the last window ends with the last
     # sample of the last chunk, or less than one increment before it. (The features node
     # may have matched the source after its first chunks: discovery here takes up to ~3 s.)
+
     def last_sample():
         r = raws.msgs[-1]
         return r.header.stamp.sec + r.header.stamp.nanosec * 1e-9 + (r.num_samples - 1) / 1000
+
     def last_end():
         h = feats.msgs[-1].header.stamp
         return h.sec + h.nanosec * 1e-9
     spin_until(ros_node, lambda: feats.msgs and last_end() > last_sample() - 0.025 - 1e-6, 10,
                "the last feature window", [fe],
-               detail=lambda: f"last window ends {last_end():.3f}, last sample {last_sample():.3f}")
+               detail=lambda: f"last window ends {last_end():.3f}, "
+                              f"last sample {last_sample():.3f}")
     m0 = feats.msgs[0]
     assert list(m0.feature_names) == ["MAV", "ZC", "SSC", "WL", "RMS"]
     assert list(m0.channel_names) == [f"ch{i}" for i in range(8)]

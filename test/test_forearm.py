@@ -52,7 +52,10 @@ def test_amplitude_follows_level_and_activation_dynamics():
                         baseline_wander_amplitude=0)
     arm = SyntheticForearm(cfg)
     x = run(arm, [("rest", 0, 1000), ("hand_close", 0.5, 2000), ("hand_close", 1.0, 2000)])
-    r = lambda s: np.sqrt(np.mean(x[s] ** 2))
+
+    def r(s):
+        return np.sqrt(np.mean(x[s] ** 2))
+
     rest, half, full = r(slice(500, 1000)), r(slice(2000, 3000)), r(slice(4000, 5000))
     assert full == pytest.approx(2 * half, rel=0.15)
     assert rest < 0.1 * half

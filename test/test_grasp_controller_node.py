@@ -79,7 +79,10 @@ def z_at(poses, t0, t1):
 @pytest.mark.parametrize("grasp", GRASPS)
 def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
     sim, ctl, states, poses, pub = start_pair(graph, ros_node, grasp)
-    alive = lambda: sim.alive() and ctl.alive()
+
+    def alive():
+        return sim.alive() and ctl.alive()
+
     drive(ros_node, pub, [(1.0, grasp, 0.0), (0.3, grasp, 0.6)], alive)
     wait_for_hold(ros_node, pub, states, grasp, alive)
     drive(ros_node, pub, [(1.0, grasp, 0.0)], alive)
@@ -102,7 +105,10 @@ def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
 
 def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     sim, ctl, states, poses, pub = start_pair(graph, ros_node, "power")
-    alive = lambda: sim.alive() and ctl.alive()
+
+    def alive():
+        return sim.alive() and ctl.alive()
+
     drive(ros_node, pub, [(1.0, "power", 0.0), (0.3, "power", 0.6)], alive)
     wait_for_hold(ros_node, pub, states, "power", alive)
     drive(ros_node, pub, [(0.5, "power", 0.0)], alive)
@@ -110,7 +116,8 @@ def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     t_lost = time.monotonic()
     drive(ros_node, pub, [(2.0, None, 0.0)], alive)          # nothing published for 2 s
     during = [(m, t) for m, t in zip(states.msgs, states.times) if t > t_lost + 0.6]
-    assert during and all(m.state_name == "Hold" and m.input_timed_out for m, _ in during), [(m.state_name, m.input_timed_out, round(t - t_lost, 2)) for m, t in during]
+    assert during and all(m.state_name == "Hold" and m.input_timed_out for m, _ in during), [
+        (m.state_name, m.input_timed_out, round(t - t_lost, 2)) for m, t in during]
     # The force does not rise while the input is missing (no squeeze, no slip increase).
     first = list(during[0][0].actuator_torque)
     assert all(list(m.actuator_torque) == first for m, _ in during)
@@ -145,7 +152,9 @@ def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_n
     names = [j.name for j in HandModel().movable_joints]
     rest = [0.0] * len(names)
 
-    good_state = lambda: JointState(name=names, position=rest, velocity=rest, effort=rest)
+    def good_state():
+        return JointState(name=names, position=rest, velocity=rest, effort=rest)
+
     bad_states = [JointState(name=names, position=rest[1:], velocity=rest, effort=rest),
                   JointState(name=names, position=[math.nan] + rest[1:], velocity=rest,
                              effort=rest)]

@@ -2,10 +2,10 @@
 an object under an actuator command, /clock, and bad commands rejected."""
 import math
 
-import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.common.discovery import input_links, linked
+from emg_hand_sim.common.stamps import header_sec, stamp_to_sec
 from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
@@ -37,7 +37,10 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     cmd = ActuatorCommand(actuator_names=["index"], actuator_torque=[0.06])
     # Bad commands first: rejected, nothing changes. One at a time: hand_sim keeps only the
     # newest command, so each has to reach it before the next is sent.
-    stamp = lambda h: h.stamp.sec + h.stamp.nanosec * 1e-9
+
+    def stamp(h):
+        return header_sec(h)
+
     for bad in (ActuatorCommand(actuator_names=["pinky"], actuator_torque=[1.0]),
                 ActuatorCommand(actuator_names=["index"], actuator_torque=[math.nan])):
         pub.publish(bad)
@@ -86,7 +89,9 @@ def test_the_newest_command_applies_within_50_ms(graph, ros_node):
     wait_matched(ros_node, js.sub, procs=[sim])
     spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "hand_sim", [sim])
     spin_until(ros_node, lambda: len(js.msgs) > 5 and clock.msgs, 10, "joint states", [sim])
-    stamp = lambda s: s.sec + s.nanosec * 1e-9
+
+    def stamp(s):
+        return stamp_to_sec(s)
 
     def flood(torque, seconds):
         end = time.monotonic() + seconds

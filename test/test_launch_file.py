@@ -8,7 +8,9 @@ from harness import ROOT, executable, share
 def launch_nodes():
     tree = ast.parse((ROOT / "launch" / "myo_hand.launch.py").read_text())
     for node in ast.walk(tree):
-        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") == "NODES" for t in node.targets):
+        named = isinstance(node, ast.Assign) and any(getattr(t, "id", "") == "NODES"
+                                                     for t in node.targets)
+        if named:
             return ast.literal_eval(node.value)
     raise AssertionError("no NODES list in the launch file")
 

@@ -53,8 +53,8 @@ def test_ledoit_wolf_intensity_matches_sklearn():
     rng = np.random.default_rng(3)
     for n, p in [(20, 5), (50, 40), (200, 10)]:
         x = rng.standard_normal((n, p)) @ rng.standard_normal((p, p))
-        assert ledoit_wolf_shrinkage(x) == pytest.approx(sk_lw(x - x.mean(0), assume_centered=True),
-                                                         rel=1e-10)
+        reference = sk_lw(x - x.mean(0), assume_centered=True)
+        assert ledoit_wolf_shrinkage(x) == pytest.approx(reference, rel=1e-10)
 
 
 def test_degenerate_training_data_is_a_clear_error():

@@ -3,7 +3,6 @@ import importlib
 from pathlib import Path
 
 import numpy as np
-import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from harness import Collector, ROOT, spin_until, wait_for_publishers, wait_for_subscribers
@@ -37,7 +36,8 @@ def test_random_fill_sets_every_field():
 
 def test_every_message_crosses_processes(graph, ros_node):
     msgs = importlib.import_module("myo_hand.msg")
-    peer = graph.start("echo_peer", python_script=Path(__file__).parent / "helpers" / "echo_peer.py",
+    peer = graph.start("echo_peer",
+                       python_script=Path(__file__).parent / "helpers" / "echo_peer.py",
                        args=["/roundtrip"] + MSG_TYPES)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     rng = np.random.default_rng(20261213)

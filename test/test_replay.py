@@ -85,7 +85,8 @@ def test_replayed_bag_is_the_recorded_stream(graph, ros_node, tmp_path):
     assert rep.popen.returncode == 0, rep.output()
     n = x.shape[0] // 20
     spin_until(ros_node, lambda: len(raws.msgs) >= n, 5, f"{n} chunks",
-               detail=lambda: f"{len(raws.msgs)} received, first {raws.msgs[0].sequence if raws.msgs else None}")
+               detail=lambda: f"{len(raws.msgs)} received, "
+                              f"first {raws.msgs[0].sequence if raws.msgs else None}")
     assert [m.sequence for m in raws.msgs] == list(range(n))
     got = np.vstack([np.asarray(m.data).reshape(20, 8) for m in raws.msgs])
     assert np.array_equal(got, x[:20 * n])

@@ -7,8 +7,8 @@ from harness import ROOT
 
 
 def run_demo(out, *extra):
-    r = subprocess.run([sys.executable, "-m", "emg_hand_sim.system.demo", "--out", str(out), *extra],
-                       capture_output=True, text=True, timeout=300, cwd=ROOT)
+    r = subprocess.run([sys.executable, "-m", "emg_hand_sim.system.demo", "--out", str(out),
+                        *extra], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
 
 

@@ -1,4 +1,5 @@
-"""The pipeline's real-time scheduling in the graph (emg_hand_sim.system.scheduling): where the system
+"""The pipeline's real-time scheduling in the graph (emg_hand_sim.system.scheduling): where
+the system
 permits it, the pipeline's processes, and every thread they start (the middleware's
 included), run at SCHED_FIFO; where it does not, they run at the default scheduling and
 the graph says so."""

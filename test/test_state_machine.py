@@ -7,18 +7,18 @@ from hypothesis import strategies as st
 from grasp_controller.state_machine import (OPEN_STATES, REASONS, TRANSITIONS, GraspStateMachine,
                                             Input, State, classify)
 
-N, C, H, E, S, O = State
+NEU, CLO, HLD, EXT, SQZ, OPG = State   # Neutral, Closing, Hold, Extend, Squeeze, Opening
 OPEN, CLOSE, NONE, CONTACT, LOST, GRASP = Input
 
 # The expected table, written out independently of the module (rows: state; columns: OPEN,
 # CLOSE, NONE, CONTACT, LOST, GRASP -> next state). GRASP never changes the state.
 EXPECTED = {
-    N: (E, C, N, N, N, N),
-    C: (N, C, C, H, C, C),
-    H: (O, S, H, H, C, H),
-    S: (O, S, H, S, C, S),
-    E: (E, C, N, E, E, E),
-    O: (O, C, N, O, O, O),
+    NEU: (EXT, CLO, NEU, NEU, NEU, NEU),
+    CLO: (NEU, CLO, CLO, HLD, CLO, CLO),
+    HLD: (OPG, SQZ, HLD, HLD, CLO, HLD),
+    SQZ: (OPG, SQZ, HLD, SQZ, CLO, SQZ),
+    EXT: (EXT, CLO, NEU, EXT, EXT, EXT),
+    OPG: (OPG, CLO, NEU, OPG, OPG, OPG),
 }
 
 
@@ -36,11 +36,11 @@ def test_every_transition(state, inp):
 
 def test_every_row_that_changes_something_is_explained():
     for (s, i), nxt in TRANSITIONS.items():
-        if nxt != s or i == GRASP or (s, i) in ((C, NONE), (H, NONE)):
+        if nxt != s or i == GRASP or (s, i) in ((CLO, NONE), (HLD, NONE)):
             assert (s, i) in REASONS, (s, i)
 
 
-@pytest.mark.parametrize("state", [N, E, O])
+@pytest.mark.parametrize("state", [NEU, EXT, OPG])
 def test_no_closing_without_a_grasp(state):
     sm = GraspStateMachine(grasp="")
     sm.state = state
@@ -48,7 +48,7 @@ def test_no_closing_without_a_grasp(state):
 
 
 def test_dashed_states_exit_without_signal():
-    for state, back in ((S, H), (E, N), (O, N)):
+    for state, back in ((SQZ, HLD), (EXT, NEU), (OPG, NEU)):
         sm = GraspStateMachine("power")
         sm.state = state
         assert sm.feed(NONE) and sm.state == back
@@ -63,17 +63,17 @@ def test_the_papers_lateral_sequence():
     # Fig. 7: grasp selection (Neutral, preshape), close signal (Closing), contact (Hold).
     sm = GraspStateMachine()
     sm.feed(GRASP, new_grasp="lateral")
-    assert sm.state == N and sm.grasp == "lateral"
+    assert sm.state == NEU and sm.grasp == "lateral"
     sm.feed(CLOSE)
-    assert sm.state == C
+    assert sm.state == CLO
     for _ in range(10):
         sm.feed(NONE)
-    assert sm.state == C                       # Closing goes on by itself
+    assert sm.state == CLO                       # Closing goes on by itself
     sm.feed(CONTACT)
-    assert sm.state == H
+    assert sm.state == HLD
     sm.feed(OPEN)
     sm.feed(NONE)
-    assert sm.state == N
+    assert sm.state == NEU
 
 
 @settings(max_examples=300, deadline=None)
@@ -85,16 +85,16 @@ def test_invariants_over_random_sequences(seq):
         before_state, before_grasp = sm.state, sm.grasp
         sm.feed(inp, new_grasp=g)
         # No Closing (or any closed state) without a selected grasp.
-        if sm.state in (C, H, S):
+        if sm.state in (CLO, HLD, SQZ):
             assert sm.grasp
         # The grasp changes only while the hand is open.
         if sm.grasp != before_grasp:
             assert before_state in OPEN_STATES and inp == GRASP
         # Hold and Squeeze are reached only from Closing (contact) or each other.
-        if sm.state == H and before_state != H:
-            assert before_state in (C, S)
-        if sm.state == S and before_state != S:
-            assert before_state == H
+        if sm.state == HLD and before_state != HLD:
+            assert before_state in (CLO, SQZ)
+        if sm.state == SQZ and before_state != SQZ:
+            assert before_state == HLD
         # A state change always follows the table.
         if sm.state != before_state:
             assert TRANSITIONS[(before_state, inp)] == sm.state

@@ -3,7 +3,7 @@
 Held-out synthetic sessions (another session seed) with the electrode ring rotated by
 0-30 degrees and the noise sources (amplifier noise, power line, cardiac and motion
 artefacts, baseline wander) scaled by 1, 4 and 16. Writes docs/accuracy_vs_shift_noise.png
-and prints the table the README shows.
+and prints the table docs/classifier.md shows.
 
     tools/bootstrap.sh python tools/accuracy_sweep.py
 """
@@ -35,7 +35,8 @@ def main():
                              amplifier_noise=base.amplifier_noise * k,
                              powerline_amplitude=base.powerline_amplitude * k,
                              ecg_amplitude=base.ecg_amplitude * k,
-                             motion_artifact_amplitude=min(0.1, base.motion_artifact_amplitude * k),
+                             motion_artifact_amplitude=min(
+                                 0.1, base.motion_artifact_amplitude * k),
                              baseline_wander_amplitude=base.baseline_wander_amplitude * k)
             rec = synthetic_session(cfg, model.classes, repetitions=1, seed_order=11)
             acc[i, j] = assess(model, windows_of(rec, pipe))["accuracy"]
@@ -55,7 +56,7 @@ def main():
     fig.tight_layout()
     out = ROOT / "docs" / "accuracy_vs_shift_noise.png"
     fig.savefig(out, dpi=110)
-    print(f"| noise \\ shift | " + " | ".join(f"{s} deg" for s in SHIFTS) + " |")
+    print("| noise \\ shift | " + " | ".join(f"{s} deg" for s in SHIFTS) + " |")
     print("|---" * (len(SHIFTS) + 1) + "|")
     for i, k in enumerate(NOISE):
         print(f"| x{k} | " + " | ".join(f"{a * 100:.1f} %" for a in acc[i]) + " |")

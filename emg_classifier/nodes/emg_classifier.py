@@ -85,7 +85,8 @@ class EmgClassifierNode(Node):
         out = SensingVector()
         out.header = msg.header
         out.grasp = sv.grasp
-        out.hand, out.wrist_rotation, out.wrist_flexion = sv.hand, sv.wrist_rotation, sv.wrist_flexion
+        out.hand, out.wrist_rotation = sv.hand, sv.wrist_rotation
+        out.wrist_flexion = sv.wrist_flexion
         out.decision = sv.decision
         out.confidence = sv.confidence if math.isfinite(sv.confidence) else 0.0
         out.rejected = sv.rejected

@@ -14,7 +14,6 @@ from collections import deque
 import numpy as np
 from rclpy.node import Node
 
-from emg_classifier.dsp import plan_filters
 from emg_classifier.features import FEATURE_SETS, resolve_features
 from emg_classifier.pipeline import ChunkRejected, FeaturePipeline, PipelineConfig
 from emg_hand_sim.common import qos

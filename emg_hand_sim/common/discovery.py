@@ -32,6 +32,8 @@ INPUTS = {
 def linked(node: str, count: int = 1) -> dict[str, int]:
     """``{topic: count}`` over the node's :data:`INPUTS`, for :func:`missing_links`."""
     return {t: count for t in INPUTS[node]}
+
+
 _LINK_RE = re.compile(r"input (\S+): (\d+) publisher\(s\) matched")
 
 

@@ -22,10 +22,12 @@ from emg_hand_sim.common.discovery import link_line
 from emg_hand_sim.common.params import Param, ParameterError, check
 from emg_hand_sim.common.ratelimit import RateLimitedWarner
 
+
 class _InputLinks:
     """Polls the subscriptions' matched publisher counts on a steady-clock timer (it runs
     before a node on simulated time has a clock) and logs each change
-    (:mod:`emg_hand_sim.common.discovery`). Polled, not a matched-event handler per subscription: each
+    (:mod:`emg_hand_sim.common.discovery`). Polled, not a matched-event handler per
+    subscription: each
     handler is one more waitable that the executor sets up in every wait, before every
     callback of the node."""
 
@@ -51,7 +53,8 @@ class _InputLinks:
 
 def linked_subscription(node: Node, msg_type, topic: str, callback, qos, **kwargs):
     """``node.create_subscription`` whose link is logged: each change in the number of
-    publishers the subscription takes messages from, at INFO (:mod:`emg_hand_sim.common.discovery`),
+    publishers the subscription takes messages from, at INFO
+    (:mod:`emg_hand_sim.common.discovery`),
     the subscriber's own view of its link, which whoever starts the graph waits for."""
     links = getattr(node, "_input_links", None)
     if links is None:
@@ -125,7 +128,7 @@ def describe_scheduling() -> str:
     except (AttributeError, OSError):
         return "scheduling: unknown"
     names = {getattr(os, n): n for n in ("SCHED_OTHER", "SCHED_FIFO", "SCHED_RR",
-                                          "SCHED_BATCH", "SCHED_IDLE") if hasattr(os, n)}
+                                         "SCHED_BATCH", "SCHED_IDLE") if hasattr(os, n)}
     if policy in (getattr(os, "SCHED_FIFO", -1), getattr(os, "SCHED_RR", -1)):
         return f"scheduling: {names[policy]} priority {os.sched_getparam(0).sched_priority}"
     return f"scheduling: {names.get(policy, policy)}, nice {os.nice(0)}"

@@ -45,7 +45,8 @@ class Param:
             hi = "inf" if self.high is None else _fmt(self.high)
             parts.append(f"[{lo}, {hi}]" + (f" {self.unit}" if self.unit not in ("", "1") else ""))
         if self.min_len is not None or self.max_len is not None:
-            parts.append(f"length {self.min_len or 0}..{'any' if self.max_len is None else self.max_len}")
+            parts.append(
+                f"length {self.min_len or 0}..{'any' if self.max_len is None else self.max_len}")
         if not parts:
             parts.append(type(self.default).__name__)
         return "; ".join(parts)
@@ -59,7 +60,8 @@ def _check_number(p: Param, value: Any, what: str) -> None:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(
             f"parameter '{p.name}' {what}= {value!r} is not a number; accepted: {p.accepted()}")
-    if isinstance(p.default, int) and not isinstance(p.default, bool) and not isinstance(value, int):
+    integer = isinstance(p.default, int) and not isinstance(p.default, bool)
+    if integer and not isinstance(value, int):
         raise ParameterError(
             f"parameter '{p.name}' {what}= {value!r} is not an integer; accepted: {p.accepted()}")
     if not math.isfinite(value):
@@ -89,7 +91,8 @@ def check(p: Param, value: Any) -> Any:
             raise ParameterError(f"parameter '{p.name}' = {value!r} is not a list")
         n = len(value)
         if (p.min_len is not None and n < p.min_len) or (p.max_len is not None and n > p.max_len):
-            raise ParameterError(f"parameter '{p.name}' has {n} elements; accepted: {p.accepted()}")
+            raise ParameterError(
+                f"parameter '{p.name}' has {n} elements; accepted: {p.accepted()}")
         for i, v in enumerate(value):
             if p.choices is not None:
                 if v not in p.choices:

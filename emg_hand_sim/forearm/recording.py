@@ -24,7 +24,6 @@ from emg_hand_sim.common.paths import PACKAGE, msg_dir
 from emg_hand_sim.common.stamps import header_sec
 
 
-
 def typestore():
     """A rosbags typestore of ROS 2 Jazzy with the package's own messages registered."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore

@@ -62,7 +62,7 @@ class Scenario:
             level = raw.get("level", 0.0)
             duration = raw.get("duration")
             if not isinstance(intent, str) or (known_intents is not None
-                                                and intent not in known_intents):
+                                               and intent not in known_intents):
                 raise ScenarioError(f"{where}: step {i}: unknown intent {intent!r}; known: "
                                     f"{', '.join(known_intents or [])}")
             if not isinstance(level, (int, float)) or not (0.0 <= level <= 1.0) or \

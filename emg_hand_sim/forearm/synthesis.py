@@ -35,7 +35,7 @@ seeds and intents, any split of the samples into chunks yields the same signal.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from scipy import signal
@@ -263,8 +263,9 @@ class SyntheticForearm:
             emg += cfg.ecg_amplitude * qrs[:, None] * self._ecg_gain[None, :]
         # Baseline wander.
         if cfg.baseline_wander_amplitude > 0:
-            bw, self._wander_zi = signal.sosfilt(self._wander_sos, self._wander_rng.standard_normal(
-                (n, c)), axis=0, zi=self._wander_zi)
+            noise = self._wander_rng.standard_normal((n, c))
+            bw, self._wander_zi = signal.sosfilt(self._wander_sos, noise, axis=0,
+                                                 zi=self._wander_zi)
             emg += bw * (cfg.baseline_wander_amplitude * self._wander_scale)
         # Motion artefacts: impulses (spontaneous, or pending from an intent change) shaped by
         # an 8 Hz low-pass into smooth transients.
@@ -280,7 +281,8 @@ class SyntheticForearm:
             sign = np.where(self._sign_rng.random(k.size) < 0.5, -1.0, 1.0)
             impulses[k] = (sign[:, None] * self._motion_gain[None, :]
                            * cfg.motion_artifact_amplitude * self._motion_scale)
-        mo, self._motion_zi = signal.sosfilt(self._motion_sos, impulses, axis=0, zi=self._motion_zi)
+        mo, self._motion_zi = signal.sosfilt(
+            self._motion_sos, impulses, axis=0, zi=self._motion_zi)
         emg += mo
         emg += cfg.amplifier_noise * self._amp_rng.standard_normal((n, c))
         self.samples_done += n

@@ -34,7 +34,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
 
 #: Table I: (a, b, c) ratios; a, b relative to hand breadth, c relative to hand length.
 TABLE_I: dict[str, dict[str, tuple[float, float, float]]] = {
@@ -110,7 +109,8 @@ def ellipsoid_mass(radii, density=DENSITY) -> float:
 
 
 def ellipsoid_inertia(mass, radii) -> tuple[float, float, float]:
-    """Peerdeman et al.: Ixx = 0.2 m (b^2 + c^2), Iyy = 0.2 m (a^2 + c^2), Izz = 0.2 m (a^2 + b^2)."""
+    """Peerdeman et al.: Ixx = 0.2 m (b^2 + c^2), Iyy = 0.2 m (a^2 + c^2),
+    Izz = 0.2 m (a^2 + b^2)."""
     a, b, c = radii
     return (0.2 * mass * (b * b + c * c), 0.2 * mass * (a * a + c * c),
             0.2 * mass * (a * a + b * b))

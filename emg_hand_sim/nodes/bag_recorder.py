@@ -57,8 +57,8 @@ class BagRecorder(Node):
         self.timer = self.create_timer(params["discovery_period"], self.discover,
                                        clock=None)
         self.discover()
-        self.get_logger().info(f"recording {'every topic' if not self.wanted else sorted(self.wanted)}"
-                               f" to {out} ({params['storage']})")
+        what = 'every topic' if not self.wanted else sorted(self.wanted)
+        self.get_logger().info(f"recording {what} to {out} ({params['storage']})")
 
     def discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():

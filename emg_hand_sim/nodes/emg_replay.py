@@ -8,7 +8,6 @@ device plugs in with nothing downstream changed.
 from __future__ import annotations
 
 import array
-import math
 from pathlib import Path
 
 import numpy as np

@@ -61,6 +61,7 @@ PARAMS = [
     Param("frame_id", "emg_armband", "", "frame_id of the raw EMG"),
 ]
 
+
 class EmgSource(Node):
     def __init__(self):
         super().__init__("emg_source")
@@ -140,7 +141,8 @@ class EmgSource(Node):
             t_first = self.t0 + self.arm.samples_done / self.fs
             self.publish_chunk(self.generate_chunk(), t_first)
             due -= self.chunk
-        if (self.params["exit_when_done"] and self.scenario is not None and self.scenario_t0 is not None
+        if (self.params["exit_when_done"] and self.scenario is not None
+                and self.scenario_t0 is not None
                 and self.scenario.finished(now - self.scenario_t0)):
             self.get_logger().info("scenario finished")
             self.timer.cancel()

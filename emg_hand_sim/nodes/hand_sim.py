@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -71,24 +70,26 @@ class HandSimNode(Node):
         shape = params["object_shape"]
         if shape == "box" and len(params["object_size"]) != 3:
             raise ParameterError("parameter 'object_size' needs 3 half extents for a box")
-        obj = None if shape == "none" else ObjectSpec(shape, tuple(params["object_size"]),
-                                                     params["object_mass"], tuple(params["object_position"]))
+        obj = None if shape == "none" else ObjectSpec(
+            shape, tuple(params["object_size"]), params["object_mass"],
+            tuple(params["object_position"]))
+        contact = ContactParameters(params["contact_stiffness"], params["contact_damping"],
+                                    params["friction"], _C.slip_velocity)
         cfg = SimConfig(physics_rate=params["physics_rate"], contact_model=params["contact_model"],
-                        contact=ContactParameters(params["contact_stiffness"], params["contact_damping"],
-                                                  params["friction"], _C.slip_velocity),
-                        gravity=params["gravity"], hand_length=params["hand_length"],
-                        hand_breadth=params["hand_breadth"])
+                        contact=contact, gravity=params["gravity"],
+                        hand_length=params["hand_length"], hand_breadth=params["hand_breadth"])
         self.sim = HandSimulation(cfg, obj, urdf_dir=params["urdf_dir"] or None)
         self.warn = warner(self)
         self.js_pub = self.create_publisher(JointState, "joint_states", qos.CONTROL)
         self.contact_pub = self.create_publisher(Contacts, "hand/contacts", qos.CONTROL)
         self.pose_pub = self.create_publisher(PoseStamped, "object/pose", qos.CONTROL)
-        self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK) if params["publish_clock"] \
-            else None
+        self.clock_pub = (self.create_publisher(Clock, "/clock", qos.CLOCK)
+                          if params["publish_clock"] else None)
         self._clock_msg = Clock()
         self.sub = linked_subscription(self, ActuatorCommand, "hand/actuator_command",
                                        self.on_command, qos.LATEST)
-        self.steps_per_publish = max(1, int(round(params["physics_rate"] / params["publish_rate"])))
+        self.steps_per_publish = max(
+            1, int(round(params["physics_rate"] / params["publish_rate"])))
         self.steps_per_clock = max(1, int(round(params["physics_rate"] / params["clock_rate"])))
         self.wall_start = None
         self.sim_steps = 0
@@ -97,8 +98,8 @@ class HandSimNode(Node):
         self.get_logger().info(
             f"hand: {len(self.sim.joint_names)} joints ({len(self.sim.model.hand_joints)} of the "
             f"hand + wrist), contact model '{params['contact_model']}', object {shape}, physics "
-            f"{params['physics_rate']:g} Hz, real-time factor {params['real_time_factor']:g}; URDF "
-            f"{self.sim.urdf}")
+            f"{params['physics_rate']:g} Hz, real-time factor {params['real_time_factor']:g}; "
+            f"URDF {self.sim.urdf}")
 
     def on_command(self, msg: ActuatorCommand) -> None:
         n_a, n_j = len(msg.actuator_names), len(msg.joint_names)

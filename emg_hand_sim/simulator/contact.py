@@ -170,7 +170,8 @@ class EllipsoidPair:
         if self.u is None:
             # Initialisation: the best of a set of directions, from centre i towards j first.
             d = ej.center - ei.center
-            cands = SEARCH_DIRECTIONS if np.linalg.norm(d) == 0 else np.vstack([d / np.linalg.norm(d), SEARCH_DIRECTIONS])
+            cands = SEARCH_DIRECTIONS if np.linalg.norm(d) == 0 else np.vstack(
+                [d / np.linalg.norm(d), SEARCH_DIRECTIONS])
             vals = [self._s(ei, ej, Mi, Mj, u)[0] for u in cands]
             u = cands[int(np.argmax(vals))].copy()
         else:

@@ -122,79 +122,116 @@ def _cross(a, b, out):
 
 
 @njit(cache=True)
+def _initial_normal(ci, Mi, cj, Mj, u, search, xi, xj):
+    """The first solution's start, into u: the best of the line of centres and the search
+    directions (on ties the first, as numpy's argmax)."""
+    d0, d1, d2 = cj[0] - ci[0], cj[1] - ci[1], cj[2] - ci[2]
+    dn = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    best = -math.inf
+    if dn != 0:
+        u[0], u[1], u[2] = d0 / dn, d1 / dn, d2 / dn
+        best = _gap(ci, Mi, cj, Mj, u, xi, xj)
+    for k in range(search.shape[0]):
+        v = _gap(ci, Mi, cj, Mj, search[k], xi, xj)
+        if v > best:
+            best = v
+            u[:] = search[k]
+
+
+@njit(cache=True)
+def _tangent_basis(u, a, t1, t2):
+    """An orthonormal basis (t1, t2) of the sphere's tangent plane at u (a: scratch)."""
+    a[0], a[1], a[2] = (1.0, 0.0, 0.0) if abs(u[0]) < 0.9 else (0.0, 1.0, 0.0)
+    _cross(u, a, t1)
+    nt = math.sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2])
+    t1 /= nt
+    _cross(u, t1, t2)
+
+
+@njit(cache=True)
+def _gap_hessian(Mi, Mj, u, H, Mv):
+    """The Euclidean Hessian of the gap s(u), -(Hess h_i(u) + Hess h_j(-u)), into H
+    (h the support functions; Mv: scratch)."""
+    H[:, :] = 0.0
+    for side in range(2):
+        M = Mi if side == 0 else Mj
+        sg = 1.0 if side == 0 else -1.0
+        for r in range(3):
+            Mv[r] = sg * (M[r, 0] * u[0] + M[r, 1] * u[1] + M[r, 2] * u[2])
+        q = sg * (u[0] * Mv[0] + u[1] * Mv[1] + u[2] * Mv[2])
+        sq = math.sqrt(q)
+        q15 = q ** 1.5
+        for r in range(3):
+            for c in range(3):
+                H[r, c] -= M[r, c] / sq - Mv[r] * Mv[c] / q15
+
+
+@njit(cache=True)
+def _newton_step(H, g, u, t1, t2, tol):
+    """The step (s1, s2) in the tangent basis from the Riemannian gradient and Hessian on
+    the sphere, T^T (H - (u.g) I) T; a short gradient step where Newton's does not
+    ascend. Returns (s1, s2, |gradient|); no step once the gradient is below tol."""
+    g1 = t1[0] * g[0] + t1[1] * g[1] + t1[2] * g[2]
+    g2 = t2[0] * g[0] + t2[1] * g[1] + t2[2] * g[2]
+    ug = u[0] * g[0] + u[1] * g[1] + u[2] * g[2]
+    h11 = _bilinear(H, t1, t1) - ug
+    h12 = _bilinear(H, t1, t2)
+    h21 = _bilinear(H, t2, t1)
+    h22 = _bilinear(H, t2, t2) - ug
+    gn = math.sqrt(g1 * g1 + g2 * g2)
+    if gn < tol:
+        return 0.0, 0.0, gn
+    det = h11 * h22 - h12 * h21
+    ok = det != 0.0
+    s1, s2 = 0.0, 0.0
+    if ok:
+        s1 = -(h22 * g1 - h12 * g2) / det
+        s2 = -(-h21 * g1 + h11 * g2) / det
+        ok = g1 * s1 + g2 * s2 > 0        # an ascent direction
+    if not ok:
+        s1 = g1 / max(1e-9, gn) * 0.1
+        s2 = g2 / max(1e-9, gn) * 0.1
+    return s1, s2, gn
+
+
+@njit(cache=True)
+def _line_search(ci, Mi, cj, Mj, u, s, s1, s2, t1, t2, un, xin, xjn):
+    """Halve the step from u along (s1 t1 + s2 t2) until the gap does not fall below s
+    (or the step is tiny); the new normal and points into un, xin, xjn; their gap."""
+    alpha = 1.0
+    while True:
+        for k in range(3):
+            un[k] = u[k] + alpha * (s1 * t1[k] + s2 * t2[k])
+        nn = math.sqrt(un[0] * un[0] + un[1] * un[1] + un[2] * un[2])
+        un /= nn
+        sn = _gap(ci, Mi, cj, Mj, un, xin, xjn)
+        if sn >= s - 1e-15 or alpha < 1e-6:
+            return sn
+        alpha *= 0.5
+
+
+@njit(cache=True)
 def pair_solve(ci, Mi, cj, Mj, u, has_u, search, tol, max_iter, xi, xj):
     """Closest points of the ellipsoids (ci, Mi) and (cj, Mj), as
     :meth:`contact.EllipsoidPair.solve`: from the normal u if has_u, else from the best of
     the line of centres and the search directions; u is updated in place. Returns Δ; the
-    points into xi, xj (the normal is u)."""
+    points into xi, xj (the normal is u). Newton's method on the sphere of normals,
+    maximising the gap s(u)."""
     if not has_u:
-        d0, d1, d2 = cj[0] - ci[0], cj[1] - ci[1], cj[2] - ci[2]
-        dn = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        best = -math.inf
-        if dn != 0:
-            u[0], u[1], u[2] = d0 / dn, d1 / dn, d2 / dn
-            best = _gap(ci, Mi, cj, Mj, u, xi, xj)
-        for k in range(search.shape[0]):      # on ties the first, as numpy's argmax
-            v = _gap(ci, Mi, cj, Mj, search[k], xi, xj)
-            if v > best:
-                best = v
-                u[:] = search[k]
+        _initial_normal(ci, Mi, cj, Mj, u, search, xi, xj)
     s = _gap(ci, Mi, cj, Mj, u, xi, xj)
     t1, t2, a, g = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     H = np.empty((3, 3))
     un, xin, xjn, Mv = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for _ in range(max_iter):
-        # Tangent basis of the sphere at u.
-        a[0], a[1], a[2] = (1.0, 0.0, 0.0) if abs(u[0]) < 0.9 else (0.0, 1.0, 0.0)
-        _cross(u, a, t1)
-        nt = math.sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2])
-        t1 /= nt
-        _cross(u, t1, t2)
+        _tangent_basis(u, a, t1, t2)
         for k in range(3):
             g[k] = xj[k] - xi[k]                  # Euclidean gradient of s
-        # Euclidean Hessian of s: -(Hess h_i(u) + Hess h_j(-u)).
-        H[:, :] = 0.0
-        for side in range(2):
-            M = Mi if side == 0 else Mj
-            sg = 1.0 if side == 0 else -1.0
-            for r in range(3):
-                Mv[r] = sg * (M[r, 0] * u[0] + M[r, 1] * u[1] + M[r, 2] * u[2])
-            q = sg * (u[0] * Mv[0] + u[1] * Mv[1] + u[2] * Mv[2])
-            sq = math.sqrt(q)
-            q15 = q ** 1.5
-            for r in range(3):
-                for c in range(3):
-                    H[r, c] -= M[r, c] / sq - Mv[r] * Mv[c] / q15
-        g1 = t1[0] * g[0] + t1[1] * g[1] + t1[2] * g[2]
-        g2 = t2[0] * g[0] + t2[1] * g[1] + t2[2] * g[2]
-        ug = u[0] * g[0] + u[1] * g[1] + u[2] * g[2]
-        # Riemannian Hessian on the sphere: T^T (H - (u.g) I) T.
-        h11 = _bilinear(H, t1, t1) - ug
-        h12 = _bilinear(H, t1, t2)
-        h21 = _bilinear(H, t2, t1)
-        h22 = _bilinear(H, t2, t2) - ug
-        gn = math.sqrt(g1 * g1 + g2 * g2)
+        _gap_hessian(Mi, Mj, u, H, Mv)
+        s1, s2, gn = _newton_step(H, g, u, t1, t2, tol)
         if gn < tol:
             break
-        det = h11 * h22 - h12 * h21
-        ok = det != 0.0
-        if ok:
-            s1 = -(h22 * g1 - h12 * g2) / det
-            s2 = -(-h21 * g1 + h11 * g2) / det
-            ok = g1 * s1 + g2 * s2 > 0        # an ascent direction
-        if not ok:
-            s1 = g1 / max(1e-9, gn) * 0.1
-            s2 = g2 / max(1e-9, gn) * 0.1
-        alpha = 1.0
-        while True:
-            for k in range(3):
-                un[k] = u[k] + alpha * (s1 * t1[k] + s2 * t2[k])
-            nn = math.sqrt(un[0] * un[0] + un[1] * un[1] + un[2] * un[2])
-            un /= nn
-            sn = _gap(ci, Mi, cj, Mj, un, xin, xjn)
-            if sn >= s - 1e-15 or alpha < 1e-6:
-                break
-            alpha *= 0.5
+        sn = _line_search(ci, Mi, cj, Mj, u, s, s1, s2, t1, t2, un, xin, xjn)
         if sn < s - 1e-15:
             break
         u[:] = un
@@ -213,13 +250,13 @@ def _bilinear(H, a, b):
 
 
 @njit(cache=True)
-def _velocity_at(links, l, p, out):
-    """Velocity of link l's material point p: v + w x (p - com)."""
-    r0, r1, r2 = p[0] - links[l, 0], p[1] - links[l, 1], p[2] - links[l, 2]
-    w0, w1, w2 = links[l, 24], links[l, 25], links[l, 26]
-    out[0] = links[l, 21] + w1 * r2 - w2 * r1
-    out[1] = links[l, 22] + w2 * r0 - w0 * r2
-    out[2] = links[l, 23] + w0 * r1 - w1 * r0
+def _velocity_at(links, li, p, out):
+    """Velocity of link li's material point p: v + w x (p - com)."""
+    r0, r1, r2 = p[0] - links[li, 0], p[1] - links[li, 1], p[2] - links[li, 2]
+    w0, w1, w2 = links[li, 24], links[li, 25], links[li, 26]
+    out[0] = links[li, 21] + w1 * r2 - w2 * r1
+    out[1] = links[li, 22] + w2 * r0 - w0 * r2
+    out[2] = links[li, 23] + w0 * r1 - w1 * r0
 
 
 @njit(cache=True)
@@ -258,34 +295,28 @@ def _add_joint_torques(links, joint_ids, axis_local, Rl, chain, s, p, f, sign, t
 
 
 @njit(cache=True)
-def _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj, prm,
-           i, j, pa, pb, n, delta, count, out_ij, out_vec, out_s, torque):
-    """The force of the contact (i, j; j = -1 the object) into row ``count`` of the
-    outputs; returns the new count (unchanged if the contact pushes with no force)."""
-    va, vb = np.empty(3), np.empty(3)
+def _relative_velocity(links, seg_links, obj, i, j, pa, pb, v):
+    """The velocity of b's material point pb relative to a's point pa (j = -1: the
+    object), into v."""
+    va = np.empty(3)
     _velocity_at(links, seg_links[i], pa, va)
     if j < 0:
         r0, r1, r2 = pb[0] - obj[OBJ_POS], pb[1] - obj[OBJ_POS + 1], pb[2] - obj[OBJ_POS + 2]
         w0, w1, w2 = obj[OBJ_ANG], obj[OBJ_ANG + 1], obj[OBJ_ANG + 2]
-        vb[0] = obj[OBJ_VEL] + w1 * r2 - w2 * r1
-        vb[1] = obj[OBJ_VEL + 1] + w2 * r0 - w0 * r2
-        vb[2] = obj[OBJ_VEL + 2] + w0 * r1 - w1 * r0
+        v[0] = obj[OBJ_VEL] + w1 * r2 - w2 * r1
+        v[1] = obj[OBJ_VEL + 1] + w2 * r0 - w0 * r2
+        v[2] = obj[OBJ_VEL + 2] + w0 * r1 - w1 * r0
     else:
-        _velocity_at(links, seg_links[j], pb, vb)
-    v0, v1, v2 = vb[0] - va[0], vb[1] - va[1], vb[2] - va[2]
-    # The viscoelastic law (contact.viscoelastic_force).
-    v_n = n[0] * v0 + n[1] * v1 + n[2] * v2
-    fn = max(0.0, -prm[PRM_STIFFNESS] * delta - prm[PRM_DAMPING] * v_n)
-    t0, t1, t2 = v0 - v_n * n[0], v1 - v_n * n[1], v2 - v_n * n[2]     # slip velocity
-    slip = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
-    ft0, ft1, ft2 = 0.0, 0.0, 0.0
-    if slip >= 1e-12:
-        gf = -prm[PRM_FRICTION] * fn * math.tanh(slip / prm[PRM_SLIP]) / slip
-        ft0, ft1, ft2 = gf * t0, gf * t1, gf * t2
-    if fn <= 0:
-        return count
-    # Implicit normal spring-damper over the pair's effective mass; friction at most
-    # stops the slip within the step.
+        _velocity_at(links, seg_links[j], pb, v)
+    for k in range(3):
+        v[k] -= va[k]
+
+
+@njit(cache=True)
+def _pair_mobility(links, seg_links, chain, J, obj, i, j, pa, pb, n):
+    """1 / m of the pair: both segments' mobilities, or the segment's and the object's
+    (its translation and, conservatively, its rotation about its least principal
+    moment)."""
     inv_m = _mobility(links, seg_links, chain, J, i, pa)
     if j >= 0:
         inv_m += _mobility(links, seg_links, chain, J, j, pb)
@@ -296,16 +327,47 @@ def _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj, prm,
         _cross(r, n, rxn)
         inv_m += 1.0 / obj[OBJ_MASS] + (rxn[0] * rxn[0] + rxn[1] * rxn[1] + rxn[2] * rxn[2]) \
             / obj[OBJ_INERTIA_MIN]
+    return inv_m
+
+
+@njit(cache=True)
+def _contact_force(v, n, delta, inv_m, prm, f):
+    """The viscoelastic law (contact.viscoelastic_force) with the normal spring-damper
+    integrated implicitly over the pair's effective mass and friction that at most stops
+    the slip within the step: the force on b into f; its normal part (0: no force)."""
+    v_n = n[0] * v[0] + n[1] * v[1] + n[2] * v[2]
+    fn = max(0.0, -prm[PRM_STIFFNESS] * delta - prm[PRM_DAMPING] * v_n)
+    if fn <= 0:
+        return 0.0
+    t0, t1, t2 = v[0] - v_n * n[0], v[1] - v_n * n[1], v[2] - v_n * n[2]     # slip velocity
+    slip = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    ft0, ft1, ft2 = 0.0, 0.0, 0.0
+    if slip >= 1e-12:
+        gf = -prm[PRM_FRICTION] * fn * math.tanh(slip / prm[PRM_SLIP]) / slip
+        ft0, ft1, ft2 = gf * t0, gf * t1, gf * t2
     h = prm[PRM_H]
     scale = 1.0 / (1.0 + h * (prm[PRM_DAMPING] + h * prm[PRM_STIFFNESS]) * inv_m)
     fn *= scale
     ft_max = slip / (h * max(inv_m, 1e-9))
     ft_norm = math.sqrt(ft0 * ft0 + ft1 * ft1 + ft2 * ft2) * scale
     ft_scale = scale * (ft_max / ft_norm if ft_norm > ft_max else 1.0)
-    f = np.empty(3)
     f[0] = fn * n[0] + ft_scale * ft0
     f[1] = fn * n[1] + ft_scale * ft1
     f[2] = fn * n[2] + ft_scale * ft2
+    return fn
+
+
+@njit(cache=True)
+def _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj, prm,
+           i, j, pa, pb, n, delta, count, out_ij, out_vec, out_s, torque):
+    """The force of the contact (i, j; j = -1 the object) into row ``count`` of the
+    outputs; returns the new count (unchanged if the contact pushes with no force)."""
+    v, f = np.empty(3), np.empty(3)
+    _relative_velocity(links, seg_links, obj, i, j, pa, pb, v)
+    inv_m = _pair_mobility(links, seg_links, chain, J, obj, i, j, pa, pb, n)
+    fn = _contact_force(v, n, delta, inv_m, prm, f)
+    if fn <= 0:
+        return count
     out_ij[count, 0] = i
     out_ij[count, 1] = j
     out_vec[count, 0, :] = pa
@@ -339,50 +401,77 @@ def find_contacts(links, seg_links, seg_radii, seg_bound, obj, obj_u, obj_has,
     and other body (-1 the object); ``out_vec`` the point on a, on b, the normal from a
     to b and the force on b [N] (-force on a); ``out_s`` Δ [m] and the normal force
     [N]; ``torque`` the contacts' torques on the joints [N m] (zero unless balanced)."""
-    L = links.shape[0]
+    Rl = np.empty((links.shape[0], 3, 3))
+    for li in range(links.shape[0]):
+        quat_to_matrix(links[li, 3:7], Rl[li])
+    centres, Ms = _segment_ellipsoids(links, seg_links, seg_radii, Rl)
+    torque[:] = 0.0
+    count = 0
+    if obj[OBJ_PRESENT] != 0:
+        count = _object_contacts(links, seg_links, seg_bound, obj, obj_u, obj_has, J, chain,
+                                 joint_ids, axis_local, prm, search, Rl, centres, Ms,
+                                 out_ij, out_vec, out_s, torque, count)
+    return _digit_contacts(links, seg_links, obj, pair_i, pair_j, pair_bound, pair_active,
+                           pair_u, pair_has, J, chain, joint_ids, axis_local, prm, search, Rl,
+                           centres, Ms, out_ij, out_vec, out_s, torque, count)
+
+
+@njit(cache=True)
+def _segment_ellipsoids(links, seg_links, seg_radii, Rl):
+    """Every segment's ellipsoid: its centre (S, 3) and R diag(r^2) R^T (S, 3, 3)."""
     S = seg_links.shape[0]
-    Rl = np.empty((L, 3, 3))
-    for l in range(L):
-        quat_to_matrix(links[l, 3:7], Rl[l])
     centres = np.empty((S, 3))
     Ms = np.empty((S, 3, 3))
     r2 = np.empty(3)
     for s in range(S):
-        l = seg_links[s]
+        li = seg_links[s]
         for a in range(3):
-            centres[s, a] = links[l, 14 + a] + Rl[l, a, 2] * seg_radii[s, 2]
+            centres[s, a] = links[li, 14 + a] + Rl[li, a, 2] * seg_radii[s, 2]
             r2[a] = seg_radii[s, a] ** 2
-        _ellipsoid_matrix(Rl[l], r2, Ms[s])
-    torque[:] = 0.0
-    count = 0
+        _ellipsoid_matrix(Rl[li], r2, Ms[s])
+    return centres, Ms
+
+
+@njit(cache=True)
+def _object_contacts(links, seg_links, seg_bound, obj, obj_u, obj_has, J, chain, joint_ids,
+                     axis_local, prm, search, Rl, centres, Ms, out_ij, out_vec, out_s,
+                     torque, count):
+    """Every segment within reach against the object (a box's faces, or a tracked
+    sphere), their forces from row ``count``; returns the new count."""
     pa, pb, n = np.empty(3), np.empty(3), np.empty(3)
-    if obj[OBJ_PRESENT] != 0:
-        opos = obj[OBJ_POS:OBJ_POS + 3]
-        Ro = np.empty((3, 3))
-        quat_to_matrix(obj[OBJ_QUAT:OBJ_QUAT + 4], Ro)
-        Mo = np.empty((3, 3))
-        rs = obj[OBJ_HALF] ** 2
-        r2[0], r2[1], r2[2] = rs, rs, rs
-        _ellipsoid_matrix(Ro, r2, Mo)
-        for s in range(S):
-            d0, d1, d2 = centres[s, 0] - opos[0], centres[s, 1] - opos[1], centres[s, 2] - opos[2]
-            if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - seg_bound[s] >= obj[OBJ_REACH]:
-                continue
-            if obj[OBJ_SHAPE] == SHAPE_BOX:
-                delta = box_contact(centres[s], Ms[s], opos, Ro,
-                                    obj[OBJ_HALF:OBJ_HALF + 3], pa, pb, n)
-            else:
-                delta = pair_solve(centres[s], Ms[s], opos, Mo, obj_u[s], obj_has[s], search,
-                                   prm[PRM_TOL], int(prm[PRM_MAX_ITER]), pa, pb)
-                obj_has[s] = True
-                n[:] = obj_u[s]
-            if delta < 0:
-                count = _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj,
-                               prm, s, -1, pa, pb, n, delta, count, out_ij, out_vec, out_s,
-                               torque)
-    # Self contact between digits, skipped while the lower bound of Δ along the line of
-    # centres (|d| - sqrt(u M_i u) - sqrt(u M_j u)) is at least PAIR_REACH.
-    d = np.empty(3)
+    opos = obj[OBJ_POS:OBJ_POS + 3]
+    Ro = np.empty((3, 3))
+    quat_to_matrix(obj[OBJ_QUAT:OBJ_QUAT + 4], Ro)
+    Mo, r2 = np.empty((3, 3)), np.empty(3)
+    rs = obj[OBJ_HALF] ** 2
+    r2[0], r2[1], r2[2] = rs, rs, rs
+    _ellipsoid_matrix(Ro, r2, Mo)
+    for s in range(seg_links.shape[0]):
+        d0, d1, d2 = centres[s, 0] - opos[0], centres[s, 1] - opos[1], centres[s, 2] - opos[2]
+        if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - seg_bound[s] >= obj[OBJ_REACH]:
+            continue
+        if obj[OBJ_SHAPE] == SHAPE_BOX:
+            delta = box_contact(centres[s], Ms[s], opos, Ro, obj[OBJ_HALF:OBJ_HALF + 3],
+                                pa, pb, n)
+        else:
+            delta = pair_solve(centres[s], Ms[s], opos, Mo, obj_u[s], obj_has[s], search,
+                               prm[PRM_TOL], int(prm[PRM_MAX_ITER]), pa, pb)
+            obj_has[s] = True
+            n[:] = obj_u[s]
+        if delta < 0:
+            count = _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj, prm,
+                           s, -1, pa, pb, n, delta, count, out_ij, out_vec, out_s, torque)
+    return count
+
+
+@njit(cache=True)
+def _digit_contacts(links, seg_links, obj, pair_i, pair_j, pair_bound, pair_active, pair_u,
+                    pair_has, J, chain, joint_ids, axis_local, prm, search, Rl, centres, Ms,
+                    out_ij, out_vec, out_s, torque, count):
+    """Self contact between digits, skipped while the lower bound of Δ along the line of
+    centres (|d| - sqrt(u M_i u) - sqrt(u M_j u)) is at least PAIR_REACH; forces from row
+    ``count``; returns the new count."""
+    pa, pb, n, d = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for q in range(pair_i.shape[0]):
         i, j = pair_i[q], pair_j[q]
         for a in range(3):

@@ -10,22 +10,22 @@ import numpy as np
 
 
 def sub3(a, b):
-    """a - b of two 3-vectors, as a tuple."""
+    """Return a - b of two 3-vectors, as a tuple."""
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 def add3(a, b):
-    """a + b of two 3-vectors, as a tuple."""
+    """Return a + b of two 3-vectors, as a tuple."""
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 def dot3(a, b):
-    """a . b of two 3-vectors."""
+    """Return a . b of two 3-vectors."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def cross3(a, b):
-    """a x b of two 3-vectors, as a tuple."""
+    """Return a x b of two 3-vectors, as a tuple."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 

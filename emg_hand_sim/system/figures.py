@@ -1,6 +1,7 @@
-"""Figures drawn from a recorded bag (matplotlib, no display needed).
+"""Figures drawn from a recorded bag (matplotlib, no display needed): every figure the
+bag has data for, with::
 
-    python -m emg_hand_sim.system.figures BAG OUT_DIR      # every figure the bag has data for
+    python -m emg_hand_sim.system.figures BAG OUT_DIR
 """
 from __future__ import annotations
 
@@ -227,6 +228,7 @@ def grasp_summary(bag) -> dict:
             "contact_time": round(touch[0] - a, 2) if touch else None,
             "hold_force": round(float(np.mean(forces)), 3) if forces else None,
             "object_held": bool(z) and min(z) > 0.0,
-            "cue_to_closing": round(closing[0] - close_cue[0], 3) if closing and close_cue else None,
+            "cue_to_closing": (round(closing[0] - close_cue[0], 3) if closing and close_cue
+                               else None),
         }
     return out

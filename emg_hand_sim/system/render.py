@@ -53,7 +53,7 @@ def render_state(out, joints: dict, object_position=None, object_orientation=Non
             raise ValueError(f"unknown joint(s) {unknown}; joints: {', '.join(sim.joint_names)}")
         for name, q in joints.items():
             sim.pb.resetJointState(sim.hand, sim.body.joint_index[name], float(q),
-                                  physicsClientId=sim.client)
+                                   physicsClientId=sim.client)
         if object_position is not None and sim.object is not None:
             orn = object_orientation if object_orientation is not None else (0, 0, 0, 1)
             sim.pb.resetBasePositionAndOrientation(sim.object, list(object_position), list(orn),

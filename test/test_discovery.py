@@ -1,5 +1,5 @@
-"""The input-link lines of the nodes' logs (emg_hand_sim.common.discovery), as the main job and the
-tests read them back."""
+"""The input-link lines of the nodes' logs (emg_hand_sim.common.discovery), as the main job
+and the tests read them back."""
 from emg_hand_sim.common.discovery import input_links, link_line, missing_links
 
 LOG = "\n".join([
@@ -22,11 +22,11 @@ def test_missing_links_names_what_is_short_with_what_is_seen():
         "/sensing_vector": 2, "/joint_states": 0, "/object/pose": 0}
 
 
-def test_every_nodes_inputs_are_in_the_readme():
+def test_every_nodes_inputs_are_documented():
     from pathlib import Path
     from emg_hand_sim.common.discovery import INPUTS, linked
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    text = " ".join(readme.split())            # the paragraph wraps
+    doc = Path(__file__).resolve().parents[1] / "docs" / "realtime_and_discovery.md"
+    text = " ".join(doc.read_text().split())            # the paragraph wraps
     for node, topics in INPUTS.items():
         assert f"`{node}`: " + ", ".join(f"`{t}`" for t in topics) in text, node
     assert linked("grasp_controller", 2) == {t: 2 for t in INPUTS["grasp_controller"]}
