@@ -23,6 +23,10 @@ import numpy as np
 from emg_hand_sim.common.paths import PACKAGE, msg_dir
 from emg_hand_sim.common.stamps import header_sec
 
+#: [s] The length of a published raw-EMG chunk: it divides the features' window increment,
+#: so that every window ends with a chunk.
+CHUNK_DURATION = 0.025
+
 
 def typestore():
     """A rosbags typestore of ROS 2 Jazzy with the package's own messages registered."""

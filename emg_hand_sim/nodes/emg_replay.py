@@ -19,7 +19,7 @@ from emg_hand_sim.common import qos
 from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.stamps import sec_to_stamp, stamp_to_sec
-from emg_hand_sim.forearm.recording import iter_bag, load_samples
+from emg_hand_sim.forearm.recording import CHUNK_DURATION, iter_bag, load_samples
 from myo_hand.msg import EmgRaw, UserIntent
 
 PARAMS = [
@@ -30,7 +30,7 @@ PARAMS = [
     Param("replay_intent", True, "", "also publish the bag's intent cues on emg/intent"),
     Param("sample_rate", 0.0, "Hz", "sample rate of a CSV file (NPZ and bags carry theirs)",
           low=0.0, high=100000.0),
-    Param("chunk_duration", 0.025, "s", "chunk length for CSV / NPZ sources", low=0.001,
+    Param("chunk_duration", CHUNK_DURATION, "s", "chunk length for CSV / NPZ sources", low=0.001,
           high=1.0),
     Param("rate", 1.0, "1", "playback speed (1 = as recorded)", low=0.01, high=100.0),
     Param("restamp", True, "", "shift the recorded timeline to start at the replay's "

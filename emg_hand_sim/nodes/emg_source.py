@@ -19,6 +19,7 @@ from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_top
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.stamps import sec_to_stamp
+from emg_hand_sim.forearm.recording import CHUNK_DURATION
 from emg_hand_sim.forearm.scenario import Scenario, ScenarioError
 from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm, all_classes
 from myo_hand.msg import EmgRaw, UserIntent
@@ -28,7 +29,8 @@ _FOREARM_DEFAULTS = ForearmConfig()
 PARAMS = [
     Param("channels", 8, "1", "electrodes on the forearm ring", low=1, high=64),
     Param("sample_rate", 1000.0, "Hz", "EMG sample rate", low=200.0, high=4000.0),
-    Param("chunk_duration", 0.025, "s", "duration of one published chunk", low=0.001, high=1.0),
+    Param("chunk_duration", CHUNK_DURATION, "s", "duration of one published chunk", low=0.001,
+          high=1.0),
     Param("intent_source", "scenario", "", "where the intent comes from",
           choices=("scenario", "topic")),
     Param("scenario_file", "", "", "scenario YAML (relative paths: the package's config/); "

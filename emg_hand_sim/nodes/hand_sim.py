@@ -31,9 +31,10 @@ from myo_hand.msg import ActuatorCommand, Contact, Contacts
 
 _O = ObjectSpec()
 _C = ContactParameters()
+_S = SimConfig()
 
 PARAMS = [
-    Param("physics_rate", 1000.0, "Hz", "physics steps per simulated second", low=100.0,
+    Param("physics_rate", _S.physics_rate, "Hz", "physics steps per simulated second", low=100.0,
           high=20000.0),
     Param("publish_rate", 100.0, "Hz", "joint states, contacts and object pose", low=1.0,
           high=1000.0),
@@ -47,14 +48,15 @@ PARAMS = [
     Param("object_mass", _O.mass, "kg", "object mass (0: fixed in place)", low=0.0, high=5.0),
     Param("object_position", list(_O.position), "m", "object's initial centre (world)",
           low=-1.0, high=1.0, min_len=3, max_len=3),
-    Param("hand_length", 0.182, "m", "hand length (Table I scaling)", low=0.1, high=0.3),
-    Param("hand_breadth", 0.081, "m", "hand breadth (Table I scaling)", low=0.05, high=0.15),
+    Param("hand_length", _S.hand_length, "m", "hand length (Table I scaling)", low=0.1, high=0.3),
+    Param("hand_breadth", _S.hand_breadth, "m", "hand breadth (Table I scaling)", low=0.05,
+          high=0.15),
     Param("contact_stiffness", _C.stiffness, "N/m", "viscoelastic contact spring k",
           low=1.0, high=1e6),
     Param("contact_damping", _C.damping, "N s/m", "viscoelastic contact damper c",
           low=0.0, high=1e4),
     Param("friction", _C.friction, "1", "Coulomb friction coefficient", low=0.0, high=3.0),
-    Param("gravity", 9.81, "m/s^2", "gravity (along -z)", low=0.0, high=100.0),
+    Param("gravity", _S.gravity, "m/s^2", "gravity (along -z)", low=0.0, high=100.0),
     Param("publish_clock", True, "", "publish /clock (simulated time)"),
     Param("clock_rate", 200.0, "Hz", "/clock messages per simulated second (at most "
           "physics_rate)", low=1.0, high=100000.0),

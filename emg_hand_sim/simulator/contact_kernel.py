@@ -35,6 +35,8 @@ SHAPE_BOX, SHAPE_SPHERE = 0.0, 1.0
  PRM_MAX_ITER) = range(8)
 PRM_SIZE = 8
 PAIR_REACH = 0.002      # [m] pairs whose lower bound of Δ is at least this are skipped
+LEVER_SQ_FLOOR = 1e-8   # [m^2] added to a contact's squared lever about a joint
+MOBILITY_FLOOR = 1e-9   # [1/kg] least mobility in the friction limit
 
 
 @njit(cache=True)
@@ -270,7 +272,7 @@ def _mobility(links, seg_links, chain, J, s, p):
             break
         lf = seg_links[chain[s, k, 1]]
         d0, d1, d2 = p[0] - links[lf, 14], p[1] - links[lf, 15], p[2] - links[lf, 16]
-        inv_m += (d0 * d0 + d1 * d1 + d2 * d2 + 1e-8) / J[jk]
+        inv_m += (d0 * d0 + d1 * d1 + d2 * d2 + LEVER_SQ_FLOOR) / J[jk]
     return inv_m
 
 
@@ -348,7 +350,7 @@ def _contact_force(v, n, delta, inv_m, prm, f):
     h = prm[PRM_H]
     scale = 1.0 / (1.0 + h * (prm[PRM_DAMPING] + h * prm[PRM_STIFFNESS]) * inv_m)
     fn *= scale
-    ft_max = slip / (h * max(inv_m, 1e-9))
+    ft_max = slip / (h * max(inv_m, MOBILITY_FLOOR))
     ft_norm = math.sqrt(ft0 * ft0 + ft1 * ft1 + ft2 * ft2) * scale
     ft_scale = scale * (ft_max / ft_norm if ft_norm > ft_max else 1.0)
     f[0] = fn * n[0] + ft_scale * ft0

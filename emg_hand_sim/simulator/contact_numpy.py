@@ -13,7 +13,7 @@ import numpy as np
 
 from emg_hand_sim.simulator.contact import (Box, Ellipsoid, EllipsoidPair, ellipsoids_box,
                                             viscoelastic_force)
-from emg_hand_sim.simulator.contact_kernel import PAIR_REACH
+from emg_hand_sim.simulator.contact_kernel import LEVER_SQ_FLOOR, MOBILITY_FLOOR, PAIR_REACH
 from emg_hand_sim.simulator.contact_model import ContactScene, TrackedNormals, no_contacts
 from emg_hand_sim.simulator.dynamics import joint_axes
 from emg_hand_sim.simulator.geometry import (add3, cross3, dot3, quats_to_matrices, sub3)
@@ -118,7 +118,7 @@ class NumpyContacts:
     def mobility(self, seg: int, point, frame, inertia) -> float:
         """1 / m: the mobility the joints between a segment and the palm give its contact
         point, the sum of lever^2 / J over them (0 for segments fixed to the palm)."""
-        return sum((dot3(sub3(point, frame[piv]), sub3(point, frame[piv])) + 1e-8)
+        return sum((dot3(sub3(point, frame[piv]), sub3(point, frame[piv])) + LEVER_SQ_FLOOR)
                    / inertia[jk] for jk, piv in self.scene.seg_chain[seg])
 
     def forces(self, found, links, obj_state, inertia, R_links):
@@ -177,7 +177,7 @@ class NumpyContacts:
         v_n = dot3(n, v_rel)
         vt = (v_rel[0] - v_n * n[0], v_rel[1] - v_n * n[1], v_rel[2] - v_n * n[2])
         slip = math.sqrt(dot3(vt, vt))
-        ft_max = slip / (h * max(inv_m, 1e-9))
+        ft_max = slip / (h * max(inv_m, MOBILITY_FLOOR))
         ft_norm = math.sqrt(dot3(ft, ft)) * scale
         ft_scale = scale * (ft_max / ft_norm if ft_norm > ft_max else 1.0)
         f = (fn * n[0] + ft_scale * ft[0], fn * n[1] + ft_scale * ft[1],

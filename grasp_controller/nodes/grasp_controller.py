@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from itertools import chain
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -28,6 +27,7 @@ from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.stamps import header_sec
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
+from grasp_controller.feedback import ObjectSpeed, digit_object_forces
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
@@ -77,9 +77,9 @@ class GraspControllerNode(Node):
             grasps = load_grasps(path, self.hand_model, params["max_torque"])
         except GraspLibraryError as exc:
             raise ParameterError(f"parameter 'grasp_file': {exc}") from exc
-        params = ControllerParams(**{k: params[k] for k in ControllerParams.__dataclass_fields__
-                                     if k in params})
-        self.ctrl = GraspController(grasps, params)
+        control = ControllerParams(**{k: params[k] for k in ControllerParams.__dataclass_fields__
+                                      if k in params})
+        self.ctrl = GraspController(grasps, control)
         self.warn = warner(self)
         self.latest = None
         self.sensing_time = None
@@ -87,7 +87,7 @@ class GraspControllerNode(Node):
         self.joint_pos, self.joint_vel = {}, {}
         self.digit_force = {}
         self.object_speed = None
-        self._last_pose = None
+        self.speed = ObjectSpeed()
         self.cmd_pub = self.create_publisher(ActuatorCommand, "hand/actuator_command",
                                              qos.CONTROL)
         self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state",
@@ -136,26 +136,12 @@ class GraspControllerNode(Node):
         self.state_time = self.now()
 
     def on_contacts(self, msg: Contacts) -> None:
-        force = {d: 0.0 for d in DIGITS}
-        for c in msg.contacts:
-            if not math.isfinite(c.normal_force):
-                continue
-            for body in (c.body_a, c.body_b):
-                # Contact of a segment the digit moves (not the palm) with the object
-                # (not with the hand itself).
-                d = self.hand_model.digit_moving(body)
-                other = c.body_b if body == c.body_a else c.body_a
-                if d is not None and other not in self.hand_model.segments:
-                    force[d] += c.normal_force
-        self.digit_force = force
+        self.digit_force = digit_object_forces(
+            self.hand_model, ((c.body_a, c.body_b, c.normal_force) for c in msg.contacts))
 
     def on_pose(self, msg: PoseStamped) -> None:
-        t = header_sec(msg.header)
-        pos = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
-        if self._last_pose is not None and t > self._last_pose[0]:
-            self.object_speed = float(np.linalg.norm(pos - self._last_pose[1]) /
-                                      (t - self._last_pose[0]))
-        self._last_pose = (t, pos)
+        p = msg.pose.position
+        self.object_speed = self.speed.update(header_sec(msg.header), (p.x, p.y, p.z))
 
     def on_timer(self) -> None:
         t = self.now()

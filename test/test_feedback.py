@@ -1,0 +1,30 @@
+"""What the controller reads from the hand (grasp_controller.feedback): each digit's force
+on the object, and the object's speed."""
+import math
+
+import pytest
+
+from emg_hand_sim.hand.model import HandModel
+from grasp_controller.feedback import ObjectSpeed, digit_object_forces
+
+
+def test_only_moved_segments_against_the_object_count():
+    hand = HandModel()
+    forces = digit_object_forces(hand, [
+        ("thumb_distal", "object", 1.5),          # the thumb on the object
+        ("object", "index_distal", 0.5),          # either side of the pair
+        ("index_proximal", "object", 0.25),       # a second contact of the same digit
+        ("index_metacarpal", "object", 9.0),      # the palm's segment: no digit moves it
+        ("middle_distal", "ring_distal", 7.0),    # the hand against itself
+        ("little_distal", "object", math.nan),    # a non-finite force is left out
+    ])
+    assert forces == {"thumb": 1.5, "index": 0.75, "middle": 0.0, "ring": 0.0, "little": 0.0}
+
+
+def test_object_speed_from_successive_positions():
+    speed = ObjectSpeed()
+    assert speed.update(1.0, (0.0, 0.0, 0.0)) is None
+    assert speed.update(1.5, (0.3, 0.4, 0.0)) == pytest.approx(1.0)     # 0.5 m in 0.5 s
+    # The same stamp again gives no new estimate (no division by zero): the last is kept.
+    assert speed.update(1.5, (9.0, 9.0, 9.0)) == pytest.approx(1.0)
+    assert speed.update(2.5, (9.0, 9.0, 9.0)) == pytest.approx(0.0)
