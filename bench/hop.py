@@ -14,11 +14,12 @@ import json
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from emg_hand_sim.system.graph import isolate_discovery  # noqa: E402
+from emg_hand_sim.system.graph import NodeProcess, isolate_discovery  # noqa: E402
 
 isolate_discovery()       # inherited by the echo and ping processes
 QOS_DEPTH = 10
@@ -41,7 +42,7 @@ def echo() -> None:
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass            # stopped by measure() (SIGTERM ends it without either)
+        pass            # stopped by measure()
 
 
 def ping(seconds: float, rate: float = 50.0, values: int = 48) -> dict:
@@ -92,14 +93,16 @@ def ping(seconds: float, rate: float = 50.0, values: int = 48) -> dict:
 
 def measure(seconds: float = 10.0) -> dict:
     """Run the echo in its own process and ping it from another; the hop statistics."""
-    echo_p = subprocess.Popen([sys.executable, __file__, "echo"], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)
-    try:
-        out = subprocess.run([sys.executable, __file__, "ping", "--seconds", str(seconds)],
-                             capture_output=True, text=True, timeout=seconds + 90)
-    finally:
-        echo_p.terminate()
-        echo_p.wait(10)
+    with tempfile.TemporaryDirectory(prefix="hop_") as tmp:
+        # The graph's own process runner: SIGINT, and SIGKILL if the echo does not end
+        # within 10 s (a process spinning in rclpy does not always end on SIGTERM).
+        echo_p = NodeProcess("hop_echo", [sys.executable, __file__, "echo"],
+                             Path(tmp) / "echo.log")
+        try:
+            out = subprocess.run([sys.executable, __file__, "ping", "--seconds", str(seconds)],
+                                 capture_output=True, text=True, timeout=seconds + 90)
+        finally:
+            echo_p.stop(timeout=10.0)
     if out.returncode != 0:
         raise RuntimeError(f"hop ping failed: {out.stderr[-2000:]}")
     res = json.loads(out.stdout.strip().splitlines()[-1])
@@ -113,6 +116,7 @@ def measure(seconds: float = 10.0) -> dict:
 
 
 def describe(res: dict) -> str:
+    """The hop's figures in one line."""
     return (f"one rclpy hop between two processes (ping-pong of an EmgFeatures message at "
             f"50 Hz, half the round trip; {res['round_trips']} round trips, "
             f"{res['lost_or_late']} not back at the end): median {res['median_ms']:.2f} ms, "

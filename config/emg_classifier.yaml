@@ -6,3 +6,4 @@ emg_classifier:
     rejection_threshold: 0.6    # [1] posterior below which the decision is rejected
     grasp_confirm: 8            # [1] consecutive decisions to change the grasp (200 ms)
     initial_grasp: ""
+    mismatch_stop: 40           # [1] features messages in a row that never matched the model: stop (exit 2)

@@ -13,3 +13,5 @@ emg_features:
     ssc_threshold: 0.0        # [V^2]
     wavelet: db4
     wavelet_level: 0          # 0 = deepest the window allows
+    max_gap: 2.0              # [s] longer jumps of stamp or sequence are rejected
+    restart_chunks: 4         # [1] consistent rejected chunks in a row: a new stream

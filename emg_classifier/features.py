@@ -133,8 +133,10 @@ FEATURE_SETS: dict[str, tuple[str, ...]] = {
 
 FEATURES = ("MAV", "RMS", "WL", "ZC", "SSC", "MNF", "MDF", "WENG")
 
-#: Units of each feature, as documented in the README.
-BLOCK_SUMMED = {"MAV", "RMS", "WL", "ZC", "SSC"}   # sums over the window of per-sample terms
+#: The features that are sums over the window of per-sample terms.
+BLOCK_SUMMED = {"MAV", "RMS", "WL", "ZC", "SSC"}
+#: The features that cannot be negative (amplitudes, counts, frequencies; WENG is a log).
+NONNEGATIVE = {"MAV", "RMS", "WL", "ZC", "SSC", "MNF", "MDF"}
 
 
 def resolve_features(spec) -> tuple[str, ...]:

@@ -3,7 +3,8 @@
 :class:`FeaturePipeline` checks every chunk against the raw-EMG contract, filters it
 (state kept across chunks), cuts windows and extracts features. A bad chunk raises
 :class:`ChunkRejected` with the reason and changes nothing, so the next good chunk is
-processed as if the bad one had never come. Pure Python: no rclpy.
+processed as if the bad one had never come; which chunks belong to the stream, and when a
+new stream takes over, is :mod:`emg_classifier.stream`'s. Pure Python: no rclpy.
 """
 from __future__ import annotations
 
@@ -15,17 +16,15 @@ import numpy as np
 
 from emg_classifier.dsp import FilterPlan, StreamingFilter, Windower, plan_filters
 from emg_classifier.features import FeatureConfig, FeatureExtractor
+from emg_classifier.stream import ChunkRejected, StreamGuard
 
 FLAG_GAP = 1
 FLAG_RESTARTED = 2
 
 
-class ChunkRejected(ValueError):
-    """A chunk that breaks the raw-EMG contract. ``kind`` names the rule it broke."""
-
-    def __init__(self, kind: str, text: str):
-        super().__init__(text)
-        self.kind = kind
+#: The raw-EMG contract's range of sample rates [Hz] and its longest chunk [s].
+SAMPLE_RATE_RANGE = (200.0, 4000.0)
+MAX_CHUNK_DURATION = 1.0
 
 
 @dataclass
@@ -52,11 +51,14 @@ class PipelineConfig:
     wavelet: str = "db4"
     wavelet_level: int = 0
     gap_tolerance: float = 0.5       # [samples] stamp mismatch accepted as jitter
+    max_gap: float = 2.0             # [s] longer gaps are rejected as jumps
+    restart_chunks: int = 4          # consistent rejected chunks in a row: a new stream
 
 
 class FeaturePipeline:
     def __init__(self, config: PipelineConfig = PipelineConfig()):
         self.cfg = config
+        self.guard = StreamGuard(config.gap_tolerance, config.max_gap, config.restart_chunks)
         self.stream = None          # (sample_rate, channel_names) once the first chunk came
         self.plan: FilterPlan | None = None
         self.extractor: FeatureExtractor | None = None
@@ -68,8 +70,7 @@ class FeaturePipeline:
         c = self.cfg
         self.plan = plan_filters(sample_rate, c.highpass, c.lowpass, c.notch, c.notch_q,
                                  c.filter_order)
-        self.window = max(2, int(round(c.window_length * sample_rate)))
-        self.increment = max(1, int(round(c.window_increment * sample_rate)))
+        self.window, self.increment = window_samples(c, sample_rate)
         self.extractor = FeatureExtractor(FeatureConfig(
             features=c.features, sample_rate=sample_rate, window=self.window,
             increment=self.increment, zc_threshold=c.zc_threshold,
@@ -78,8 +79,6 @@ class FeaturePipeline:
         self.windower = Windower(self.window, self.increment, len(channel_names))
         self.stream = (float(sample_rate), tuple(channel_names))
         self._chunks: deque[tuple[int, float]] = deque()   # (first stream index, stamp)
-        self._expected_stamp = None
-        self._last_sequence = None
         self._gaps: deque[int] = deque()    # stream indices where a gap precedes the sample
         self._restarted = True
 
@@ -106,11 +105,9 @@ class FeaturePipeline:
         """
         names = tuple(channel_names)
         arr = check_chunk(sample_rate, names, num_samples, data, stamp)
-        if self.stream is None:
+        gap, new_stream = self.guard.admit(sample_rate, names, num_samples, stamp, sequence)
+        if new_stream:
             self._start(sample_rate, names)
-        self._check_stream(sample_rate, names)
-        gap = self._continuity(stamp, sequence)
-        # Accepted.
         x = arr.reshape(num_samples, len(names))
         start_index = self.windower.samples_seen
         if start_index == 0:
@@ -121,8 +118,6 @@ class FeaturePipeline:
         if gap:
             self._gaps.append(start_index)
         self._chunks.append((start_index, stamp))
-        self._expected_stamp = stamp + num_samples / self.stream[0]
-        self._last_sequence = sequence
         out = self._windows(self.filter.process(x))
         # Forget chunks no window can reach any more.
         oldest_needed = self.windower.samples_seen - self.window
@@ -130,38 +125,6 @@ class FeaturePipeline:
             self._chunks.popleft()
         self.windows_out += len(out)
         return out
-
-    def _check_stream(self, sample_rate: float, names: tuple) -> None:
-        """The chunk belongs to the stream: its channels and sample rate."""
-        fs, known = self.stream
-        if len(names) != len(known):
-            raise ChunkRejected("channels", f"chunk has {len(names)} channels, the stream "
-                                f"has {len(known)} ({', '.join(known)})")
-        if names != known:
-            raise ChunkRejected("channels", f"channel names {list(names)} differ from the "
-                                f"stream's {list(known)}")
-        if abs(sample_rate - fs) > 1e-9 * fs:
-            raise ChunkRejected("sample_rate", f"sample_rate changed from {fs:g} Hz to "
-                                f"{sample_rate:g} Hz")
-
-    def _continuity(self, stamp: float, sequence: int) -> bool:
-        """Whether a gap precedes the chunk (a later stamp or a sequence jump); a chunk
-        that goes back is rejected."""
-        gap = False
-        tol = self.cfg.gap_tolerance / self.stream[0]
-        if self._expected_stamp is not None:
-            if stamp < self._expected_stamp - tol:
-                raise ChunkRejected("stamp_backwards", f"stamp {stamp:.6f} s goes back "
-                                    f"{self._expected_stamp - stamp:.6f} s before the end of "
-                                    f"the previous chunk ({self._expected_stamp:.6f} s)")
-            if stamp > self._expected_stamp + tol:
-                gap = True
-        if self._last_sequence is not None and sequence != self._last_sequence + 1:
-            if sequence <= self._last_sequence:
-                raise ChunkRejected("sequence", f"sequence {sequence} does not follow "
-                                    f"{self._last_sequence}")
-            gap = True
-        return gap
 
     def _windows(self, y: np.ndarray) -> list[FeatureWindow]:
         """The windows the filtered samples ``y`` complete, flagged."""
@@ -194,15 +157,31 @@ class FeaturePipeline:
         return base_stamp + (index - base_index) / fs
 
 
+def window_samples(cfg: PipelineConfig, sample_rate: float) -> tuple[int, int]:
+    """The window and its increment in whole samples at ``sample_rate`` (at 250 Hz a 25 ms
+    increment is 6 samples, 24 ms): what the windows and the published features use."""
+    return (max(2, int(round(cfg.window_length * sample_rate))),
+            max(1, int(round(cfg.window_increment * sample_rate))))
+
+
 def check_chunk(sample_rate, names: tuple, num_samples: int, data, stamp) -> np.ndarray:
     """A chunk's samples as an array, if the chunk keeps the raw-EMG contract on its own:
-    channel names, a positive sample rate, as many values as samples x channels, finite
+    channel names, a sample rate in :data:`SAMPLE_RATE_RANGE`, at most
+    :data:`MAX_CHUNK_DURATION` of samples, as many values as samples x channels, finite
     samples and stamp; else :class:`ChunkRejected`."""
     if not names:
         raise ChunkRejected("channels", "chunk has no channel names")
     if not (isinstance(sample_rate, (int, float)) and math.isfinite(sample_rate)
             and sample_rate > 0):
         raise ChunkRejected("sample_rate", f"sample_rate {sample_rate!r} Hz is not positive")
+    lo, hi = SAMPLE_RATE_RANGE
+    if not lo <= sample_rate <= hi:
+        raise ChunkRejected("sample_rate", f"sample_rate {sample_rate:g} Hz is outside the "
+                            f"contract's {lo:g}-{hi:g} Hz")
+    if num_samples > MAX_CHUNK_DURATION * sample_rate:
+        raise ChunkRejected("size", f"chunk of {num_samples} samples lasts "
+                            f"{num_samples / sample_rate:g} s, more than "
+                            f"{MAX_CHUNK_DURATION:g} s")
     arr = np.asarray(data, dtype=float)
     if arr.size != num_samples * len(names):
         raise ChunkRejected("size", f"data has {arr.size} values, expected num_samples "

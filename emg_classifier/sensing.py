@@ -68,19 +68,19 @@ class SensingVectorBuilder:
         """One features window (F, C) in message layout -> the sensing vector."""
         m = self.model
         x = m.vectorize(values)
-        i, post = m.lda.predict_one(x)
+        with np.errstate(over="ignore", invalid="ignore"):    # checked just below
+            i, post = m.lda.predict_one(x)
+            d = m.lda.decision_function(x)
         raw = self._classes[i]
-        rejected = post < self.rejection_threshold
+        # A posterior below the threshold, or none at all (inputs beyond the model's
+        # range make the decision function infinite): no motion.
+        rejected = not (post >= self.rejection_threshold and np.all(np.isfinite(d)))
         self._votes.append("rest" if rejected else raw)
         counts = Counter(self._votes)
         best = max(counts.values())
         # Ties: the most recent of the tied classes.
         decision = next(c for c in reversed(self._votes) if counts[c] == best)
-        d = m.lda.decision_function(x)
-        p = np.exp(d - d.max())
-        p /= p.sum()
-        confidence = float(p[self._classes.index(decision)]) if decision in self._classes \
-            else float(1.0 - p.max())
+        confidence = _confidence(d, self._classes, decision)
         out = SensingVectorValues(self.grasp, 0.0, 0.0, 0.0, decision, confidence, rejected)
         if decision.startswith(SELECT):
             run = self._select_run
@@ -95,3 +95,13 @@ class SensingVectorBuilder:
             level = m.level(decision, float(m.amplitude(values)))
             setattr(out, field_, sign * level)
         return out
+
+
+def _confidence(d: np.ndarray, classes: list, decision: str) -> float:
+    """The posterior of ``decision`` from the decision function ``d`` (for 'rest' without
+    a rest class: 1 - the largest posterior); 0 where the posteriors are not finite."""
+    if not np.all(np.isfinite(d)):
+        return 0.0
+    p = np.exp(d - d.max())
+    p /= p.sum()
+    return float(p[classes.index(decision)]) if decision in classes else float(1.0 - p.max())

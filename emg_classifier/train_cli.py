@@ -175,7 +175,19 @@ def run(argv=None) -> int:
 
 
 def main() -> None:
-    sys.exit(run())
+    """The ``emg-train`` executable: a bad recording, folder, config or model is one line on
+    stderr and exit code 2."""
+    try:
+        code = run()
+    except (ValueError, OSError) as exc:
+        print(f"emg-train: {exc}", file=sys.stderr)
+        code = 2
+    except SystemExit as exc:
+        if not isinstance(exc.code, str):
+            raise
+        print(exc.code, file=sys.stderr)
+        code = 2
+    sys.exit(code)
 
 
 if __name__ == "__main__":

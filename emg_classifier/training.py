@@ -17,7 +17,7 @@ import numpy as np
 from emg_classifier.evaluation import evaluate
 from emg_classifier.lda import LDA
 from emg_classifier.model import ClassifierModel
-from emg_classifier.pipeline import FeaturePipeline, PipelineConfig
+from emg_classifier.pipeline import FeaturePipeline, PipelineConfig, window_samples
 from emg_hand_sim.forearm.recording import Recording, load_samples
 
 
@@ -166,11 +166,13 @@ def train(data: LabelledWindows, pipeline: PipelineConfig, cfg: TrainingConfig =
                          f"features {data.feature_names}")
     if data.values.shape[0] == 0:
         raise ValueError("no labelled windows to train on")
+    # The window as the features node cuts it: whole samples at the stream's rate.
+    window, increment = window_samples(pipeline, data.sample_rate)
     dummy = ClassifierModel(lda=LDA(), feature_names=list(data.feature_names),
                             channel_names=list(data.channel_names),
                             sample_rate=data.sample_rate,
-                            window_length=pipeline.window_length,
-                            window_increment=pipeline.window_increment,
+                            window_length=window / data.sample_rate,
+                            window_increment=increment / data.sample_rate,
                             pipeline={f.name: getattr(pipeline, f.name) for f in fields(pipeline)},
                             feature_transform=cfg.feature_transform,
                             amplitude_feature=cfg.amplitude_feature, description=description)

@@ -9,6 +9,25 @@ import numpy as np
 from emg_hand_sim.hand.model import DIGITS, HandModel
 
 
+#: [rad] how far beyond its range a measured joint angle may lie (the stops yield a little
+#: under load); farther, the joint state is not the hand's.
+RANGE_TOLERANCE = 0.1
+
+
+def joint_state_fault(hand: HandModel, names, positions) -> str | None:
+    """What is wrong with a joint state (positions [rad] by name), or None: a hand joint
+    farther than :data:`RANGE_TOLERANCE` outside its range. Names the hand does not have
+    are left to the caller."""
+    known = set(hand.joint_names)
+    for name, q in zip(names, positions):
+        if name in known:
+            jt = hand.joint(name)
+            if not jt.lower - RANGE_TOLERANCE <= q <= jt.upper + RANGE_TOLERANCE:
+                return (f"{name} at {q:g} rad, outside its range [{jt.lower:.3f}, "
+                        f"{jt.upper:.3f}] rad")
+    return None
+
+
 def digit_object_forces(hand: HandModel, contacts) -> dict:
     """Each digit's normal contact force [N] on the object: the contacts (body_a, body_b,
     normal force) of a segment the digit moves (not the palm) with a body that is not the

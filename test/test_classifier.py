@@ -211,3 +211,37 @@ def test_emg_train_from_a_bag(tmp_path):
     assert code.returncode == 0, code.stderr
     m = ClassifierModel.load(out)
     assert m.evaluation["heldout"]["accuracy"] > 0.9 and len(m.classes) == 4
+
+
+def test_a_model_trained_at_250_hz_matches_the_stream_the_features_node_sends():
+    # At 250 Hz the 25 ms increment is 6 whole samples, 24 ms: the model records the window
+    # the pipeline cuts, so the classifier accepts the features node's messages.
+    from emg_classifier.pipeline import FeaturePipeline
+    from emg_classifier.training import TrainingConfig, train
+    cfg = PipelineConfig(lowpass=100.0)               # below 0.95 x the 125 Hz Nyquist
+    rec = synthetic_session(ForearmConfig(sample_rate=250.0), ["rest", "hand_open"],
+                            repetitions=1, levels=(0.5,), hold=2.0, rest=1.0)
+    model = train(windows_of(rec, cfg), cfg, TrainingConfig())
+    assert model.window_increment == pytest.approx(0.024) and model.sample_rate == 250.0
+    p = FeaturePipeline(cfg)
+    names = rec.channel_names
+    windows = [w for k in range(20) for w in p.process(
+        250.0, names, 10, rec.samples[10 * k:10 * k + 10].ravel(), k * 0.04, k)]
+    assert windows
+    model.check_stream(p.feature_names, names, p.window / 250.0, p.increment / 250.0, 250.0)
+
+
+def test_features_beyond_the_models_range_are_a_rejected_decision():
+    # Finite but absurd features (1e308 counts) make the decision function infinite: the
+    # decision is rejected (no motion), with a finite confidence, and the next window is
+    # classified as before.
+    m = ClassifierModel.load(DEFAULT)
+    b = SensingVectorBuilder(m, vote_window=1, rejection_threshold=0.6)
+    close = held_windows("hand_close", 0.7)
+    before = b.update(close[-1])
+    absurd = np.full_like(np.asarray(close[-1], dtype=float), 1e308)
+    sv = b.update(absurd)
+    assert sv.rejected and sv.decision == "rest" and sv.hand == 0.0
+    assert 0.0 <= sv.confidence <= 1.0
+    after = b.update(close[-1])
+    assert after.decision == before.decision == "hand_close" and not after.rejected

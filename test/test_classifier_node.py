@@ -1,5 +1,7 @@
 """emg_source -> emg_features -> emg_classifier as separate installed processes: the
 sensing vector follows a scripted intent; bad features are rejected."""
+import time
+
 import numpy as np
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -91,27 +93,62 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     pub.publish(feat([float("nan")] + good[1:], k=1))
     pub.publish(feat(good[:-1], k=2))
     pub.publish(feat(good, names=["MAV", "ZC", "SSC", "WL", "VAR"], k=3))
+    pub.publish(feat([-1e-5] + good[1:], k=5))                 # a negative MAV
     pub.publish(feat(good, k=4))
     spin_until(ros_node, lambda: len(svs.msgs) >= 2, 10, "two sensing vectors", [cl])
     assert cl.alive() and len(svs.msgs) == 2
     cl.stop()
     log = cl.output()
     assert "NaN" in log and "39 values, expected 40" in log and "'VAR'" in log, log
+    assert "rejected features message 5: negative values" in log, log
 
 
-def test_model_that_does_not_match_the_stream_stops_the_node(graph, ros_node):
+def _mismatched(k=0):
     from myo_hand.msg import EmgFeatures
-    pub = ros_node.create_publisher(EmgFeatures, "/emg/features",
-                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-    cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
-    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
-    f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=2000.0)
+    f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=2000.0,
+                    window_index=k)
     f.channel_names = [f"ch{i}" for i in range(8)]
     f.feature_names = ["MAV", "ZC", "SSC", "WL", "RMS"]
     f.values = [1.0] * 40
-    pub.publish(f)
+    return f
+
+
+def test_a_stream_that_never_matches_the_model_stops_the_node(graph, ros_node):
+    from myo_hand.msg import EmgFeatures
+    pub = ros_node.create_publisher(EmgFeatures, "/emg/features",
+                                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")],
+                     params={"mismatch_stop": 5}, node_name="emg_classifier")
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
+    for k in range(4):
+        pub.publish(_mismatched(k))
+    time.sleep(1.0)
+    assert cl.alive(), cl.output()          # four in a row are rejected, not fatal
+    pub.publish(_mismatched(4))
     assert cl.wait_exit(20) == 2
-    assert "sample rate 2000 != model's 1000" in cl.output()
+    out = cl.output()
+    assert "sample rate 2000 != model's 1000" in out and "5 messages in a row" in out, out
+
+
+def test_one_stray_first_message_is_rejected_and_the_stream_goes_on(graph, ros_node):
+    from myo_hand.msg import EmgFeatures, SensingVector
+    from emg_classifier.model import ClassifierModel
+    m = ClassifierModel.load(share("config", "default_model.json"))
+    svs = Collector(ros_node, SensingVector, "/sensing_vector")
+    pub = ros_node.create_publisher(EmgFeatures, "/emg/features",
+                                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
+    wait_matched(ros_node, svs.sub, procs=[cl])
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
+    pub.publish(_mismatched(0))
+    for k in range(1, 4):
+        f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
+                        window_index=k, channel_names=m.channel_names,
+                        feature_names=m.feature_names, values=[1e-5] * 40)
+        pub.publish(f)
+    spin_until(ros_node, lambda: len(svs.msgs) >= 3, 10, "three sensing vectors", [cl])
+    assert cl.alive() and len(svs.msgs) == 3
+    assert "rejected features message 0" in cl.output()
 
 
 def test_corrupt_model_file_fails_at_startup(graph, tmp_path):

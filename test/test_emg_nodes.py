@@ -199,3 +199,16 @@ def test_source_on_simulated_time_sends_each_chunk_as_it_ends(graph, ros_node):
     # the source or this test was slow; before the fix, 20 ms later in every chunk.
     assert np.median(late) < 0.004, late
     assert np.all(late > -1e-6), late
+
+
+@pytest.mark.parametrize("node", ["emg_source", "emg_features", "emg_replay", "bag_recorder",
+                                  "emg_classifier", "hand_sim", "grasp_controller"])
+def test_a_parameter_file_that_is_not_yaml_is_one_line_and_exit_2(graph, tmp_path, node):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"{node}:\n  ros__parameters:\n    rate: [1, 2\n")
+    proc = graph.start(node, params_files=[bad])
+    assert proc.wait_exit(20) == 2
+    out = proc.output()
+    assert "Traceback" not in out, out
+    ours = [line for line in out.splitlines() if "[myo_hand]" in line]
+    assert len(ours) == 1 and "bad arguments" in ours[0] and str(bad) in ours[0], out

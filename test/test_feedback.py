@@ -28,3 +28,14 @@ def test_object_speed_from_successive_positions():
     # The same stamp again gives no new estimate (no division by zero): the last is kept.
     assert speed.update(1.5, (9.0, 9.0, 9.0)) == pytest.approx(1.0)
     assert speed.update(2.5, (9.0, 9.0, 9.0)) == pytest.approx(0.0)
+
+
+def test_joint_states_outside_the_joints_ranges_are_a_fault():
+    from grasp_controller.feedback import RANGE_TOLERANCE, joint_state_fault
+    hand = HandModel()
+    mcp = hand.joint("index_mcp_flex")
+    assert joint_state_fault(hand, ["index_mcp_flex", "other"], [mcp.upper, 99.0]) is None
+    assert joint_state_fault(hand, ["index_mcp_flex"], [mcp.lower - RANGE_TOLERANCE / 2]) is None
+    fault = joint_state_fault(hand, ["index_mcp_flex"], [mcp.upper + 2 * RANGE_TOLERANCE])
+    assert fault and "index_mcp_flex" in fault
+    assert joint_state_fault(hand, ["wrist_rotation"], [-100.0])

@@ -157,6 +157,8 @@ def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_n
 
     bad_states = [JointState(name=names, position=rest[1:], velocity=rest, effort=rest),
                   JointState(name=names, position=[math.nan] + rest[1:], velocity=rest,
+                             effort=rest),
+                  JointState(name=names, position=[100.0] + rest[1:], velocity=rest,
                              effort=rest)]
 
     def run(seconds, hand, with_state, state=good_state):
@@ -178,10 +180,11 @@ def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_n
         k = list(cmds.msgs[-1].actuator_names).index("thumb")
         return [m.actuator_torque[k] for m, t in zip(cmds.msgs, cmds.times) if t >= since]
 
-    # Never heard the hand (only joint states it rejects: sizes that do not match, NaN):
-    # the close signal starts Closing, the thumb gets no torque.
+    # Never heard the hand (only joint states it rejects: sizes that do not match, NaN, a
+    # joint far outside its range): the close signal starts Closing, the thumb gets no
+    # torque.
     run(0.5, 0.0, False)
-    run(0.3, 0.6, True, state=lambda: bad_states[int(time.monotonic() * 100) % 2])
+    run(0.45, 0.6, True, state=lambda: bad_states[int(time.monotonic() * 100) % 3])
     run(0.7, 0.0, False)
     closing = [m for m in states.msgs if m.state_name == "Closing"]
     assert closing and all(m.hand_state_stale for m in closing)
@@ -205,3 +208,4 @@ def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_n
     assert out.count("joint states from the hand are back") == 1, out
     assert "rejected joint state: positions do not match names" in out
     assert "rejected joint state: NaN or infinite value" in out
+    assert "rejected joint state: wrist_rotation at 100 rad, outside its range" in out

@@ -41,12 +41,26 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     def stamp(h):
         return header_sec(h)
 
+    def joint(name, mode, q, w):
+        return ActuatorCommand(joint_names=[name], joint_modes=[mode], joint_positions=[q],
+                               joint_velocities=[w])
+
+    P, V = ActuatorCommand.MODE_POSITION, ActuatorCommand.MODE_VELOCITY
     for bad in (ActuatorCommand(actuator_names=["pinky"], actuator_torque=[1.0]),
-                ActuatorCommand(actuator_names=["index"], actuator_torque=[math.nan])):
+                ActuatorCommand(actuator_names=["index"], actuator_torque=[math.nan]),
+                # Finite but absurd: beyond the actuator, the joint's range or its speed.
+                ActuatorCommand(actuator_names=["index"], actuator_torque=[50.0]),
+                ActuatorCommand(actuator_names=["index"], actuator_torque=[-50.0]),
+                joint("wrist_rotation", V, 0.0, 1e308), joint("thumb_cmc_abd", P, 100.0, 1.0),
+                joint("thumb_cmc_abd", P, -100.0, 1.0)):
         pub.publish(bad)
         t_bad = stamp(js.msgs[-1].header)
         spin_until(ros_node, lambda: stamp(js.msgs[-1].header) > t_bad + 0.05, 10,
                    "50 ms of simulated time", [sim])
+    still = dict(zip(js.msgs[-1].name, js.msgs[-1].position))
+    assert max(abs(still[j]) for j in ("index_mcp_flex", "wrist_rotation",
+                                       "thumb_cmc_abd")) < 0.01, still
+    assert sim.output().count("rejected actuator command") >= 3 and "reset" not in sim.output()
     pub.publish(cmd)
     t_cmd = stamp(js.msgs[-1].header)
     spin_until(ros_node, lambda: stamp(js.msgs[-1].header) > t_cmd + 1.5, 20,

@@ -44,6 +44,13 @@ def test_outputs_and_a_complete_bag(demo):
                  "emg_features.png", "summary.txt"):
         assert (out / name).stat().st_size > 1000, name
     assert demo["stdout"].count("object held: yes") == 2
+    # One clock per bag: every message (the early /rosout lines too) on simulated time, so
+    # that the bag lasts the run (metadata.yaml, as ros2 bag info and Foxglove show it).
+    import yaml
+    meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    assert 0 < info["duration"]["nanoseconds"] < 120e9, info["duration"]
+    assert info["starting_time"]["nanoseconds_since_epoch"] < 120e9, info["starting_time"]
     # The pipeline at SCHED_FIFO where permitted, as each node's own log says; the
     # simulator at the default scheduling, niced.
     import os

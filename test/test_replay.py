@@ -124,3 +124,42 @@ def test_replay_without_source_fails_at_startup(graph):
     proc = graph.start("emg_replay")
     assert proc.wait_exit(20) == 2
     assert "parameter 'source' is required" in proc.output()
+
+
+def _truncated_bag(tmp_path):
+    x, cues = synthetic_session(1.0)
+    write_bag(tmp_path / "bag", x, cues)
+    mcap = next((tmp_path / "bag").glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[:len(data) // 2])          # a recording cut off half way
+    return tmp_path / "bag", mcap
+
+
+def test_a_truncated_bag_is_a_recording_error_naming_it(tmp_path):
+    from emg_hand_sim.forearm.recording import RecordingError, read_bag
+    bag, mcap = _truncated_bag(tmp_path)
+    with pytest.raises(RecordingError, match="not a readable rosbag2 bag"):
+        read_bag(bag)
+    with pytest.raises(RecordingError, match=str(bag)):
+        recording_from_bag(bag)
+
+
+def test_replay_of_a_truncated_bag_is_one_line_and_exit_2(graph, tmp_path):
+    bag, _ = _truncated_bag(tmp_path)
+    proc = graph.start("emg_replay", params={"source": str(bag)}, node_name="emg_replay")
+    assert proc.wait_exit(20) == 2
+    out = proc.output()
+    assert "Traceback" not in out, out
+    ours = [line for line in out.splitlines() if "[myo_hand]" in line]
+    assert len(ours) == 1 and "not a readable rosbag2 bag" in ours[0] and str(bag) in ours[0]
+
+
+def test_training_on_a_truncated_bag_is_one_line_and_exit_2(tmp_path):
+    import subprocess
+    from harness import executable
+    bag, _ = _truncated_bag(tmp_path)
+    r = subprocess.run([str(executable("emg-train")), "bag", str(bag), "--out",
+                        str(tmp_path / "m.json")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert r.stderr.strip().count("\n") == 0 and "not a readable rosbag2 bag" in r.stderr, \
+        r.stderr

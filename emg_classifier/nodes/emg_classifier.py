@@ -2,18 +2,19 @@
 
 Subscribes to ``emg/features`` (myo_hand/EmgFeatures) and publishes ``sensing_vector``
 (myo_hand/SensingVector) for every features message, stamped with the features' stamp.
-The model file (``model_file``) is checked against the first features message: another
-feature set, channel order, window or sample rate stops the node with a message saying
-what differs. Bad messages (NaN, wrong length, other names) are rejected with a
-rate-limited warning.
+The model file (``model_file``) is checked against every features message: a message with
+another feature set, channel order, window or sample rate is rejected with a
+rate-limited warning saying what differs, like every other bad message (NaN, wrong
+length). A stream that has never matched the model for ``mismatch_stop`` messages in a
+row is a configuration error: the node stops with exit code 2.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from rclpy.node import Node
 
+from emg_classifier.features import NONNEGATIVE
 from emg_classifier.model import ClassifierModel, ModelFileError, ModelMismatch
 from emg_classifier.sensing import SensingVectorBuilder
 from emg_hand_sim.common import qos
@@ -31,6 +32,9 @@ PARAMS = [
     Param("grasp_confirm", 8, "1", "consecutive decisions of one grasp selection needed to "
           "change the grasp", low=1, high=100),
     Param("initial_grasp", "", "", "grasp before any selection ('' none)"),
+    Param("mismatch_stop", 40, "1", "features messages in a row that do not match the model, "
+          "with none matching before, after which the node stops (exit 2; 0: never)",
+          low=0, high=1000000),
 ]
 
 
@@ -46,8 +50,11 @@ class EmgClassifierNode(Node):
         self.builder = SensingVectorBuilder(self.model, params["vote_window"],
                                             params["rejection_threshold"], params["initial_grasp"],
                                             params["grasp_confirm"])
-        self.checked = False
+        self.checked = False        # a features message has matched the model
+        self.mismatches = 0         # in a row
+        self.mismatch_stop = params["mismatch_stop"]
         self.warn = warner(self)
+        self.nonnegative = [i for i, f in enumerate(self.model.feature_names) if f in NONNEGATIVE]
         self.pub = self.create_publisher(SensingVector, "sensing_vector", qos.STREAM)
         self.sub = linked_subscription(self, EmgFeatures, "emg/features", self.on_features,
                                        qos.STREAM)
@@ -63,14 +70,16 @@ class EmgClassifierNode(Node):
             m.check_stream(msg.feature_names, msg.channel_names, msg.window_length,
                            msg.window_increment, msg.sample_rate)
         except ModelMismatch as exc:
-            if not self.checked:
-                # The first stream does not match the model: a configuration error.
-                self.get_logger().fatal(f"{exc}; retrain with emg-train or fix emg_features' "
+            self.mismatches += 1
+            if not self.checked and self.mismatches == self.mismatch_stop:
+                # The stream has never matched the model: a configuration error.
+                self.get_logger().fatal(f"{exc} ({self.mismatches} messages in a row); "
+                                        f"retrain with emg-train or fix emg_features' "
                                         f"parameters")
                 raise SystemExit(2)
             self.warn.warn("names", f"rejected features message {msg.window_index}: {exc}")
             return
-        self.checked = True
+        self.checked, self.mismatches = True, 0
         n = len(m.feature_names) * len(m.channel_names)
         values = np.asarray(msg.values, dtype=float)
         if values.size != n:
@@ -81,14 +90,19 @@ class EmgClassifierNode(Node):
             self.warn.warn("nan", f"rejected features message {msg.window_index}: NaN or "
                            f"infinite values")
             return
-        sv = self.builder.update(values.reshape(len(m.feature_names), len(m.channel_names)))
+        values = values.reshape(len(m.feature_names), len(m.channel_names))
+        if np.any(values[self.nonnegative] < 0):
+            self.warn.warn("negative", f"rejected features message {msg.window_index}: "
+                           f"negative values of {', '.join(NONNEGATIVE & set(m.feature_names))}")
+            return
+        sv = self.builder.update(values)
         out = SensingVector()
         out.header = msg.header
         out.grasp = sv.grasp
         out.hand, out.wrist_rotation = sv.hand, sv.wrist_rotation
         out.wrist_flexion = sv.wrist_flexion
         out.decision = sv.decision
-        out.confidence = sv.confidence if math.isfinite(sv.confidence) else 0.0
+        out.confidence = sv.confidence
         out.rejected = sv.rejected
         self.pub.publish(out)
 

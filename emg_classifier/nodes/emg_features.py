@@ -41,6 +41,10 @@ PARAMS = [
     Param("wavelet", _D.wavelet, "", "wavelet of WENG (PyWavelets name)"),
     Param("wavelet_level", _D.wavelet_level, "1", "WENG depth (0: deepest the window allows)",
           low=0, high=12),
+    Param("max_gap", _D.max_gap, "s", "longest gap in the raw EMG accepted (flagged); a longer "
+          "jump of stamp or sequence is rejected", low=0.01, high=3600.0),
+    Param("restart_chunks", _D.restart_chunks, "1", "rejected chunks in a row, consistent "
+          "among themselves, after which they are taken as a new stream", low=2, high=1000),
 ]
 
 
@@ -83,6 +87,7 @@ class EmgFeaturesNode(Node):
         self.chunks_in += 1
         self.last_sequence = msg.sequence
         first = self.pipeline.stream is None
+        restarts = self.pipeline.guard.restarts
         try:
             windows = self.pipeline.process(
                 msg.sample_rate, msg.channel_names, msg.num_samples,
@@ -96,7 +101,11 @@ class EmgFeaturesNode(Node):
             self.warn.warn("config", f"cannot process raw EMG: {exc}")
             self.pipeline = FeaturePipeline(self.cfg)
             return
-        if first:
+        if self.pipeline.guard.restarts != restarts:
+            self.get_logger().warning(f"raw EMG stream restarted at sequence {msg.sequence} "
+                                      f"({self.pipeline.guard.last_restart}); its windows "
+                                      f"start afresh, flagged FLAG_RESTARTED")
+        if first or self.pipeline.guard.restarts != restarts:
             self.get_logger().info(self.pipeline.describe())
             self.frame_id = msg.header.frame_id
         for w in windows:

@@ -134,9 +134,22 @@ def describe_scheduling() -> str:
     return f"scheduling: {names.get(policy, policy)}, nice {os.nice(0)}"
 
 
+class BadArguments(Exception):
+    """The node's command line or parameter files cannot be read (rclpy.init refused them)."""
+
+
+def init(args, **kwargs) -> None:
+    """``rclpy.init``, its refusal of the arguments (e.g. a parameter file that is not
+    YAML) as :class:`BadArguments` with rcl's first line."""
+    try:
+        rclpy.init(args=args, **kwargs)
+    except RuntimeError as exc:           # rclpy's RCLError
+        raise BadArguments(str(exc).splitlines()[0]) from None
+
+
 def run(factory: Callable[[], Node], args=None) -> int:
     """Initialise rclpy, build the node, spin until shutdown; exit code 2 on bad parameters."""
-    rclpy.init(args=args)
+    init(args)
     # SIGTERM (as sent by process supervisors and the test harness) shuts down like Ctrl-C.
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node = None
@@ -163,7 +176,7 @@ def run_draining(factory: Callable[[], Node], args=None, quiet_period: float = 0
     already delivered to it."""
     import time
     from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    init(args, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
@@ -192,4 +205,11 @@ def run_draining(factory: Callable[[], Node], args=None, quiet_period: float = 0
 
 
 def main_for(factory: Callable[[], Node], draining: bool = False) -> None:
-    sys.exit((run_draining if draining else run)(factory, args=sys.argv))
+    """The node executable's ``main``: run the node, exit with its code (2: a bad
+    parameter, argument or parameter file, said in one line)."""
+    try:
+        code = (run_draining if draining else run)(factory, args=sys.argv)
+    except BadArguments as exc:
+        print(f"[FATAL] [myo_hand]: bad arguments: {exc}", file=sys.stderr)
+        code = 2
+    sys.exit(code)

@@ -47,24 +47,43 @@ class BagMessage:
     raw: bytes            # CDR-serialised message
 
 
+class RecordingError(ValueError):
+    """A recording that cannot be read: truncated, corrupt, or not a recording."""
+
+
+def _bag_errors():
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag2 import ReaderError
+    return AnyReaderError, ReaderError
+
+
 def iter_bag(path, topics=None) -> Iterator[BagMessage]:
-    """Every message of a rosbag2 bag (mcap or sqlite3), in log-time order."""
+    """Every message of a rosbag2 bag (mcap or sqlite3), in log-time order; a bag that
+    cannot be read raises :class:`RecordingError` naming it."""
     from rosbags.highlevel import AnyReader
     path = Path(path)
-    with AnyReader([path], default_typestore=typestore()) as reader:
-        conns = [c for c in reader.connections if topics is None or c.topic in topics]
-        for conn, t, raw in reader.messages(connections=conns):
-            yield BagMessage(conn.topic, conn.msgtype, int(t), bytes(raw))
+    try:
+        with AnyReader([path], default_typestore=typestore()) as reader:
+            conns = [c for c in reader.connections if topics is None or c.topic in topics]
+            for conn, t, raw in reader.messages(connections=conns):
+                yield BagMessage(conn.topic, conn.msgtype, int(t), bytes(raw))
+    except _bag_errors() as exc:
+        raise RecordingError(f"{path}: not a readable rosbag2 bag ({exc})") from None
 
 
 def read_bag(path, topics=None) -> dict[str, list]:
-    """Deserialise the given topics of a bag: {topic: [(log_time_ns, message), ...]}."""
+    """Deserialise the given topics of a bag: {topic: [(log_time_ns, message), ...]}; a bag
+    that cannot be read raises :class:`RecordingError` naming it."""
     from rosbags.highlevel import AnyReader
     out: dict[str, list] = {}
-    with AnyReader([Path(path)], default_typestore=typestore()) as reader:
-        conns = [c for c in reader.connections if topics is None or c.topic in topics]
-        for conn, t, raw in reader.messages(connections=conns):
-            out.setdefault(conn.topic, []).append((int(t), reader.deserialize(raw, conn.msgtype)))
+    try:
+        with AnyReader([Path(path)], default_typestore=typestore()) as reader:
+            conns = [c for c in reader.connections if topics is None or c.topic in topics]
+            for conn, t, raw in reader.messages(connections=conns):
+                out.setdefault(conn.topic, []).append(
+                    (int(t), reader.deserialize(raw, conn.msgtype)))
+    except _bag_errors() as exc:
+        raise RecordingError(f"{path}: not a readable rosbag2 bag ({exc})") from None
     return out
 
 

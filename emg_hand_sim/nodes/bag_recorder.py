@@ -3,13 +3,13 @@
 Records every topic it discovers (or the ones given), custom messages included, with
 their definitions, so that ``ros2 bag``, Foxglove or ``rosbags`` read the bag without
 this package. Messages are written as received (serialised CDR, no conversion), each
-with its receive time as log time. On a real ROS install, ``ros2 bag record -a`` records
+with its receive time on the node's one clock as log time (simulated time with
+``use_sim_time``: what comes before the first /clock is logged at 0). On a real ROS install, ``ros2 bag record -a`` records
 the same topics.
 """
 from __future__ import annotations
 
 import importlib
-import time
 from pathlib import Path
 
 from rclpy.node import Node
@@ -99,8 +99,9 @@ class BagRecorder(Node):
         if self.closed:
             return
         self.received += 1
-        self.writer.write(topic, time.time_ns() if self.get_clock().now().nanoseconds == 0
-                          else self.get_clock().now().nanoseconds, raw)
+        # One clock per bag: the node's (simulated time with use_sim_time, where what comes
+        # before the first /clock is logged at its time 0).
+        self.writer.write(topic, self.get_clock().now().nanoseconds, raw)
 
     def close(self) -> None:
         if self.closed:

@@ -12,7 +12,6 @@ pose and keeps serving.
 """
 from __future__ import annotations
 
-import math
 import time
 
 from geometry_msgs.msg import PoseStamped
@@ -24,7 +23,7 @@ from emg_hand_sim.common import qos
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.stamps import sec_to_stamp
-from emg_hand_sim.hand.model import DIGITS
+from emg_hand_sim.simulator.commands import CommandLimits, command_fault
 from emg_hand_sim.simulator.contact import ContactParameters
 from emg_hand_sim.simulator.simulation import HandSimulation, ObjectSpec, SimConfig
 from myo_hand.msg import ActuatorCommand, Contact, Contacts
@@ -32,6 +31,7 @@ from myo_hand.msg import ActuatorCommand, Contact, Contacts
 _O = ObjectSpec()
 _C = ContactParameters()
 _S = SimConfig()
+_L = CommandLimits()
 
 PARAMS = [
     Param("physics_rate", _S.physics_rate, "Hz", "physics steps per simulated second", low=100.0,
@@ -61,7 +61,14 @@ PARAMS = [
     Param("clock_rate", 200.0, "Hz", "/clock messages per simulated second (at most "
           "physics_rate)", low=1.0, high=100000.0),
     Param("urdf_dir", "", "", "also write the hand's URDF here (for RViz / Foxglove)"),
+    Param("max_actuator_torque", _L.max_actuator_torque, "N m", "commanded actuator torques "
+          "beyond [0, this] are rejected", low=0.001, high=100.0),
+    Param("max_joint_speed", _L.max_joint_speed, "rad/s", "commanded joint speeds beyond this "
+          "are rejected", low=0.01, high=95.0),
 ]
+
+MODE_NAMES = {ActuatorCommand.MODE_POSITION: "position",
+              ActuatorCommand.MODE_VELOCITY: "velocity"}
 
 
 class HandSimNode(Node):
@@ -81,6 +88,9 @@ class HandSimNode(Node):
                         contact=contact, gravity=params["gravity"],
                         hand_length=params["hand_length"], hand_breadth=params["hand_breadth"])
         self.sim = HandSimulation(cfg, obj, urdf_dir=params["urdf_dir"] or None)
+        self.limits = CommandLimits(params["max_actuator_torque"], params["max_joint_speed"])
+        self.joint_ranges = {j: (self.sim.model.joint(j).lower, self.sim.model.joint(j).upper)
+                             for j in self.sim.driven}
         self.warn = warner(self)
         self.js_pub = self.create_publisher(JointState, "joint_states", qos.CONTROL)
         self.contact_pub = self.create_publisher(Contacts, "hand/contacts", qos.CONTROL)
@@ -104,32 +114,18 @@ class HandSimNode(Node):
             f"URDF {self.sim.urdf}")
 
     def on_command(self, msg: ActuatorCommand) -> None:
-        n_a, n_j = len(msg.actuator_names), len(msg.joint_names)
-        if len(msg.actuator_torque) != n_a or any(len(a) != n_j for a in (
-                msg.joint_modes, msg.joint_positions, msg.joint_velocities)):
-            self.warn.warn("size", "rejected actuator command: array lengths do not match "
-                           "their names")
-            return
-        bad = [a for a in msg.actuator_names if a not in DIGITS]
-        bad += [j for j in msg.joint_names if j not in self.sim.driven]
-        if bad:
-            self.warn.warn("names", f"rejected actuator command: unknown name(s) {bad}; "
-                           f"actuators {list(DIGITS)}, joints {self.sim.driven}")
-            return
-        values = list(msg.actuator_torque) + list(msg.joint_positions) + list(msg.joint_velocities)
-        if not all(math.isfinite(v) for v in values):
-            self.warn.warn("nan", "rejected actuator command: NaN or infinite value")
-            return
-        if any(m not in (ActuatorCommand.MODE_POSITION, ActuatorCommand.MODE_VELOCITY)
-               for m in msg.joint_modes):
-            self.warn.warn("mode", "rejected actuator command: unknown joint mode")
+        modes = [MODE_NAMES.get(m, "") for m in msg.joint_modes]
+        fault = command_fault(self.sim.actuator_torque, self.joint_ranges, self.limits,
+                              msg.actuator_names, msg.actuator_torque, msg.joint_names, modes,
+                              msg.joint_positions, msg.joint_velocities)
+        if fault is not None:
+            self.warn.warn(fault[0], f"rejected actuator command: {fault[1]}")
             return
         for a, t in zip(msg.actuator_names, msg.actuator_torque):
             self.sim.set_actuator_torque(a, t)
         for j, m, q, w in zip(msg.joint_names, msg.joint_modes, msg.joint_positions,
                               msg.joint_velocities):
-            self.sim.set_joint_target(j, "position" if m == ActuatorCommand.MODE_POSITION
-                                      else "velocity", q, w)
+            self.sim.set_joint_target(j, MODE_NAMES[m], q, w)
 
     def on_timer(self) -> None:
         rtf = self.params["real_time_factor"]

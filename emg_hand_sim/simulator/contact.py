@@ -46,6 +46,7 @@ class Ellipsoid:
     radii: np.ndarray         # [m] semi-axes a, b, c along the body x, y, z
 
     def matrix(self) -> np.ndarray:
+        """M = R D^2 R^T, D = diag(a, b, c): the matrix of the support function."""
         R = np.asarray(self.rotation, float)
         return (R * (np.asarray(self.radii, float) ** 2)) @ R.T
 
@@ -166,6 +167,8 @@ class EllipsoidPair:
         return -hi - hj, xi, xj
 
     def solve(self, ei: Ellipsoid, ej: Ellipsoid) -> ContactGeometry:
+        """Δ = max over unit u of s(u) = -h_i(u) - h_j(-u), with the closest points
+        p_i = x_i(u), p_j = x_j(-u) and the normal u (from the tracked u when there is one)."""
         Mi, Mj = ei.matrix(), ej.matrix()
         if self.u is None:
             # Initialisation: the best of a set of directions, from centre i towards j first.
@@ -227,7 +230,9 @@ def viscoelastic_force(delta: float, normal, v_rel, prm: ContactParameters):
     """The force law on plain floats (the simulator calls it per contact and step):
     (normal force F_n [N], friction force F_t (3-tuple) [N]) on body b, for the signed
     distance ``delta``, the unit normal from a to b and the velocity of b's contact point
-    relative to a's (3-sequences). (0, 0) where Δ >= 0."""
+    relative to a's (3-sequences). (0, 0) where Δ >= 0. The paper's spring and damper,
+    F_n = max(0, -k Δ - c dΔ/dt) with dΔ/dt = n . v_rel; friction (our addition)
+    F_t = -mu F_n tanh(|v_t| / v_s) v_t / |v_t|."""
     if delta >= 0:
         return 0.0, (0.0, 0.0, 0.0)
     n0, n1, n2 = normal

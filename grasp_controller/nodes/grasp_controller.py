@@ -27,7 +27,7 @@ from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.stamps import header_sec
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
-from grasp_controller.feedback import ObjectSpeed, digit_object_forces
+from grasp_controller.feedback import ObjectSpeed, digit_object_forces, joint_state_fault
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
@@ -129,6 +129,10 @@ class GraspControllerNode(Node):
             return
         if not all(math.isfinite(v) for v in chain(msg.position, msg.velocity)):
             self.warn.warn("js-nan", "rejected joint state: NaN or infinite value")
+            return
+        fault = joint_state_fault(self.hand_model, msg.name, msg.position)
+        if fault is not None:
+            self.warn.warn("js-range", f"rejected joint state: {fault}")
             return
         self.joint_pos = dict(zip(msg.name, msg.position))
         if len(msg.velocity) == len(msg.name):
