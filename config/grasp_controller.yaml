@@ -16,3 +16,4 @@ grasp_controller:
     max_wrist_speed: 1.5      # [rad/s]
     input_timeout: 0.5        # [s]
     state_timeout: 0.1        # [s]
+    clock_timeout: 0.5        # [s] of steady time: the clock still this long is said

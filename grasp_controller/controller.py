@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from emg_hand_sim.common.stamps import CLOCK_BACK_TOLERANCE
 from emg_hand_sim.hand.bond_graph import hand_bond_graphs
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.grasps import Grasp
@@ -105,9 +106,15 @@ class GraspController:
         self.grasps = grasps
         self.params = params
         self.hand = hand or HandModel()
-        self.sm = GraspStateMachine()
         # The digits' bond graphs (those of the simulated hand): their springs' pull.
         self.bond_graph = hand_bond_graphs(self.hand)
+        self.clock_restarts = 0       # times the clock went back (its source restarted)
+        self._last_t = None
+        self._restart(GraspStateMachine())
+
+    def _restart(self, sm: GraspStateMachine, t: float = 0.0) -> None:
+        """Start afresh: the state machine ``sm``, no torque, nothing timed."""
+        self.sm = sm
         self.torque = {d: 0.0 for d in DIGITS}
         self.hold = {d: 0.0 for d in DIGITS}
         self.spring = {d: 0.0 for d in DIGITS}   # [N m] holding its springs, per digit
@@ -116,8 +123,7 @@ class GraspController:
         self.state_stale = True
         self._stalled_since = {}
         self._touch_since = {}
-        self._contact_seen = 0.0
-        self._last_t = None
+        self._contact_seen = t
         self.hand_input = 0.0
 
     @property
@@ -137,11 +143,16 @@ class GraspController:
         """One control period: the state machine's transitions, then the torques and joint
         commands of the state it is in."""
         t = inp.t
+        if self._last_t is not None and t < self._last_t - CLOCK_BACK_TOLERANCE:
+            # The clock went back: its source (the simulated hand) restarted, and the hand
+            # is a new one. Start afresh in Neutral with no torque, the grasp kept.
+            self.clock_restarts += 1
+            self._restart(GraspStateMachine(self.sm.grasp), t)
         dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
         self._last_t = t
         prm = self.params
-        self.timed_out = inp.sensing_time is None or t - inp.sensing_time > prm.input_timeout
-        self.state_stale = inp.state_time is None or t - inp.state_time > prm.state_timeout
+        self.timed_out = not _fresh(inp.sensing_time, t, prm.input_timeout)
+        self.state_stale = not _fresh(inp.state_time, t, prm.state_timeout)
         touching = [d for d, f in inp.digit_force.items() if f > self.params.contact_force]
         if not self.timed_out:
             if inp.grasp and inp.grasp != self.sm.grasp and inp.grasp in self.grasps:
@@ -308,3 +319,9 @@ class GraspController:
                 w = 0.0
             joints.append((j, "velocity", 0.0, w))
         return joints
+
+
+def _fresh(received: float | None, t: float, timeout: float) -> bool:
+    """Whether something received at ``received`` [s] is fresh at ``t``: at most
+    ``timeout`` old, and not from the future (a clock that went back)."""
+    return received is not None and 0.0 <= t - received <= timeout

@@ -271,3 +271,44 @@ def test_invariants_of_the_controller(seq):
             assert cmd.state == prev_state \
                 or (prev_state == State.CLOSING and cmd.state == State.HOLD) \
                 or (prev_state in (State.HOLD, State.SQUEEZE) and cmd.state == State.CLOSING)
+
+
+def _hold(c):
+    """Drive a controller into Hold on the lateral grasp; the time reached [s]."""
+    posture = {"thumb_cmc_flex": 0.3, "thumb_mcp_flex": 0.2, "thumb_ip_flex": 0.1}
+    c.update(inputs(10.0, 0.0))
+    c.update(inputs(10.01, 0.5))
+    for k in range(2, 40):
+        c.update(inputs(10.0 + k * 0.01, 0.0))
+    cmd = c.update(inputs(10.4, 0.0, force={"thumb": 0.5}, pos=posture))
+    assert cmd.state == State.HOLD and cmd.actuator_torque["thumb"] > 0.05
+    return 10.4
+
+
+def test_a_clock_that_goes_back_restarts_the_controller_in_neutral_without_torque():
+    # The simulated hand (the clock's source) restarted: time starts again near 0, and
+    # what was received on the old timeline lies in the future.
+    c = GraspController(GRASPS)
+    t_hold = _hold(c)
+    fingers = c.torque["index"]
+    cmd = c.update(inputs(0.005, 0.8, sensing_time=t_hold, state_time=t_hold))
+    assert c.clock_restarts == 1
+    assert cmd.state == State.NEUTRAL and c.sm.grasp == "lateral"
+    assert cmd.actuator_torque["thumb"] == 0.0            # no torque on the new hand
+    assert cmd.actuator_torque["index"] == fingers        # the preshape's flexed fingers
+    assert cmd.timed_out and cmd.state_stale              # stamps from the future: none
+    # Nothing moves until input comes on the new timeline; then a close signal closes.
+    for k in range(1, 20):
+        cmd = c.update(inputs(0.005 + k * 0.01, 0.8, sensing_time=t_hold, state_time=t_hold))
+        assert cmd.state == State.NEUTRAL and cmd.actuator_torque["thumb"] == 0.0
+    cmd = c.update(inputs(0.3, 0.8))
+    assert cmd.state == State.CLOSING and c.clock_restarts == 1
+
+
+def test_a_clock_that_goes_forward_or_stays_is_no_restart():
+    c = GraspController(GRASPS)
+    t = _hold(c)
+    for dt in (0.0, 0.0, 0.01, 5.0):                    # stalls, and a jump ahead
+        t += dt
+        c.update(inputs(t, 0.0, force={"thumb": 0.5}))
+    assert c.clock_restarts == 0 and c.sm.state == State.HOLD

@@ -4,8 +4,8 @@ Records every topic it discovers (or the ones given), custom messages included, 
 their definitions, so that ``ros2 bag``, Foxglove or ``rosbags`` read the bag without
 this package. Messages are written as received (serialised CDR, no conversion), each
 with its receive time on the node's one clock as log time (simulated time with
-``use_sim_time``: what comes before the first /clock is logged at 0). On a real ROS install, ``ros2 bag record -a`` records
-the same topics.
+``use_sim_time``: what comes before the first /clock is logged at 0). On a ROS install,
+``ros2 bag record -a`` records the same topics.
 """
 from __future__ import annotations
 

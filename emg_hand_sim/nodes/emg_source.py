@@ -18,7 +18,7 @@ from emg_hand_sim.common import qos
 from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
-from emg_hand_sim.common.stamps import sec_to_stamp
+from emg_hand_sim.common.stamps import CLOCK_BACK_TOLERANCE, sec_to_stamp
 from emg_hand_sim.forearm.recording import CHUNK_DURATION
 from emg_hand_sim.forearm.scenario import Scenario, ScenarioError
 from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm, all_classes
@@ -94,6 +94,7 @@ class EmgSource(Node):
                                                 qos.INTENT_COMMAND)
         self.sequence = 0
         self.t0 = None            # clock time of sample 0
+        self.last_now = None      # the clock at the last timer call
         self.scenario_t0 = None   # clock time the scenario started
         self.published_intent = None
         self.live_intent = ("rest", 0.0)
@@ -123,6 +124,9 @@ class EmgSource(Node):
 
     def on_timer(self) -> None:
         now = self.now()
+        if self.last_now is not None and now < self.last_now - CLOCK_BACK_TOLERANCE:
+            self.rebase(self.last_now - now)
+        self.last_now = now
         if self.t0 is None:
             if now <= 0.0:
                 return          # simulated time not started yet
@@ -154,6 +158,17 @@ class EmgSource(Node):
             if not acked:
                 self.get_logger().warning("not every subscriber acknowledged the last chunks")
             raise SystemExit(0)
+
+    def rebase(self, shift: float) -> None:
+        """The clock went back by ``shift`` [s] (its source restarted): the forearm's
+        timeline, and the scenario's, go on from where they were on the new clock."""
+        if self.t0 is not None:
+            self.t0 -= shift
+        if self.scenario_t0 is not None:
+            self.scenario_t0 -= shift
+        self.get_logger().warning(f"the clock went back by {shift:.3f} s (its source "
+                                  f"restarted): the EMG and the scenario go on from where "
+                                  f"they were, stamped on the new clock")
 
     def generate_chunk(self) -> np.ndarray:
         """The next chunk's samples. The intent changes on the sample at which it changes

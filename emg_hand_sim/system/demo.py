@@ -32,27 +32,31 @@ SOURCE_WAITS = ["-p", "wait_for_subscribers:=2",
                       "'/joint_states:2']"]
 
 
+def start_node(graph: Graph, name: str, *ros_args, priority: int = 0, nice: int = 0,
+               params_file: bool = True, log_name: str | None = None):
+    """Start one node of the graph from its installed executable, with its parameter file
+    from the installed config/ and the SCHED_FIFO priority of its role; its output in
+    ``log_name`` (default ``<name>.log``)."""
+    files = ["--params-file", str(share("config", f"{name}.yaml"))] if params_file else []
+    return graph.start(name, args=["--ros-args", *files, *ros_args], nice=nice,
+                       priority=priority_of(name, priority),
+                       log_name=log_name or f"{name}.log")
+
+
 def start_pipeline(graph: Graph, bag: Path, priority: int, sim_nice: int) -> None:
     """Start the simulator, the recorder and the pipeline; wait for their links."""
-    cfg = share("config")
-
-    def start(name, *ros_args, params_file=True, nice=0):
-        files = ["--params-file", str(cfg / f"{name}.yaml")] if params_file else []
-        graph.start(name, args=["--ros-args", *files, *ros_args], nice=nice,
-                    priority=priority_of(name, priority), log_name=f"{name}.log")
-
     # The simulator first: it publishes /clock, the time base of every other node. It runs
     # at a lower CPU priority: on two cores it would otherwise take the time of the
     # pipeline under test (which on a prosthesis runs without it); when it falls behind,
     # simulated time slows down for every node alike.
-    start("hand_sim", nice=sim_nice)
-    start("bag_recorder", "-p", f"output:={bag}", *SIM_TIME, params_file=False)
+    start_node(graph, "hand_sim", nice=sim_nice)
+    start_node(graph, "bag_recorder", "-p", f"output:={bag}", *SIM_TIME, params_file=False)
     # Features and classifier answer messages only and stamp their output with the EMG's
     # own stamps: they need no clock (and so no /clock subscription to wake them 200 times
     # a second).
-    start("emg_features")
-    start("emg_classifier")
-    start("grasp_controller", *SIM_TIME)
+    start_node(graph, "emg_features", priority=priority)
+    start_node(graph, "emg_classifier", priority=priority)
+    start_node(graph, "grasp_controller", *SIM_TIME, priority=priority)
     # The scenario starts once every link between the nodes above is up as its subscriber
     # sees it: discovery between two processes sometimes waits for the next periodic
     # announcement (seen: hand_sim and the controller found each other 2.7 s after each
@@ -65,14 +69,12 @@ def start_source(graph: Graph, priority: int, scenario: str | None, replay: str 
     """Start the EMG source: the synthetic forearm on the scenario, or the replay of a
     bag's raw EMG on the same contract (the rest of the graph is unchanged)."""
     if replay:
-        args = ["-p", f"source:={replay}", "-p", "restamp:=true", *SOURCE_WAITS, *SIM_TIME]
-        name, files = "emg_replay", []
-    else:
-        args = ["-p", "exit_when_done:=true", *SIM_TIME, *SOURCE_WAITS]
-        args += ["-p", f"scenario_file:={scenario}"] if scenario else []
-        name, files = "emg_source", ["--params-file", str(share("config", "emg_source.yaml"))]
-    return graph.start(name, args=["--ros-args", *files, *args], log_name=f"{name}.log",
-                       priority=priority_of(name, priority))
+        return start_node(graph, "emg_replay", "-p", f"source:={replay}", "-p",
+                          "restamp:=true", *SOURCE_WAITS, *SIM_TIME, priority=priority,
+                          params_file=False)
+    args = ["-p", "exit_when_done:=true", *SIM_TIME, *SOURCE_WAITS]
+    args += ["-p", f"scenario_file:={scenario}"] if scenario else []
+    return start_node(graph, "emg_source", *args, priority=priority)
 
 
 def wait_for_source(graph: Graph, src, timeout: float) -> None:

@@ -14,9 +14,11 @@ state does not count as hearing from the hand.
 from __future__ import annotations
 
 import math
+import time
 from itertools import chain
 
 from geometry_msgs.msg import PoseStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -27,7 +29,8 @@ from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.stamps import header_sec
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
-from grasp_controller.feedback import ObjectSpeed, digit_object_forces, joint_state_fault
+from grasp_controller.feedback import (ClockWatch, ObjectSpeed, digit_object_forces,
+                                       joint_state_fault)
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
@@ -64,7 +67,11 @@ PARAMS = [
           "motion, grip kept", low=0.01, high=60.0),
     Param("state_timeout", _P.state_timeout, "s", "no joint state from the hand this long: "
           "closing torques held, no contact decided, wrist stopped", low=0.01, high=60.0),
+    Param("clock_timeout", 0.5, "s", "the node's clock still this long (steady time): said, "
+          "and the hand's state reported stale", low=0.05, high=60.0),
 ]
+
+CLOCK_WATCH_PERIOD = 0.1      # [s] of steady time
 
 
 class GraspControllerNode(Node):
@@ -98,6 +105,11 @@ class GraspControllerNode(Node):
         linked_subscription(self, PoseStamped, "object/pose", self.on_pose, qos.LATEST)
         self.timer = self.create_timer(1.0 / params["rate"], self.on_timer)
         self.state_timer = self.create_timer(1.0 / params["state_rate"], self.publish_state)
+        # A watchdog on the steady clock: the timers above stop with simulated time.
+        self.clock_watch = ClockWatch(params["clock_timeout"])
+        self.watchdog = self.create_timer(CLOCK_WATCH_PERIOD, self.on_watchdog,
+                                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._restarts_said = 0
         self.last_cmd = None
         self._missing, self._said_lost = {}, set()    # input / hand state (_say_changes)
         self.get_logger().info(f"grasps {', '.join(grasps)} from {path}")
@@ -158,6 +170,12 @@ class GraspControllerNode(Node):
                      joint_velocity=self.joint_vel, digit_force=self.digit_force,
                      object_speed=self.object_speed)
         cmd = self.ctrl.update(inp)
+        if self.ctrl.clock_restarts != self._restarts_said:
+            self._restarts_said = self.ctrl.clock_restarts
+            self.get_logger().warning(
+                f"the clock went back to {t:.3f} s (its source restarted): the controller "
+                f"restarts in Neutral without torque; input and the hand's state count once "
+                f"they come again")
         self._say_changes(cmd)
         self.last_cmd = cmd
         out = ActuatorCommand()
@@ -174,6 +192,18 @@ class GraspControllerNode(Node):
             self.get_logger().info(f"{State(self.ctrl.sm.previous).title} -> "
                                    f"{cmd.state.title} (grasp {self.ctrl.sm.grasp or '-'})")
             self.publish_state()
+
+    def on_watchdog(self) -> None:
+        """Say when the node's clock has stopped (simulated time whose source is gone) and
+        when it runs again; while it is stopped, the controller's state says the hand's
+        state is stale."""
+        change = self.clock_watch.update(self.now(), time.monotonic())
+        if change == "stopped":
+            self.warn.warn("clock", f"no time has passed on the node's clock for "
+                           f"{self.clock_watch.timeout:g} s: the controller waits with it")
+            self.publish_state()
+        elif change == "running":
+            self.get_logger().info("the node's clock runs again")
 
     def _say_changes(self, cmd) -> None:
         """Say when the sensing vectors or the hand's joint states stop coming (once they
@@ -213,7 +243,8 @@ class GraspControllerNode(Node):
         m.actuator_torque = [float(self.ctrl.torque[d]) for d in DIGITS]
         m.digits_in_contact = cmd.in_contact if cmd else []
         m.input_timed_out = bool(cmd.timed_out) if cmd else True
-        m.hand_state_stale = bool(cmd.state_stale) if cmd else True
+        m.hand_state_stale = bool(cmd.state_stale) if cmd and not self.clock_watch.stopped \
+            else True
         self.state_pub.publish(m)
 
 
