@@ -3,13 +3,18 @@
 BOOT := tools/bootstrap.sh
 OUT ?= out/demo
 
-.PHONY: demo test bench build clean
+.PHONY: demo test faults bench build clean
 
 demo:
 	$(BOOT) python -m emg_hand_sim.system.demo --out $(OUT)
 
 test:
-	$(BOOT) python -m pytest
+	$(BOOT) tools/netns.sh python -m pytest -m "not slow"
+
+# The fault suite: every fault injected for real (malformed input, bad files, kill -9 and
+# restarts of the graph's nodes); a table and, last, faults_survived: N/M.
+faults:
+	$(BOOT) tools/netns.sh python -m pytest -m faults
 
 bench:
 	$(BOOT) bash bench/run_all.sh

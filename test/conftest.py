@@ -42,3 +42,28 @@ def graph(tmp_path):
     yield g
     g.stop_all()
     print(g.report())
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """With ``-m faults`` (make faults): a table of the fault tests (test, what was tried,
+    result, what was lost) and, last, ``faults_survived: N/M``."""
+    if "faults" not in (config.getoption("markexpr") or ""):
+        return
+    rows = []
+    for outcome in ("passed", "failed", "xfailed", "error"):
+        for rep in terminalreporter.stats.get(outcome, []):
+            if rep.when != "call" and outcome != "error":
+                continue
+            props = dict(rep.user_properties)
+            rows.append((rep.nodeid.split("::", 1)[-1], props.get("tried", "-"),
+                         "survived" if outcome == "passed" else outcome,
+                         props.get("lost", "-")))
+    if not rows:
+        return
+    width = max(len(r[0]) for r in rows)
+    terminalreporter.write_line("")
+    terminalreporter.write_line(f"{'test':<{width}}  result    lost  tried")
+    for test, tried, result, lost in sorted(rows):
+        terminalreporter.write_line(f"{test:<{width}}  {result:<8}  {lost:<4}  {tried}")
+    survived = sum(r[2] == "survived" for r in rows)
+    terminalreporter.write_line(f"faults_survived: {survived}/{len(rows)}")

@@ -1,15 +1,17 @@
 """The bag recorder: every message published, of every type, ends up in a readable bag."""
 import array
 
+import pytest
 import numpy as np
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.forearm.recording import read_bag
 from harness import spin_until
-from msgfill import random_message
+from msgfill import differences, random_message
 
 
-def test_recorder_loses_nothing_and_bag_reads_back(graph, ros_node, tmp_path):
+@pytest.mark.faults
+def test_recorder_loses_nothing_and_bag_reads_back(graph, ros_node, tmp_path, request):
     import myo_hand.msg as M
     from sensor_msgs.msg import JointState
     bag = tmp_path / "bag"
@@ -48,14 +50,15 @@ def test_recorder_loses_nothing_and_bag_reads_back(graph, ros_node, tmp_path):
     rec.stop()
     assert "wrote" in rec.output(), rec.output()
     got = read_bag(bag)
+    lost = sum(len(msgs) - len(got.get(topic, [])) for topic, msgs in sent.items())
+    request.node.user_properties += [("tried", "5600 messages on 4 topics, full speed"),
+                                     ("lost", str(lost))]
     for topic, msgs in sent.items():
         assert len(got.get(topic, [])) == len(msgs), (topic, len(got.get(topic, [])), len(msgs))
-    seqs = [m.sequence for _, m in got["/emg/raw"]]
-    assert seqs == list(range(3000))
-    last = got["/emg/raw"][-1][1]
-    assert np.array_equal(np.asarray(last.data, dtype=np.float32),
-                          np.asarray(sent["/emg/raw"][-1].data, dtype=np.float32))
-    assert got["/sensing_vector"][3][1].grasp == sent["/sensing_vector"][3].grasp
+        # Every message whole, field by field, in the order sent.
+        for k, (sent_msg, (_, recorded)) in enumerate(zip(msgs, got[topic])):
+            diff = differences(sent_msg, recorded)
+            assert not diff, (topic, k, diff)
     assert got["/emg/intent"][0][1].intent == cue.intent      # the latched cue too
     pos = [m.position[0] for _, m in got["/joint_states"]]
     assert pos == [float(k) for k in range(0, 3000, 2)], pos[-5:]

@@ -51,6 +51,7 @@ def test_accuracy_on_a_held_out_session_with_electrode_shift(retrained):
     assert np.mean(pred == data.labels) >= 0.95
 
 
+@pytest.mark.faults
 def test_model_file_round_trip_and_corruption(tmp_path):
     m = ClassifierModel.load(DEFAULT)
     f = tmp_path / "m.json"
@@ -231,6 +232,7 @@ def test_a_model_trained_at_250_hz_matches_the_stream_the_features_node_sends():
     model.check_stream(p.feature_names, names, p.window / 250.0, p.increment / 250.0, 250.0)
 
 
+@pytest.mark.faults
 def test_features_beyond_the_models_range_are_a_rejected_decision():
     # Finite but absurd features (1e308 counts) make the decision function infinite: the
     # decision is rejected (no motion), with a finite confidence, and the next window is

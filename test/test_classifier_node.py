@@ -2,6 +2,7 @@
 sensing vector follows a scripted intent; bad features are rejected."""
 import time
 
+import pytest
 import numpy as np
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -69,6 +70,7 @@ def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
     assert np.all((conf >= 0) & (conf <= 1)) and np.median(conf) > 0.9
 
 
+@pytest.mark.faults
 def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     from myo_hand.msg import EmgFeatures, SensingVector
     from emg_classifier.model import ClassifierModel
@@ -113,6 +115,7 @@ def _mismatched(k=0):
     return f
 
 
+@pytest.mark.faults
 def test_a_stream_that_never_matches_the_model_stops_the_node(graph, ros_node):
     from myo_hand.msg import EmgFeatures
     pub = ros_node.create_publisher(EmgFeatures, "/emg/features",
@@ -130,6 +133,7 @@ def test_a_stream_that_never_matches_the_model_stops_the_node(graph, ros_node):
     assert "sample rate 2000 != model's 1000" in out and "5 messages in a row" in out, out
 
 
+@pytest.mark.faults
 def test_one_stray_first_message_is_rejected_and_the_stream_goes_on(graph, ros_node):
     from myo_hand.msg import EmgFeatures, SensingVector
     from emg_classifier.model import ClassifierModel
@@ -151,6 +155,7 @@ def test_one_stray_first_message_is_rejected_and_the_stream_goes_on(graph, ros_n
     assert "rejected features message 0" in cl.output()
 
 
+@pytest.mark.faults
 def test_corrupt_model_file_fails_at_startup(graph, tmp_path):
     bad = tmp_path / "m.json"
     bad.write_text(share("config", "default_model.json").read_text()[:500])

@@ -7,6 +7,7 @@ import pytest
 from emg_hand_sim.hand.model import DIGITS
 from emg_hand_sim.simulator.commands import CommandLimits, command_fault
 
+pytestmark = pytest.mark.faults
 JOINTS = {"thumb_cmc_abd": (0.0, 1.22), "wrist_rotation": (-1.4, 1.4)}
 LIMITS = CommandLimits(max_actuator_torque=1.0, max_joint_speed=20.0)
 

@@ -98,6 +98,7 @@ def test_features_follow_a_scripted_intent(graph, ros_node, tmp_path):
     assert r.num_samples == 25 and r.sample_rate == 1000.0 and len(r.data) == 200
 
 
+@pytest.mark.faults
 def test_bad_parameter_fails_at_startup_naming_it(graph):
     proc = graph.start("emg_features", params={"window_length": -1.0}, node_name="emg_features")
     code = proc.wait_exit(20)
@@ -106,6 +107,7 @@ def test_bad_parameter_fails_at_startup_naming_it(graph):
     assert "window_length" in out and "0.01" in out and "2" in out, out
 
 
+@pytest.mark.faults
 def test_bad_scenario_fails_at_startup(graph, tmp_path):
     scen = scenario_file(tmp_path, [{"intent": "jump", "level": 0.5, "duration": 1.0}])
     proc = graph.start("emg_source", params={"scenario_file": str(scen)}, node_name="emg_source")
@@ -203,6 +205,7 @@ def test_source_on_simulated_time_sends_each_chunk_as_it_ends(graph, ros_node):
 
 @pytest.mark.parametrize("node", ["emg_source", "emg_features", "emg_replay", "bag_recorder",
                                   "emg_classifier", "hand_sim", "grasp_controller"])
+@pytest.mark.faults
 def test_a_parameter_file_that_is_not_yaml_is_one_line_and_exit_2(graph, tmp_path, node):
     bad = tmp_path / "bad.yaml"
     bad.write_text(f"{node}:\n  ros__parameters:\n    rate: [1, 2\n")

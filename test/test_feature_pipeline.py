@@ -54,6 +54,7 @@ BAD = {
 }
 
 
+@pytest.mark.faults
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_chunk_rejected_and_state_kept(case):
     good = chunks(30, seed=1)
@@ -98,6 +99,7 @@ def test_gap_is_flagged_on_windows_that_span_it():
     assert out[-1].end_time == pytest.approx(10.0 + seq * 0.02 + offset / FS)
 
 
+@pytest.mark.faults
 def test_sequence_going_back_rejected_but_jitter_accepted():
     p = FeaturePipeline()
     feed(p, chunks(5))

@@ -132,6 +132,7 @@ def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     assert out.count("no sensing vector for 0.5 s") == 1 and "resuming" in out
 
 
+@pytest.mark.faults
 def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_node):
     """The installed controller with the test as the hand: closing waits for the hand's
     joint states, and a hand that falls silent has its closing torque held."""

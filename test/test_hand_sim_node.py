@@ -2,6 +2,7 @@
 an object under an actuator command, /clock, and bad commands rejected."""
 import math
 
+import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.common.discovery import input_links, linked
@@ -9,6 +10,7 @@ from emg_hand_sim.common.stamps import header_sec, stamp_to_sec
 from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
+@pytest.mark.faults
 def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     from geometry_msgs.msg import PoseStamped
     from rosgraph_msgs.msg import Clock

@@ -120,6 +120,7 @@ def test_csv_replay_through_features_node_equals_offline(graph, ros_node, tmp_pa
     assert np.allclose(got, ref, rtol=1e-9, atol=1e-15)
 
 
+@pytest.mark.faults
 def test_replay_without_source_fails_at_startup(graph):
     proc = graph.start("emg_replay")
     assert proc.wait_exit(20) == 2
@@ -135,6 +136,7 @@ def _truncated_bag(tmp_path):
     return tmp_path / "bag", mcap
 
 
+@pytest.mark.faults
 def test_a_truncated_bag_is_a_recording_error_naming_it(tmp_path):
     from emg_hand_sim.forearm.recording import RecordingError, read_bag
     bag, mcap = _truncated_bag(tmp_path)
@@ -144,6 +146,7 @@ def test_a_truncated_bag_is_a_recording_error_naming_it(tmp_path):
         recording_from_bag(bag)
 
 
+@pytest.mark.faults
 def test_replay_of_a_truncated_bag_is_one_line_and_exit_2(graph, tmp_path):
     bag, _ = _truncated_bag(tmp_path)
     proc = graph.start("emg_replay", params={"source": str(bag)}, node_name="emg_replay")
@@ -154,6 +157,7 @@ def test_replay_of_a_truncated_bag_is_one_line_and_exit_2(graph, tmp_path):
     assert len(ours) == 1 and "not a readable rosbag2 bag" in ours[0] and str(bag) in ours[0]
 
 
+@pytest.mark.faults
 def test_training_on_a_truncated_bag_is_one_line_and_exit_2(tmp_path):
     import subprocess
     from harness import executable

@@ -7,6 +7,7 @@ import pytest
 
 from emg_classifier.pipeline import FLAG_RESTARTED, ChunkRejected, FeaturePipeline
 
+pytestmark = pytest.mark.faults
 FS = 1000.0
 NAMES = [f"ch{i}" for i in range(8)]
 SIZE = 20
