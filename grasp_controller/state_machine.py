@@ -9,8 +9,8 @@ automatically when no signal comes. Inputs, one per update:
 * ``CONTACT``: the closing digits reached the object;  ``LOST``: contact was lost;
 * ``GRASP``: another grasp type was selected.
 
-Every row of :data:`TRANSITIONS` is traced to the paper in :data:`REASONS` (and in the
-README's table). Guards: no ``Closing`` without a selected grasp; a grasp change only
+Every row of :data:`TRANSITIONS` is traced to the paper in :data:`REASONS` (and in
+docs/controller.md's table). Guards: no ``Closing`` without a selected grasp; a grasp change only
 while the hand is open (``Neutral``, ``Extend``, ``Opening``).
 """
 from __future__ import annotations

@@ -2,10 +2,10 @@
 
     ros2 launch myo_hand myo_hand.launch.py          # then, to record:  ros2 bag record -a -s mcap
 
-The same nodes and parameter files as `make demo` (emg_hand_sim/demo.py), on simulated time
-from hand_sim's /clock where a node keeps time (source, controller). Kept a plain list so
-that test/test_launch_file.py can check that every executable and file it names is
-installed.
+The same nodes and parameter files as `make demo` (emg_hand_sim/system/demo.py), on
+simulated time from hand_sim's /clock where a node keeps time (source, controller). Kept a
+plain list so that test/test_launch_file.py can check that every executable and file it
+names is installed.
 """
 import os
 
@@ -23,8 +23,8 @@ NODES = [
     ("emg_classifier", "emg_classifier.yaml", {}),
     ("grasp_controller", "grasp_controller.yaml", {"use_sim_time": True}),
     # The scenario starts 3 s (one discovery announcement period) after the source sees
-    # its subscriber: the other nodes may find each other that late (README, "input
-    # links"); the main job waits for their logs' link lines instead.
+    # its subscriber: the other nodes may find each other that late
+    # (docs/realtime_and_discovery.md); the main job waits for their logs' link lines.
     ("emg_source", "emg_source.yaml", {"use_sim_time": True, "exit_when_done": False,
                                        "wait_for_subscribers": 1, "start_delay": 3.0}),
 ]

@@ -1,6 +1,10 @@
-"""The contact model against independent computations: closest points and Δ by brute
-force / scipy.optimize over the surfaces, for random poses, to 1e-6 m."""
+"""The contact model against independent computations: Δ by brute force / scipy.optimize
+over the surfaces, for random poses, to 1e-6 m; the closest points to 0.1 mm (a
+minimisation of the distance fixes the points only to about the square root of its
+value's accuracy). Each test draws from a generator of its own, seeded by its name, so
+that ``-k`` reproduces a failure."""
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -11,21 +15,25 @@ from emg_hand_sim.simulator.contact import (Box, ContactParameters, Ellipsoid, E
                                             contact_force, ellipsoid_box, ellipsoid_plane,
                                             ellipsoids_box)
 
-RNG = np.random.default_rng(2026)
+
+@pytest.fixture
+def rng(request):
+    """A generator per test, seeded by the test's name (parameters included)."""
+    return np.random.default_rng(zlib.crc32(request.node.name.encode()))
 
 
-def random_ellipsoid(center_scale=0.03):
-    return Ellipsoid(RNG.normal(0, center_scale, 3), Rotation.random(random_state=RNG).as_matrix(),
-                     RNG.uniform(0.004, 0.02, 3))
+def random_ellipsoid(rng, center_scale=0.03):
+    return Ellipsoid(rng.normal(0, center_scale, 3), Rotation.random(random_state=rng).as_matrix(),
+                     rng.uniform(0.004, 0.02, 3))
 
 
-def surface_min_distance(ei, ej, starts=12):
+def surface_min_distance(ei, ej, rng, starts=12):
     """Independent: minimise |p_i - p_j| over both parametric surfaces."""
     def f(q):
         return float(np.linalg.norm(ei.surface_point(q[0], q[1]) - ej.surface_point(q[2], q[3])))
     best = None
     for _ in range(starts):
-        q0 = RNG.uniform([0, 0, 0, 0], [math.pi, 2 * math.pi, math.pi, 2 * math.pi])
+        q0 = rng.uniform([0, 0, 0, 0], [math.pi, 2 * math.pi, math.pi, 2 * math.pi])
         r = minimize(f, q0, method="Nelder-Mead",
                      options={"xatol": 1e-12, "fatol": 1e-14, "maxiter": 20000, "maxfev": 40000})
         r = minimize(f, r.x, method="BFGS", options={"gtol": 1e-12})
@@ -35,19 +43,19 @@ def surface_min_distance(ei, ej, starts=12):
     return best.fun, ei.surface_point(q[0], q[1]), ej.surface_point(q[2], q[3])
 
 
-def test_ellipsoid_plane_analytic_vs_brute_force():
+def test_ellipsoid_plane_analytic_vs_brute_force(rng):
     for _ in range(20):
-        e = random_ellipsoid()
-        n = RNG.normal(size=3)
+        e = random_ellipsoid(rng)
+        n = rng.normal(size=3)
         n /= np.linalg.norm(n)
-        d = float(RNG.uniform(-0.03, 0.03))
+        d = float(rng.uniform(-0.03, 0.03))
         g = ellipsoid_plane(e, n, d)
         # Brute force: the minimum of n.x - d over the surface (its deepest point).
 
         def f(q):
             return float(n @ e.surface_point(q[0], q[1]) - d)
 
-        best = min((minimize(f, RNG.uniform([0, 0], [math.pi, 2 * math.pi]),
+        best = min((minimize(f, rng.uniform([0, 0], [math.pi, 2 * math.pi]),
                              method="Nelder-Mead", options={"xatol": 1e-12, "fatol": 1e-15,
                                                             "maxiter": 5000})
                     for _ in range(6)), key=lambda r: r.fun)
@@ -58,12 +66,12 @@ def test_ellipsoid_plane_analytic_vs_brute_force():
 
 
 @pytest.mark.parametrize("k", range(12))
-def test_separated_ellipsoids_vs_surface_minimisation(k):
-    ei = random_ellipsoid()
-    ej = random_ellipsoid()
-    v = RNG.normal(size=3)
-    ej.center = ei.center + v / np.linalg.norm(v) * RNG.uniform(0.045, 0.08)
-    dist, pi, pj = surface_min_distance(ei, ej)
+def test_separated_ellipsoids_vs_surface_minimisation(k, rng):
+    ei = random_ellipsoid(rng)
+    ej = random_ellipsoid(rng)
+    v = rng.normal(size=3)
+    ej.center = ei.center + v / np.linalg.norm(v) * rng.uniform(0.045, 0.08)
+    dist, pi, pj = surface_min_distance(ei, ej, rng)
     if dist < 1e-4:
         pytest.skip("random pose happened to overlap")
     g = EllipsoidPair().solve(ei, ej)
@@ -74,29 +82,29 @@ def test_separated_ellipsoids_vs_surface_minimisation(k):
 
 
 @pytest.mark.parametrize("k", range(8))
-def test_interpenetrating_ellipsoids_negative_delta_is_the_minimum_translation(k):
-    ei = random_ellipsoid()
-    ej = random_ellipsoid()
-    ej.center = ei.center + RNG.normal(0, 0.004, 3)     # overlapping
+def test_interpenetrating_ellipsoids_negative_delta_is_the_minimum_translation(k, rng):
+    ei = random_ellipsoid(rng)
+    ej = random_ellipsoid(rng)
+    ej.center = ei.center + rng.normal(0, 0.004, 3)     # overlapping
     g = EllipsoidPair().solve(ei, ej)
     assert g.delta < 0
     # Independent check: moving j by -Δ + eps along the normal separates them by eps
     # (brute-force surface distance), and by -Δ - eps they still overlap.
     eps = 1e-4
     moved = Ellipsoid(ej.center + (-g.delta + eps) * g.normal, ej.rotation, ej.radii)
-    dist, *_ = surface_min_distance(ei, moved, starts=8)
+    dist, *_ = surface_min_distance(ei, moved, rng, starts=8)
     assert dist == pytest.approx(eps, abs=1e-6)
     short = Ellipsoid(ej.center + (-g.delta - eps) * g.normal, ej.rotation, ej.radii)
     assert EllipsoidPair().solve(ei, short).delta == pytest.approx(-eps, abs=1e-9)
     # No direction separates them by less: the max over u of the projection gap is Δ.
-    rng_u = RNG.normal(size=(4000, 3))
+    rng_u = rng.normal(size=(4000, 3))
     rng_u /= np.linalg.norm(rng_u, axis=1, keepdims=True)
     gaps = [-ei.support(u)[0] - ej.support(-u)[0] for u in rng_u]
     assert max(gaps) <= g.delta + 1e-12
 
 
-def test_tracking_follows_a_moving_pair_in_few_iterations():
-    ei, ej = random_ellipsoid(), random_ellipsoid()
+def test_tracking_follows_a_moving_pair_in_few_iterations(rng):
+    ei, ej = random_ellipsoid(rng), random_ellipsoid(rng)
     ej.center = ei.center + np.array([0.05, 0.0, 0.0])
     pair = EllipsoidPair()
     pair.solve(ei, ej)
@@ -123,13 +131,13 @@ def test_box_contact_on_a_face():
     assert ellipsoid_box(e, box).delta == pytest.approx(-0.003)
 
 
-def test_vectorised_box_contact_equals_the_face_by_face_one():
+def test_vectorised_box_contact_equals_the_face_by_face_one(rng):
     # The simulator's path (all ellipsoids at once, the closed form per face pair) against
     # ellipsoid_box (each of the six planes, tested against brute force above), for
     # ellipsoids around, touching and deep inside a rotated box.
-    box = Box(RNG.normal(0, 0.01, 3), Rotation.random(random_state=RNG).as_matrix(),
+    box = Box(rng.normal(0, 0.01, 3), Rotation.random(random_state=rng).as_matrix(),
               np.array([0.02, 0.025, 0.015]))
-    es = [random_ellipsoid(0.03) for _ in range(300)]
+    es = [random_ellipsoid(rng, 0.03) for _ in range(300)]
     for e in es:
         e.center = e.center + box.center
     delta, pa, pb, n = ellipsoids_box(np.array([e.center for e in es]),

@@ -198,9 +198,10 @@ def test_source_on_simulated_time_sends_each_chunk_as_it_ends(graph, ros_node):
     assert len(arrived) >= 60, (len(arrived), src.output())
     late = np.array([c - e for c, e in arrived[10:]])
     # Sent at the chunk's end: at the clock step of its last sample (0), or the next one if
-    # the source or this test was slow; before the fix, 20 ms later in every chunk.
-    assert np.median(late) < 0.004, late
-    assert np.all(late > -1e-6), late
+    # the source or this test was slow; never later than three 5 ms steps (a timer that
+    # counted from before the clock sent every chunk 20 ms late).
+    assert np.percentile(late, 95) <= 0.005 + 1e-6, late
+    assert np.all(late <= 0.015 + 1e-6) and np.all(late > -1e-6), late
 
 
 @pytest.mark.parametrize("node", ["emg_source", "emg_features", "emg_replay", "bag_recorder",

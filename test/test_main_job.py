@@ -154,5 +154,7 @@ def test_grasp_as_in_the_paper(demo, grasp):
     cues = [sec(m.header) for _, m in msgs["/emg/intent"]
             if m.intent == "hand_open" and a <= sec(m.header) <= b]
     t_open = next(t for t, m in states if m.state_name == "Opening")
-    assert cues and cues[0] < t_open < cues[0] + 0.6, (cues, t_open)
-    assert summary["cue_to_closing"] is not None and 0 < summary["cue_to_closing"] < 0.6
+    # Both within the 125 ms bound of Farrell and Weir (2007) that the benchmark measures
+    # (the main job's summary says 75 ms).
+    assert cues and cues[0] < t_open < cues[0] + 0.125, (cues, t_open)
+    assert summary["cue_to_closing"] is not None and 0 < summary["cue_to_closing"] < 0.125

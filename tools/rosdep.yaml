@@ -2,8 +2,8 @@
 # when checked (python3-pybullet-pip, python3-numpy, python3-scipy, python3-yaml,
 # python3-matplotlib, python3-sklearn, python3-hypothesis and python3-pytest are defined
 # there), or defined only for other platforms: python3-numba has Ubuntu bionic and focal
-# only, not noble (24.04, Jazzy's). Add this file to rosdep's sources (README, "On a
-# ROS 2 Jazzy install").
+# only, not noble (24.04, Jazzy's). Add this file to rosdep's sources (docs/running.md, "On
+# a ROS 2 Jazzy install").
 python3-numba:
   debian: [python3-numba]
   fedora: [python3-numba]

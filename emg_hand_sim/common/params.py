@@ -125,7 +125,7 @@ def validate(specs: Iterable[Param], values: Mapping[str, Any]) -> dict[str, Any
 
 
 def markdown_table(specs: Iterable[Param]) -> str:
-    """The README's parameter table for one node."""
+    """The parameter table of one node (docs/parameters.md)."""
     rows = ["| parameter | default | unit | accepted | meaning |", "|---|---|---|---|---|"]
     for p in specs:
         rows.append(f"| `{p.name}` | `{p.default!r}` | {p.unit or '-'} | {p.accepted()} | "
