@@ -8,8 +8,10 @@ OUT ?= out/demo
 demo:
 	$(BOOT) python -m emg_hand_sim.system.demo --out $(OUT)
 
+# The reference environment (LibEMG) is set up before the tests enter their network
+# namespace (tools/netns.sh), which has no route to the package registries.
 test:
-	$(BOOT) tools/netns.sh python -m pytest -m "not slow"
+	$(BOOT) sh -c 'tools/ref_env.sh > /dev/null && exec tools/netns.sh python -m pytest -m "not slow"'
 
 # The fault suite: every fault injected for real (malformed input, bad files, kill -9 and
 # restarts of the graph's nodes); a table and, last, faults_survived: N/M.

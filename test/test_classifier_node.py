@@ -70,8 +70,9 @@ def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
     assert np.all((conf >= 0) & (conf <= 1)) and np.median(conf) > 0.9
 
 
-@pytest.mark.faults
-def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
+def start_classifier(graph, ros_node):
+    """The installed classifier with its default model, linked to this test's features
+    publisher and sensing-vector collector: (model, collector, publisher, process)."""
     from myo_hand.msg import EmgFeatures, SensingVector
     from emg_classifier.model import ClassifierModel
     m = ClassifierModel.load(share("config", "default_model.json"))
@@ -81,6 +82,13 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
     wait_matched(ros_node, svs.sub, procs=[cl])
     spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
+    return m, svs, pub, cl
+
+
+@pytest.mark.faults
+def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
+    from myo_hand.msg import EmgFeatures
+    m, svs, pub, cl = start_classifier(graph, ros_node)
 
     def feat(values, names=None, k=0):
         f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
@@ -135,15 +143,8 @@ def test_a_stream_that_never_matches_the_model_stops_the_node(graph, ros_node):
 
 @pytest.mark.faults
 def test_one_stray_first_message_is_rejected_and_the_stream_goes_on(graph, ros_node):
-    from myo_hand.msg import EmgFeatures, SensingVector
-    from emg_classifier.model import ClassifierModel
-    m = ClassifierModel.load(share("config", "default_model.json"))
-    svs = Collector(ros_node, SensingVector, "/sensing_vector")
-    pub = ros_node.create_publisher(EmgFeatures, "/emg/features",
-                                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-    cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
-    wait_matched(ros_node, svs.sub, procs=[cl])
-    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "classifier", [cl])
+    from myo_hand.msg import EmgFeatures
+    m, svs, pub, cl = start_classifier(graph, ros_node)
     pub.publish(_mismatched(0))
     for k in range(1, 4):
         f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
