@@ -72,15 +72,18 @@ def test_hand_sim_killed_and_restarted_during_hold_never_raises_the_torque(
     # The controller sees its clock go back and starts afresh in Neutral, without torque.
     spin_until(ros_node, lambda: "the clock went back" in ctl.output(), 30,
                "the controller to see the clock go back", running)
-    after = [m for m, t in zip(cmds.msgs, cmds.times) if t > t_restart]
-    assert after and max(thumb(m) for m in after) <= held + 1e-9
+
+    def after():
+        return [m for m, t in zip(cmds.msgs, cmds.times) if t > t_restart]
+
+    spin_until(ros_node, lambda: len(after()) > 20, 20, "commands after the restart", running)
+    assert max(thumb(m) for m in after()) <= held + 1e-9
     # The graph resumes and obeys the open cue: from Neutral an open signal is Extend.
     spin_until(ros_node, lambda: any(m.state_name == "Extend" for m, t in
                                      zip(states.msgs, states.times) if t > t_restart), 30,
                "the open cue after the restart", running,
                detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
-    late = [m for m, t in zip(cmds.msgs, cmds.times) if t > t_restart]
-    assert max(thumb(m) for m in late) <= held + 1e-9
+    assert max(thumb(m) for m in after()) <= held + 1e-9
     assert not any(m.state_name in ("Closing", "Squeeze") for m, t in
                    zip(states.msgs, states.times) if t > t_restart)
     src = proc_of(graph, "emg_source")
