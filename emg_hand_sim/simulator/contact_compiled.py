@@ -23,7 +23,6 @@ class CompiledContacts:
                 self.chain[s, m] = (jk, piv)
         self.seg_links = np.array(scene.seg_links, dtype=np.int64)
         self.joint_ids = np.array(scene.joint_ids, dtype=np.int64)
-        self.seg_bound, self.pair_bound = scene.seg_bound, scene.pair_bound
         self.prm = self._parameters(scene)
         self.obj = self._object(scene)
         self.search = np.ascontiguousarray(SEARCH_DIRECTIONS)
@@ -61,9 +60,9 @@ class CompiledContacts:
             opos, oquat, ov, ow = obj_state
             o[ck.OBJ_POS:ck.OBJ_ANG + 3] = tuple(opos) + tuple(oquat) + tuple(ov) + tuple(ow)
         torque = np.zeros(len(s.joint_ids))
-        n = ck.find_contacts(links, self.seg_links, s.seg_radii, self.seg_bound, o,
+        n = ck.find_contacts(links, self.seg_links, s.seg_radii, s.seg_bound, o,
                              tracked.obj_u, tracked.obj_has, s.pair_i, s.pair_j,
-                             self.pair_bound, tracked.pair_active, tracked.pair_u,
+                             s.pair_bound, tracked.pair_active, tracked.pair_u,
                              tracked.pair_has, inertia, self.chain, self.joint_ids,
                              s.axis_local, self.prm, self.search, self.ij, self.vec, self.s,
                              torque)

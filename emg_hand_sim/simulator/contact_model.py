@@ -14,7 +14,7 @@ contacts' torques on the joints [N m].
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -60,25 +60,17 @@ class ContactScene:
     dt: float                  # [s]
     balance_external: bool
     obj_shape: str = ""        # "" (no object), "box" or "sphere"
-    obj_half: np.ndarray = None     # [m] half extents, or (radius,)
+    obj_half: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [m] or (radius,)
     obj_mass: float = 0.0      # [kg]
     obj_inertia_min: float = 1.0    # [kg m^2]
 
-    @property
-    def seg_bound(self) -> np.ndarray:
-        """Each segment's bounding radius [m]."""
-        return self.seg_radii.max(axis=1)
-
-    @property
-    def pair_bound(self) -> np.ndarray:
-        """Each pair's summed bounding radii [m]."""
-        return self.seg_bound[self.pair_i] + self.seg_bound[self.pair_j]
-
-    @property
-    def object_reach(self) -> float:
-        """Segments whose centre lies farther than this plus their largest radius from the
-        object's centre cannot touch it [m]."""
-        return float(np.linalg.norm(self.obj_half)) + OBJECT_MARGIN
+    def __post_init__(self):
+        #: [m] each segment's bounding radius, and each pair's summed bounding radii
+        self.seg_bound = self.seg_radii.max(axis=1)
+        self.pair_bound = self.seg_bound[self.pair_i] + self.seg_bound[self.pair_j]
+        #: [m] segments whose centre lies farther than this plus their largest radius from
+        #: the object's centre cannot touch it
+        self.object_reach = float(np.linalg.norm(self.obj_half)) + OBJECT_MARGIN
 
 
 @dataclass

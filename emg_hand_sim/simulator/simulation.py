@@ -142,6 +142,9 @@ class HandSimulation:
     def _build_contact_model(self) -> None:
         pairs = self_contact_pairs(self.segments) if self.cfg.self_contact else []
         o = self.obj_spec
+        obj = {} if o is None else dict(
+            obj_shape=o.shape, obj_half=np.asarray(o.size, float), obj_mass=o.mass,
+            obj_inertia_min=scene.object_min_inertia(self.pb, self.client, self.object, o.mass))
         cs = ContactScene(
             seg_links=[self.link_index[s.name] for s in self.segments],
             seg_radii=np.array([s.radii for s in self.segments]),
@@ -149,17 +152,15 @@ class HandSimulation:
             pair_i=np.array([a for a, _ in pairs], dtype=np.int64),
             pair_j=np.array([b for _, b in pairs], dtype=np.int64),
             joint_ids=self.joint_ids, axis_local=self.dynamics.axis_local,
-            params=self.cfg.contact, dt=self.dt, balance_external=self.cfg.balance_external)
-        if o is not None:
-            cs.obj_shape, cs.obj_half, cs.obj_mass = o.shape, np.asarray(o.size, float), o.mass
-            cs.obj_inertia_min = scene.object_min_inertia(self.pb, self.client, self.object,
-                                                          o.mass)
+            params=self.cfg.contact, dt=self.dt, balance_external=self.cfg.balance_external,
+            **obj)
         self.contact_scene = cs
         self.tracked = TrackedNormals.empty(len(self.segments), len(pairs))
         self._contact_rows, self._contacts = no_contacts(), []
         self.contact_backend = None
         if self.cfg.contact_model == "ellipsoid":
             self.contact_backend = make_backend(self.cfg.contact_backend, cs)
+        if self.cfg.contact_model == "ellipsoid" and self.cfg.contact_backend == "compiled":
             # Compile (or load from numba's cache) now rather than in the first step.
             self.contact_backend(self.link_states(), self.object_state(),
                                  self.dynamics.apparent_inertia, self.tracked.copy())
