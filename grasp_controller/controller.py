@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from emg_hand_sim.common.stamps import CLOCK_BACK_TOLERANCE
+from emg_hand_sim.common.clock import ClockSteps
 from emg_hand_sim.hand.bond_graph import hand_bond_graphs
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.grasps import Grasp
@@ -109,7 +109,7 @@ class GraspController:
         # The digits' bond graphs (those of the simulated hand): their springs' pull.
         self.bond_graph = hand_bond_graphs(self.hand)
         self.clock_restarts = 0       # times the clock went back (its source restarted)
-        self._last_t = None
+        self._clock = ClockSteps()
         self._restart(GraspStateMachine())
 
     def _restart(self, sm: GraspStateMachine, t: float = 0.0) -> None:
@@ -143,13 +143,13 @@ class GraspController:
         """One control period: the state machine's transitions, then the torques and joint
         commands of the state it is in."""
         t = inp.t
-        if self._last_t is not None and t < self._last_t - CLOCK_BACK_TOLERANCE:
+        last = self._clock.last
+        if self._clock.back(t):
             # The clock went back: its source (the simulated hand) restarted, and the hand
             # is a new one. Start afresh in Neutral with no torque, the grasp kept.
             self.clock_restarts += 1
             self._restart(GraspStateMachine(self.sm.grasp), t)
-        dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
-        self._last_t = t
+        dt = 0.0 if last is None else max(0.0, t - last)
         prm = self.params
         self.timed_out = not _fresh(inp.sensing_time, t, prm.input_timeout)
         self.state_stale = not _fresh(inp.state_time, t, prm.state_timeout)

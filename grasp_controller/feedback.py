@@ -58,28 +58,3 @@ class ObjectSpeed:
             self.speed = float(np.linalg.norm(pos - self._last[1]) / (t - self._last[0]))
         self._last = (t, pos)
         return self.speed
-
-
-class ClockWatch:
-    """Whether a node's clock (simulated time) has stopped, judged on the steady clock."""
-
-    def __init__(self, timeout: float):
-        self.timeout = timeout           # [s] of steady time without the clock moving
-        self.stopped = False
-        self._last = None                # (clock time, steady time when it last moved)
-
-    def update(self, clock_now: float, steady_now: float) -> str | None:
-        """Take both clocks' readings [s]; "stopped" or "running" when that changes. A
-        clock at 0 has not started (simulated time before the first /clock)."""
-        if clock_now <= 0.0:
-            return None
-        if self._last is None or clock_now != self._last[0]:
-            self._last = (clock_now, steady_now)
-            if self.stopped:
-                self.stopped = False
-                return "running"
-            return None
-        if not self.stopped and steady_now - self._last[1] > self.timeout:
-            self.stopped = True
-            return "stopped"
-        return None

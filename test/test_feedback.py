@@ -39,14 +39,3 @@ def test_joint_states_outside_the_joints_ranges_are_a_fault():
     fault = joint_state_fault(hand, ["index_mcp_flex"], [mcp.upper + 2 * RANGE_TOLERANCE])
     assert fault and "index_mcp_flex" in fault
     assert joint_state_fault(hand, ["wrist_rotation"], [-100.0])
-
-
-def test_a_clock_that_stops_is_said_once_and_its_return_too():
-    from grasp_controller.feedback import ClockWatch
-    w = ClockWatch(timeout=0.5)
-    assert [w.update(0.0, s) for s in (0.0, 1.0, 2.0)] == [None] * 3    # not started yet
-    assert w.update(1.0, 2.0) is None and w.update(1.1, 2.1) is None
-    assert w.update(1.1, 2.5) is None                                    # 0.4 s still
-    assert w.update(1.1, 2.7) == "stopped" and w.stopped
-    assert w.update(1.1, 9.0) is None                                    # said once
-    assert w.update(0.005, 9.1) == "running" and not w.stopped           # back (restarted)

@@ -1,10 +1,6 @@
 """Conversion between ROS stamps (``builtin_interfaces/Time``) and seconds (pure Python)."""
 from __future__ import annotations
 
-#: [s] A clock that goes back by more than this has restarted (a simulated hand's /clock
-#: starting again); every node on simulated time checks its clock against it.
-CLOCK_BACK_TOLERANCE = 1e-6
-
 
 def stamp_to_sec(stamp) -> float:
     """Seconds [s] of a ``builtin_interfaces/Time`` (or any object with sec, nanosec)."""

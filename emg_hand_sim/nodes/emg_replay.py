@@ -18,7 +18,8 @@ from rclpy.serialization import deserialize_message
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics
 from emg_hand_sim.common.params import Param, ParameterError
-from emg_hand_sim.common.stamps import CLOCK_BACK_TOLERANCE, sec_to_stamp, stamp_to_sec
+from emg_hand_sim.common.clock import ClockSteps
+from emg_hand_sim.common.stamps import sec_to_stamp, stamp_to_sec
 from emg_hand_sim.forearm.recording import CHUNK_DURATION, iter_bag, load_samples
 from myo_hand.msg import EmgRaw, UserIntent
 
@@ -72,7 +73,7 @@ class EmgReplay(Node):
         self.intent_pub = self.create_publisher(UserIntent, "emg/intent", qos.CUES)
         self.next = 0
         self.t_start = None
-        self.last_now = None
+        self.clock = ClockSteps()
         self.seq_offset = 0
         self.duration = self.items[-1][0] + 1e-9
         self.timer = self.create_timer(0.005, self.on_timer)
@@ -122,14 +123,13 @@ class EmgReplay(Node):
 
     def on_timer(self) -> None:
         now = self.now()
-        back = self.last_now is not None and now < self.last_now - CLOCK_BACK_TOLERANCE
+        back = self.clock.back(now)
         if back and self.t_start is not None:
             # The clock went back (its source restarted): the replay goes on from where it
             # was, stamped on the new clock.
-            self.t_start -= self.last_now - now
-            self.get_logger().warning(f"the clock went back by {self.last_now - now:.3f} s: "
-                                      f"the replay goes on from where it was")
-        self.last_now = now
+            self.t_start -= back
+            self.get_logger().warning(f"the clock went back by {back:.3f} s: the replay "
+                                      f"goes on from where it was")
         if self.t_start is None:
             if now <= 0 or self.pub.get_subscription_count() < self.params["wait_for_subscribers"]:
                 return

@@ -18,7 +18,8 @@ from emg_hand_sim.common import qos
 from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
-from emg_hand_sim.common.stamps import CLOCK_BACK_TOLERANCE, sec_to_stamp
+from emg_hand_sim.common.clock import ClockSteps
+from emg_hand_sim.common.stamps import sec_to_stamp
 from emg_hand_sim.forearm.recording import CHUNK_DURATION
 from emg_hand_sim.forearm.scenario import Scenario, ScenarioError
 from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm, all_classes
@@ -94,7 +95,7 @@ class EmgSource(Node):
                                                 qos.INTENT_COMMAND)
         self.sequence = 0
         self.t0 = None            # clock time of sample 0
-        self.last_now = None      # the clock at the last timer call
+        self.clock = ClockSteps()
         self.scenario_t0 = None   # clock time the scenario started
         self.published_intent = None
         self.live_intent = ("rest", 0.0)
@@ -124,9 +125,9 @@ class EmgSource(Node):
 
     def on_timer(self) -> None:
         now = self.now()
-        if self.last_now is not None and now < self.last_now - CLOCK_BACK_TOLERANCE:
-            self.rebase(self.last_now - now)
-        self.last_now = now
+        back = self.clock.back(now)
+        if back:
+            self.rebase(back)
         if self.t0 is None:
             if now <= 0.0:
                 return          # simulated time not started yet

@@ -23,14 +23,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from emg_hand_sim.common import qos
+from emg_hand_sim.common.clock import ClockWatch
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.stamps import header_sec
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
-from grasp_controller.feedback import (ClockWatch, ObjectSpeed, digit_object_forces,
-                                       joint_state_fault)
+from grasp_controller.feedback import ObjectSpeed, digit_object_forces, joint_state_fault
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
