@@ -158,3 +158,13 @@ def test_grasp_as_in_the_paper(demo, grasp):
     # (the main job's summary says 75 ms).
     assert cues and cues[0] < t_open < cues[0] + 0.125, (cues, t_open)
     assert summary["cue_to_closing"] is not None and 0 < summary["cue_to_closing"] < 0.125
+
+
+def test_the_figures_command_draws_a_bags_figures(demo, tmp_path):
+    # The README's `python -m emg_hand_sim.system.figures BAG OUT_DIR`, on the main job's bag.
+    run = subprocess.run([sys.executable, "-m", "emg_hand_sim.system.figures",
+                          str(demo["out"] / "bag"), str(tmp_path)], capture_output=True,
+                         text=True, timeout=120, cwd=ROOT)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    for name in ("fig7_lateral.png", "fig8_tripod.png", "emg_features.png"):
+        assert (tmp_path / name).stat().st_size > 1000, name

@@ -27,9 +27,8 @@ class _InputLinks:
     """Polls the subscriptions' matched publisher counts on a steady-clock timer (it runs
     before a node on simulated time has a clock) and logs each change
     (:mod:`emg_hand_sim.common.discovery`). Polled, not a matched-event handler per
-    subscription: each
-    handler is one more waitable that the executor sets up in every wait, before every
-    callback of the node."""
+    subscription: each handler is one more waitable that the executor sets up in every
+    wait, before every callback of the node."""
 
     PERIOD = 0.25    # [s]
 
@@ -54,8 +53,8 @@ class _InputLinks:
 def linked_subscription(node: Node, msg_type, topic: str, callback, qos, **kwargs):
     """``node.create_subscription`` whose link is logged: each change in the number of
     publishers the subscription takes messages from, at INFO
-    (:mod:`emg_hand_sim.common.discovery`),
-    the subscriber's own view of its link, which whoever starts the graph waits for."""
+    (:mod:`emg_hand_sim.common.discovery`), the subscriber's own view of its link, which
+    whoever starts the graph waits for."""
     links = getattr(node, "_input_links", None)
     if links is None:
         links = node._input_links = _InputLinks(node)

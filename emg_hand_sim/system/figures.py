@@ -84,10 +84,6 @@ def draw_all(bag, out: Path) -> list:
     return paths
 
 
-if __name__ == "__main__":
-    sys.exit(main())
-
-
 STATE_NAMES = ["Neutral", "Closing", "Hold", "Extend", "Squeeze", "Opening"]
 
 
@@ -120,6 +116,16 @@ def _series(bag):
     return st, sv, ct, js, po
 
 
+def _grasp_series(bag, grasp: str, before: float, after: float = 0.5):
+    """The start time [s] of one grasp's span in the bag (``before`` its first state, to
+    ``after`` its last), and :func:`_series` within that span."""
+    win = grasp_windows(bag)
+    if grasp not in win:
+        raise ValueError(f"{bag}: no '{grasp}' grasp in the controller's states")
+    t0, t1 = win[grasp][0] - before, win[grasp][1] + after
+    return t0, [[(t, m) for t, m in series if t0 <= t <= t1] for series in _series(bag)]
+
+
 _HAND = None
 
 
@@ -138,14 +144,7 @@ def plot_fig7(bag, out, grasp="lateral") -> Path:
     """Paper's Fig. 7: control-system state over time (above); sensing-vector input and the
     contact signal from the model (below), for one grasp."""
     plt = _plt()
-    win = grasp_windows(bag)
-    if grasp not in win:
-        raise ValueError(f"{bag}: no '{grasp}' grasp in the controller's states")
-    st, sv, ct, _, _ = _series(bag)
-    t0, t1 = win[grasp][0] - 1.0, win[grasp][1] + 0.5
-    st = [(t, m) for t, m in st if t0 <= t <= t1]
-    sv = [(t, m) for t, m in sv if t0 <= t <= t1]
-    ct = [(t, m) for t, m in ct if t0 <= t <= t1]
+    t0, (st, sv, _, _, _) = _grasp_series(bag, grasp, before=1.0)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     a1.step([t - t0 for t, _ in st], [m.state for _, m in st], where="post", color="k")
     a1.set_yticks(range(6), STATE_NAMES)
@@ -173,13 +172,7 @@ def plot_fig8(bag, out, grasp="tripod") -> Path:
     """Paper's Fig. 8: the thumb's opposition angle, its IP, MCP and CMC flexion angles, and
     the normalised total contact force on the thumb, for one grasp."""
     plt = _plt()
-    win = grasp_windows(bag)
-    if grasp not in win:
-        raise ValueError(f"{bag}: no '{grasp}' grasp in the controller's states")
-    _, _, ct, js, _ = _series(bag)
-    t0, t1 = win[grasp][0] - 0.5, win[grasp][1] + 0.5
-    js = [(t, m) for t, m in js if t0 <= t <= t1]
-    ct = [(t, m) for t, m in ct if t0 <= t <= t1]
+    t0, (_, _, ct, js, _) = _grasp_series(bag, grasp, before=0.5)
     fig, ax = plt.subplots(figsize=(8, 4.5))
     series = [("thumb_cmc_abd", "opposition (CMC abduction)", "green"),
               ("thumb_ip_flex", "IP flexion", "red"), ("thumb_mcp_flex", "MCP flexion", "orange"),
@@ -232,3 +225,7 @@ def grasp_summary(bag) -> dict:
                                else None),
         }
     return out
+
+
+if __name__ == "__main__":
+    sys.exit(main())
