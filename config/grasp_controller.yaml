@@ -17,3 +17,5 @@ grasp_controller:
     input_timeout: 0.5        # [s]
     state_timeout: 0.1        # [s]
     clock_timeout: 0.5        # [s] of steady time: the clock still this long is said
+    resume_file: ""           # empty: $ROS_HOME/myo_hand/<node>.domain<ROS_DOMAIN_ID>.resume.json
+    resume_timeout: 30.0      # [s] of wall clock: an older saved grip is not resumed

@@ -36,6 +36,13 @@ Per update (the node calls it at a fixed rate):
   does not close blind and its speed loop does not wind up), no contact or loss is
   decided, the grip is not raised for slip, and the wrist stops. The user's transitions
   still happen; Closing goes on when joint states return.
+* Restart of the controller's process: a controller given its predecessor's snapshot
+  (:mod:`grasp_controller.resume`) that was holding resumes the Hold at the saved torques
+  (a Squeeze as the Hold under it). The hand must confirm it: once joint states come, a
+  closing digit must touch the object within ``loss_time``, or the controller drops the
+  Hold and goes to Neutral without torque (never to Closing: it does not close on an
+  object it cannot feel). A snapshot older than the resume timeout, of another grasp
+  library, or from a clock ahead of its own (the hand restarted too) is not resumed.
 """
 from __future__ import annotations
 
@@ -44,10 +51,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from emg_hand_sim.common.clock import ClockSteps
+from emg_hand_sim.common.clock import CLOCK_BACK_TOLERANCE, ClockSteps
 from emg_hand_sim.hand.bond_graph import hand_bond_graphs
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.grasps import Grasp
+from grasp_controller.resume import Snapshot
 from grasp_controller.state_machine import GraspStateMachine, Input, State, classify
 
 
@@ -125,6 +133,58 @@ class GraspController:
         self._touch_since = {}
         self._contact_seen = t
         self.hand_input = 0.0
+        self._resumed_at = None        # [s] a resumed Hold not yet confirmed, timed from
+        # None, or a resumed Hold's "pending", "confirmed", "dropped" or "released"
+        self.resume_status = None
+
+    def snapshot(self, t: float, wall_time: float) -> Snapshot:
+        """What the controller holds at ``t`` [s] (wall clock ``wall_time`` [s])."""
+        closing = self.grasp.closing if self.grasp else ()
+        return Snapshot(self.sm.state.title, self.sm.grasp,
+                        {d: self.spring[d] for d in closing},
+                        {d: self.hold[d] for d in closing}, t, wall_time)
+
+    def resume(self, snap: Snapshot, t: float, wall_time: float, max_age: float) -> str:
+        """Take over a predecessor's snapshot at ``t`` [s] (wall clock ``wall_time`` [s]);
+        what was done, in words. Only a holding snapshot of a known grasp, at most
+        ``max_age`` [s] old and not ahead of this clock, resumes a Hold (pending until
+        the hand confirms it)."""
+        g = self.grasps.get(snap.grasp)
+        if g is None:
+            return f"not resumed: grasp '{snap.grasp}' is not in the library"
+        if wall_time - snap.wall_time > max_age:
+            return (f"not resumed: saved {wall_time - snap.wall_time:.1f} s ago (over "
+                    f"{max_age:g} s)")
+        if t < snap.clock_time - CLOCK_BACK_TOLERANCE:
+            return (f"not resumed: saved at {snap.clock_time:.3f} s, ahead of this clock "
+                    f"({t:.3f} s): the hand restarted")
+        self._restart(GraspStateMachine(snap.grasp), t)
+        if not snap.holding:
+            return (f"resumed in Neutral with grasp {snap.grasp} (the predecessor was in "
+                    f"{snap.state})")
+        self.sm.state = self.sm.previous = State.HOLD
+        self.sm.entered_at = t
+        top = self.params.max_torque
+        for d in g.closing:
+            self.spring[d] = min(snap.spring.get(d, 0.0), top)
+            self.hold[d] = min(snap.hold.get(d, 0.0), top - self.spring[d])
+            self.torque[d] = self.spring[d] + self.hold[d]
+        self._resumed_at, self.resume_status = t, "pending"
+        return (f"resumed the Hold of grasp {snap.grasp} (the predecessor was in "
+                f"{snap.state}); awaiting the hand's contact")
+
+    def _confirm_resumed(self, t: float, touching: list) -> None:
+        """Confirm a resumed Hold by a closing digit's touch within ``loss_time`` of the
+        hand's state (timed afresh while it is stale), or drop it: Neutral, no torque."""
+        if self._resumed_at is None:
+            return
+        if self.state_stale:
+            self._resumed_at = t
+        elif any(d in touching for d in self.grasp.closing):
+            self._resumed_at, self.resume_status = None, "confirmed"
+        elif t - self._resumed_at > self.params.loss_time:
+            self._restart(GraspStateMachine(self.sm.grasp), t)
+            self.resume_status = "dropped"
 
     @property
     def grasp(self) -> Grasp | None:
@@ -154,6 +214,7 @@ class GraspController:
         self.timed_out = not _fresh(inp.sensing_time, t, prm.input_timeout)
         self.state_stale = not _fresh(inp.state_time, t, prm.state_timeout)
         touching = [d for d, f in inp.digit_force.items() if f > self.params.contact_force]
+        self._confirm_resumed(t, touching)
         if not self.timed_out:
             if inp.grasp and inp.grasp != self.sm.grasp and inp.grasp in self.grasps:
                 self.sm.feed(Input.GRASP, t, inp.grasp)
@@ -164,6 +225,8 @@ class GraspController:
             changed |= self.sm.feed(classify(inp.hand, self.params.threshold), t)
         if changed:
             self._entered(inp)
+            if self._resumed_at is not None:        # the user left a resumed Hold
+                self._resumed_at, self.resume_status = None, "released"
         self.torque = self._torques(inp, touching, dt)
         closing = list(self.grasp.closing) if self.grasp else []
         return Command(self.torque, self._preshape() + self._wrist(inp), self.sm.state,

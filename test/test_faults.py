@@ -10,6 +10,7 @@ import pytest
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from emg_hand_sim.common.stamps import header_sec as stamp_sec
 from emg_hand_sim.system.demo import start_node, start_pipeline, start_source
 from harness import Collector, spin_until
 
@@ -25,6 +26,11 @@ SCENARIO = {"name": "fault", "loop": False, "steps": [
     {"intent": "rest", "level": 0.0, "duration": 12.0},
     {"intent": "hand_open", "level": 0.6, "duration": 0.8},
     {"intent": "rest", "level": 0.0, "duration": 1.5}]}
+
+
+#: [s] An open cue is obeyed within this after a restart, as before it: the 125 ms bound of
+#: Farrell and Weir (2007) the main job meets.
+OPEN_CUE_BOUND = 0.125
 
 
 def thumb(msg) -> float:
@@ -80,7 +86,7 @@ def test_hand_sim_killed_and_restarted_during_hold_never_raises_the_torque(
     assert max(thumb(m) for m in after()) <= held + 1e-9
     # The graph resumes and obeys the open cue: from Neutral an open signal is Extend.
     spin_until(ros_node, lambda: any(m.state_name == "Extend" for m, t in
-                                     zip(states.msgs, states.times) if t > t_restart), 30,
+                                     zip(states.msgs, states.times) if t > t_restart), 60,
                "the open cue after the restart", running,
                detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
     assert max(thumb(m) for m in after()) <= held + 1e-9
@@ -101,14 +107,15 @@ def object_at(poses, since):
 @pytest.mark.slow
 @pytest.mark.parametrize("node", [
     "emg_features", "emg_classifier", "emg_source",
-    pytest.param("grasp_controller", marks=pytest.mark.xfail(
-        strict=True, reason="a restarted controller starts in Neutral and releases the "
-                            "object: it does not yet resume its predecessor's Hold"))])
+    "grasp_controller"])
 def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
         graph, ros_node, held_graph, request, node):
     from geometry_msgs.msg import PoseStamped
+    from myo_hand.msg import UserIntent
     cmds, states = held_graph
     poses = Collector(ros_node, PoseStamped, "/object/pose")
+    cues = Collector(ros_node, UserIntent, "/emg/intent",
+                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     t_hold = time.monotonic()
     spin_until(ros_node, lambda: len(object_at(poses, t_hold)) > 10, 5, "object poses")
     held = max(thumb(m) for m in cmds.msgs[-20:])
@@ -118,18 +125,35 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     request.node.user_properties.append(("tried", f"SIGKILL {node} in Hold, restart"))
     t_kill = time.monotonic()
     spin_until(ros_node, lambda: time.monotonic() > t_kill + 2.0, 3, "2 s without it")
+    n_before = len(cmds.msgs)          # what the victim sent before it died is in by now
     args = ["-p", "use_sim_time:=true"] if node in ("grasp_controller", "emg_source") else []
     if node == "emg_source":
         args += ["-p", "intent_source:=topic"]      # at rest: the user does nothing new
     start_node(graph, node, *args, log_name=f"{node}_restarted.log")
-    t_restart = time.monotonic()
     running = [p for p in graph.procs if p is not victim]
-    spin_until(ros_node, lambda: time.monotonic() > t_restart + 3.0, 5, "3 s after the restart",
-               [p for p in running if p.name != "emg_source"])
+    alive = [p for p in running if p.name != "emg_source"]
+    if node == "grasp_controller":     # the new controller must command, not the hand alone
+        ctl = proc_of(graph, node)
+        spin_until(ros_node, lambda: "the hand confirms the resumed Hold" in ctl.output(), 30,
+                   "the restarted controller to resume the Hold", alive)
+    spin_until(ros_node, lambda: len(cmds.msgs) > n_before + 100, 30,
+               "commands after the restart", alive)
     # Held through the outage and the restart: the grip never rose, the object stayed put.
-    after = [m for m, t in zip(cmds.msgs, cmds.times) if t > t_kill]
-    assert after and max(thumb(m) for m in after) <= held + 1e-9
+    after = cmds.msgs[n_before:]
+    assert max(thumb(m) for m in after) <= held + 1e-9
     assert min(thumb(m) for m in after) > 0.5 * held, "the grip was let go"
     path = object_at(poses, t_hold)
     drift = max(abs(a - b) for p in path for a, b in zip(p, path[0]))
     assert drift < 0.002, drift
+    if node == "emg_source":
+        return                         # restarted at rest: it sends no open cue
+    # The graph obeys the open cue as it did before the fault.
+
+    def opening():
+        return [m for m in states.msgs if m.state_name == "Opening"]
+
+    spin_until(ros_node, lambda: opening(), 60, "Opening on the open cue", alive,
+               detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
+    t_cue = min(stamp_sec(m.header) for m in cues.msgs if m.intent == "hand_open")
+    t_open = stamp_sec(opening()[0].header)
+    assert t_cue < t_open < t_cue + OPEN_CUE_BOUND, (t_cue, t_open)

@@ -50,10 +50,13 @@ def share(*parts: str) -> Path:
     return install_prefix() / "share" / PACKAGE / Path(*parts)
 
 
-def process_env() -> dict:
-    """The environment of every process of a graph: localhost-only discovery, and log
-    lines that reach their file at once (a graph's start waits for some of them)."""
+def process_env(ros_home: Path) -> dict:
+    """The environment of every process of a graph: localhost-only discovery, log lines
+    that reach their file at once (a graph's start waits for some of them), and the
+    graph's own ``ROS_HOME`` (what its nodes keep between restarts, such as the grasp
+    controller's resume file, belongs to this graph alone)."""
     env = dict(os.environ)
+    env["ROS_HOME"] = str(ros_home)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["PYTHONUNBUFFERED"] = "1"
     env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
@@ -66,7 +69,8 @@ class NodeProcess:
     def __init__(self, name: str, cmd: list, log: Path, nice: int = 0, priority: int = 0):
         self.name, self.log = name, Path(log)
         with open(self.log, "wb") as fh:
-            self.popen = subprocess.Popen(cmd, env=process_env(), stdout=fh,
+            self.popen = subprocess.Popen(cmd, env=process_env(self.log.parent / "ros_home"),
+                                          stdout=fh,
                                           stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                           start_new_session=True,
                                           preexec_fn=child_setup(nice, priority))

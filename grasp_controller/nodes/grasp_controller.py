@@ -10,12 +10,17 @@ at ``rate`` and at once on every accepted sensing vector, and ``grasp_controller
 Invalid input (unknown grasp, H out of [-1, 1], NaN, joint states whose sizes or values
 are wrong) is rejected with a rate-limited warning and changes nothing; a rejected joint
 state does not count as hearing from the hand.
+Its grip survives a restart of its process: it saves what it holds to ``resume_file`` and a
+new controller resumes from it (grasp_controller.resume); while the hand has not yet
+confirmed a resumed Hold, it commands nothing (the hand keeps its last command).
 """
 from __future__ import annotations
 
 import math
+import os
 import time
 from itertools import chain
+from pathlib import Path
 
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
@@ -32,6 +37,7 @@ from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
 from grasp_controller.feedback import ObjectSpeed, digit_object_forces, joint_state_fault
 from grasp_controller.grasps import GraspLibraryError, load_grasps
+from grasp_controller.resume import ResumeFileError, default_path, load, save
 from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
 
@@ -69,6 +75,10 @@ PARAMS = [
           "closing torques held, no contact decided, wrist stopped", low=0.01, high=60.0),
     Param("clock_timeout", 0.5, "s", "the node's clock still this long (steady time): said, "
           "and the hand's state reported stale", low=0.05, high=60.0),
+    Param("resume_file", "", "", "where the grip is saved for a restarted controller; empty: "
+          "$ROS_HOME/myo_hand/<node>.domain<ROS_DOMAIN_ID>.resume.json"),
+    Param("resume_timeout", 30.0, "s", "a saved grip older than this (wall clock) is not "
+          "resumed; 0: never saved nor resumed", low=0.0, high=3600.0),
 ]
 
 CLOCK_WATCH_PERIOD = 0.1      # [s] of steady time
@@ -112,6 +122,11 @@ class GraspControllerNode(Node):
         self._restarts_said = 0
         self.last_cmd = None
         self._missing, self._said_lost = {}, set()    # input / hand state (_say_changes)
+        self.resume_timeout = params["resume_timeout"]
+        self.resume_path = Path(params["resume_file"]) if params["resume_file"] else \
+            default_path(self.get_fully_qualified_name(), os.environ.get("ROS_DOMAIN_ID", ""))
+        self._to_resume = self.resume_timeout > 0
+        self._resume_said = None
         self.get_logger().info(f"grasps {', '.join(grasps)} from {path}")
 
     def now(self) -> float:
@@ -161,6 +176,10 @@ class GraspControllerNode(Node):
 
     def on_timer(self) -> None:
         t = self.now()
+        if t <= 0.0:
+            return          # simulated time before the first /clock: nothing to act on
+        if self._to_resume:
+            self._resume(t)
         sv = self.latest
         inp = Inputs(t=t, hand=sv.hand if sv else None, grasp=sv.grasp if sv else "",
                      wrist_rotation=sv.wrist_rotation if sv else 0.0,
@@ -178,6 +197,15 @@ class GraspControllerNode(Node):
                 f"they come again")
         self._say_changes(cmd)
         self.last_cmd = cmd
+        self._say_resume()
+        if self.ctrl.resume_status != "pending":
+            self._publish_command(cmd)
+        if cmd.changed:
+            self.get_logger().info(f"{State(self.ctrl.sm.previous).title} -> "
+                                   f"{cmd.state.title} (grasp {self.ctrl.sm.grasp or '-'})")
+            self.publish_state()
+
+    def _publish_command(self, cmd) -> None:
         out = ActuatorCommand()
         out.header.stamp = self.get_clock().now().to_msg()
         out.actuator_names = list(DIGITS)
@@ -188,10 +216,34 @@ class GraspControllerNode(Node):
         out.joint_positions = [float(j[2]) for j in cmd.joints]
         out.joint_velocities = [float(j[3]) for j in cmd.joints]
         self.cmd_pub.publish(out)
-        if cmd.changed:
-            self.get_logger().info(f"{State(self.ctrl.sm.previous).title} -> "
-                                   f"{cmd.state.title} (grasp {self.ctrl.sm.grasp or '-'})")
-            self.publish_state()
+
+    def _resume(self, t: float) -> None:
+        """Take over the predecessor's saved grip, once, at the first time on the clock."""
+        self._to_resume = False
+        try:
+            snap = load(self.resume_path)
+        except ResumeFileError as exc:
+            self.get_logger().warning(f"resume file ignored, starting in Neutral: {exc}")
+            return
+        if snap is not None:
+            said = self.ctrl.resume(snap, t, time.time(), self.resume_timeout)
+            self.get_logger().info(f"{said} ({self.resume_path})")
+
+    def _say_resume(self) -> None:
+        """Say what became of a resumed Hold."""
+        status = self.ctrl.resume_status
+        if status == self._resume_said:
+            return
+        self._resume_said = status
+        self.publish_state()
+        if status == "confirmed":
+            self.get_logger().info("the hand confirms the resumed Hold: holding")
+        elif status == "dropped":
+            self.get_logger().warning(
+                f"the hand does not confirm the resumed Hold (no closing digit touches the "
+                f"object within {self.ctrl.params.loss_time:g} s): Neutral, no torque")
+        elif status == "released":
+            self.get_logger().info("the resumed Hold was left by the user")
 
     def on_watchdog(self) -> None:
         """Say when the node's clock has stopped (simulated time whose source is gone) and
@@ -246,6 +298,19 @@ class GraspControllerNode(Node):
         m.hand_state_stale = bool(cmd.state_stale) if cmd and not self.clock_watch.stopped \
             else True
         self.state_pub.publish(m)
+        self._save_grip()
+
+    def _save_grip(self) -> None:
+        """Save what the controller holds for a successor (not while it has not started,
+        nor while a resumed Hold is unconfirmed: the saved grip stays the predecessor's)."""
+        t = self.now()
+        if self.resume_timeout <= 0 or t <= 0.0 or self._to_resume \
+                or self.ctrl.resume_status == "pending":
+            return
+        try:
+            save(self.resume_path, self.ctrl.snapshot(t, time.time()))
+        except OSError as exc:
+            self.warn.warn("resume", f"cannot save the grip to {self.resume_path}: {exc}")
 
 
 def main() -> None:

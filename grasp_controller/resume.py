@@ -1,0 +1,96 @@
+"""The controller's grip kept across a restart of its process (pure Python).
+
+The controller writes what it holds (the grasp, each digit's springs' share and grip, the
+time on its clock and on the wall clock) to a resume file on every change of state and at
+its state rate. A controller that starts finds the file and, if its predecessor was
+holding, resumes the Hold at no more than the saved torques, so that a restart neither
+releases the object nor grips it harder. The hand must then confirm the grip (see
+:meth:`grasp_controller.controller.GraspController.resume`).
+
+The file is replaced atomically (a process killed while writing leaves the old one); one
+that cannot be read is reported and ignored: the controller then starts in Neutral.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from emg_hand_sim.hand.model import DIGITS
+
+#: The file's format version.
+FORMAT = 1
+
+
+class ResumeFileError(Exception):
+    """A resume file that cannot be read."""
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """What a controller holds: its state's name, the grasp, per digit the springs' share
+    and the grip [N m], the time [s] on its clock and on the wall clock."""
+
+    state: str
+    grasp: str
+    spring: dict
+    hold: dict
+    clock_time: float
+    wall_time: float
+
+    @property
+    def holding(self) -> bool:
+        """Whether the snapshot was taken holding an object (Hold or Squeeze)."""
+        return self.state in ("Hold", "Squeeze")
+
+
+def default_path(node_name: str, domain_id: str) -> Path:
+    """The resume file of the controller node ``node_name`` (fully qualified) on the DDS
+    domain ``domain_id``: under ``$ROS_HOME`` (default ``~/.ros``)/myo_hand/."""
+    home = Path(os.environ.get("ROS_HOME") or Path.home() / ".ros")
+    stem = node_name.strip("/").replace("/", "_") or "grasp_controller"
+    return home / "myo_hand" / f"{stem}.domain{domain_id or 0}.resume.json"
+
+
+def save(path: Path, snapshot: Snapshot) -> None:
+    """Write ``snapshot`` to ``path``, replacing the old file atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps({"format": FORMAT, **asdict(snapshot)}))
+    os.replace(tmp, path)
+
+
+def load(path: Path) -> Snapshot | None:
+    """The snapshot in ``path``; None when there is none. Raises ResumeFileError for a
+    file that is not a snapshot (wrong format, unknown digits, torques not finite or
+    negative)."""
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as exc:
+        raise ResumeFileError(f"{path}: {exc}") from exc
+    try:
+        if data.pop("format") != FORMAT:
+            raise ValueError("unknown format")
+        snap = Snapshot(**data)
+        _check(snap)
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise ResumeFileError(f"{path}: not a resume file ({exc})") from exc
+    return snap
+
+
+def _check(snap: Snapshot) -> None:
+    """Raise ValueError unless every field of ``snap`` has a usable value."""
+    if not isinstance(snap.state, str) or not isinstance(snap.grasp, str):
+        raise ValueError("state and grasp must be names")
+    for field in (snap.spring, snap.hold):
+        if set(field) - set(DIGITS):
+            raise ValueError(f"unknown digits {sorted(set(field) - set(DIGITS))}")
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
+                   for v in field.values()):
+            raise ValueError("torques must be finite and not negative")
+    if not all(math.isfinite(float(v)) for v in (snap.clock_time, snap.wall_time)):
+        raise ValueError("times must be finite")
