@@ -18,5 +18,5 @@ hand_sim:
     publish_clock: true
     clock_rate: 200.0                       # [Hz] /clock messages per simulated second
     urdf_dir: ""
-    max_actuator_torque: 5.0     # [N m] commanded torques beyond [0, this] are rejected
-    max_joint_speed: 20.0        # [rad/s] commanded joint speeds beyond this are rejected
+    max_actuator_torque: 0.2     # [N m] commanded torques beyond [0, this] are rejected
+    max_joint_speed: 2.5         # [rad/s] commanded joint speeds beyond this are rejected

@@ -13,10 +13,12 @@ MODES = ("position", "velocity")
 
 @dataclass(frozen=True)
 class CommandLimits:
-    """The hand's actuation limits."""
+    """The hand's actuation limits: by default the envelope within which the simulated
+    hand has been soaked with random commands without a reset (docs/hand_simulator.md);
+    the controller's defaults (0.15 N m, 2 rad/s) lie inside it."""
 
-    max_actuator_torque: float = 5.0     # [N m] of a digit's flexion actuator
-    max_joint_speed: float = 20.0        # [rad/s] of a driven joint's target speed
+    max_actuator_torque: float = 0.2     # [N m] of a digit's flexion actuator
+    max_joint_speed: float = 2.5         # [rad/s] of a driven joint's target speed
 
 
 def command_fault(actuators: dict, joints: dict, limits: CommandLimits, actuator_names,
