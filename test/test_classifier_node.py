@@ -7,6 +7,7 @@ import numpy as np
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from emg_hand_sim.common import qos
 from emg_hand_sim.common.discovery import linked
 from harness import Collector, share, spin_until, wait_linked, wait_matched
 
@@ -15,8 +16,17 @@ def stamp(h):
     return h.stamp.sec + h.stamp.nanosec * 1e-9
 
 
+#: [s] From a cue to the first decision of its motion, on the EMG's clock, from rest: the
+#: window (200 ms) must hold enough of the contraction (47-97 ms measured here; 72.5 ms
+#: median, 91 ms max in the latency benchmark), within the 125 ms of Farrell and Weir.
+DECISION_DELAY = 0.125
+#: [s] The same from another motion: the window must be the new motion's more than the
+#: old one's, whose muscles relax meanwhile (122-248 ms measured here).
+SWITCH_DELAY = 0.3
+
+
 def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
-    from myo_hand.msg import SensingVector
+    from myo_hand.msg import SensingVector, UserIntent
     steps = [("rest", 0.0, 1.0), ("select_tripod", 0.6, 1.0), ("rest", 0.0, 1.0),
              ("hand_close", 0.3, 1.2), ("hand_close", 0.7, 1.2), ("rest", 0.0, 1.0),
              ("hand_open", 0.6, 1.2), ("wrist_pronation", 0.6, 1.2),
@@ -25,6 +35,7 @@ def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
     scen.write_text(yaml.safe_dump({"name": "t", "steps": [
         {"intent": i, "level": l, "duration": d} for i, l, d in steps]}))
     svs = Collector(ros_node, SensingVector, "/sensing_vector")
+    cues = Collector(ros_node, UserIntent, "/emg/intent", qos.CUES)
     cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")])
     fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
     wait_matched(ros_node, svs.sub, procs=[cl])
@@ -35,18 +46,26 @@ def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
                       params={"scenario_file": str(scen), "exit_when_done": True,
                               "wait_for_topics": ["/emg/features:1"]}, node_name="emg_source")
     spin_until(ros_node, lambda: not src.alive(), 60, "the scenario", [cl, fe])
-    t_total = sum(d for _, _, d in steps)
-    spin_until(ros_node, lambda: len(svs.msgs) > 0 and
-               stamp(svs.msgs[-1].header) - stamp(svs.msgs[0].header) > t_total - 0.5, 10,
-               "sensing vectors of the whole scenario", [cl, fe])
+    spin_until(ros_node, lambda: len(cues.msgs) == len(steps), 10, "every step's cue", [cl, fe])
+    assert [(m.intent, m.level) for m in cues.msgs] == [(i, lv) for i, lv, _ in steps]
+    # The timeline is the cues' own: each step from its cue's stamp (the EMG's clock, on
+    # which the windows are stamped too) to the next.
+    bounds = [stamp(m.header) for m in cues.msgs]
+    bounds.append(bounds[-1] + steps[-1][2])
+    spin_until(ros_node, lambda: svs.msgs and stamp(svs.msgs[-1].header) > bounds[-1] - 0.1,
+               10, "sensing vectors of the whole scenario", [cl, fe])
     t = np.array([stamp(m.header) for m in svs.msgs])
-    # Scenario start: the features' windows are stamped by the EMG clock; find the
-    # select cue from the decisions themselves is circular, so use the step layout and
-    # the first window that ends after the pre-roll (the source started at rest).
+    # Each motion's first decision comes within DECISION_DELAY (from rest) or SWITCH_DELAY
+    # (from another motion) of its cue, none before it.
+    for k, (intent, _, _) in enumerate(steps):
+        if intent == "rest" or (k and steps[k - 1][0] == intent):
+            continue
+        first = next(tt for m, tt in zip(svs.msgs, t) if tt >= bounds[k] - 0.2
+                     and m.decision == intent)
+        bound = DECISION_DELAY if steps[k - 1][0] == "rest" else SWITCH_DELAY
+        assert bounds[k] < first <= bounds[k] + bound, (intent, first - bounds[k])
     dec = [m.decision for m in svs.msgs]
     first_sel = next(i for i, d in enumerate(dec) if d == "select_tripod")
-    t0 = t[first_sel] - 0.3                   # within a window + vote of the cue
-    bounds = np.cumsum([0] + [d for _, _, d in steps]) + t0 - 1.0
 
     def during(k, margin=0.45):
         return [m for m, tt in zip(svs.msgs, t) if bounds[k] + margin < tt < bounds[k + 1]]
@@ -68,6 +87,12 @@ def test_sensing_vector_follows_scripted_intent(graph, ros_node, tmp_path):
     assert rest and np.mean([m.hand == 0 and m.wrist_rotation == 0 for m in rest]) > 0.9
     conf = np.array([m.confidence for m in svs.msgs])
     assert np.all((conf >= 0) & (conf <= 1)) and np.median(conf) > 0.9
+
+
+def quiet(ros_node, procs, seconds=1.0):
+    """Spin for ``seconds`` (what is still on its way arrives), the processes alive."""
+    t0 = time.monotonic()
+    spin_until(ros_node, lambda: time.monotonic() > t0 + seconds, seconds + 2, "quiet", procs)
 
 
 def start_classifier(graph, ros_node):
@@ -93,6 +118,7 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     def feat(values, names=None, k=0):
         f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
                         window_index=k)
+        f.header.stamp.sec, f.header.stamp.nanosec = 100 + k, 0    # to match decisions
         f.channel_names = m.channel_names
         f.feature_names = names or m.feature_names
         f.values = list(values)
@@ -106,7 +132,10 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     pub.publish(feat([-1e-5] + good[1:], k=5))                 # a negative MAV
     pub.publish(feat(good, k=4))
     spin_until(ros_node, lambda: len(svs.msgs) >= 2, 10, "two sensing vectors", [cl])
-    assert cl.alive() and len(svs.msgs) == 2
+    # Quiet for a while: nothing else comes, and the two are the good windows' decisions.
+    quiet(ros_node, [cl])
+    assert cl.alive() and [m.header.stamp.sec for m in svs.msgs] == [100, 104]
+    assert not any(m.rejected for m in svs.msgs)
     cl.stop()
     log = cl.output()
     assert "NaN" in log and "39 values, expected 40" in log and "'VAR'" in log, log
@@ -150,9 +179,11 @@ def test_one_stray_first_message_is_rejected_and_the_stream_goes_on(graph, ros_n
         f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
                         window_index=k, channel_names=m.channel_names,
                         feature_names=m.feature_names, values=[1e-5] * 40)
+        f.header.stamp.sec = k
         pub.publish(f)
     spin_until(ros_node, lambda: len(svs.msgs) >= 3, 10, "three sensing vectors", [cl])
-    assert cl.alive() and len(svs.msgs) == 3
+    quiet(ros_node, [cl])
+    assert cl.alive() and [m.header.stamp.sec for m in svs.msgs] == [1, 2, 3]
     assert "rejected features message 0" in cl.output()
 
 

@@ -12,9 +12,33 @@ import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.common.discovery import linked
+from emg_hand_sim.hand.model import HandModel
+from emg_hand_sim.system.grip import grip_force_needed, gripped_fraction
 from harness import ROOT, Collector, share, spin_until, wait_linked, wait_matched
 
 GRASPS = list(yaml.safe_load((ROOT / "config" / "grasps.yaml").read_text()))
+SIM = yaml.safe_load((ROOT / "config" / "hand_sim.yaml").read_text())["hand_sim"][
+    "ros__parameters"]
+CONTROLLER = yaml.safe_load((ROOT / "config" / "grasp_controller.yaml").read_text())[
+    "grasp_controller"]["ros__parameters"]
+
+
+def grip_force(grasp):
+    """[N] The digits' force that grips the test object: for the grasps that press it from
+    two sides, what carries its weight by friction; for those that wrap around the bar
+    (they press it onto the palm with 0.1-0.2 N, and would carry it by their shape, which
+    contacts do not show), a touch (the controller's contact_force) from two sides."""
+    if grasp in OBJECT:
+        return CONTROLLER["contact_force"]
+    return grip_force_needed(SIM["object_mass"], SIM["friction"])
+
+
+def gripped(contacts, t0, t1, grasp):
+    """The share of the contacts messages received in [t0, t1] (monotonic time) that grip
+    the object (emg_hand_sim.system.grip), and how many there were."""
+    msgs = [[(c.body_a, c.body_b, c.normal_force) for c in m.contacts]
+            for m, t in zip(contacts.msgs, contacts.times) if t0 <= t <= t1]
+    return gripped_fraction(msgs, HandModel(), grip_force(grasp)), len(msgs)
 
 
 def drive(ros_node, pub, plan, collectors_ok=lambda: True):
@@ -43,9 +67,10 @@ OBJECT = {"power": BAR, "hook": BAR, "spherical": BAR}
 
 def start_pair(graph, ros_node, grasp=""):
     from geometry_msgs.msg import PoseStamped
-    from myo_hand.msg import ControllerState, SensingVector
+    from myo_hand.msg import Contacts, ControllerState, SensingVector
     states = Collector(ros_node, ControllerState, "/grasp_controller/state")
     poses = Collector(ros_node, PoseStamped, "/object/pose")
+    contacts = Collector(ros_node, Contacts, "/hand/contacts")
     pub = ros_node.create_publisher(SensingVector, "/sensing_vector",
                                     QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     sim = graph.start("hand_sim", params_files=[share("config", "hand_sim.yaml")],
@@ -59,7 +84,7 @@ def start_pair(graph, ros_node, grasp=""):
     # controller sent it, and the grasp closed from no preshape at a wound-up torque).
     wait_linked(ros_node, sim, linked("hand_sim"), procs=[sim, ctl])
     wait_linked(ros_node, ctl, linked("grasp_controller"), procs=[sim, ctl])
-    return sim, ctl, states, poses, pub
+    return sim, ctl, states, poses, contacts, pub
 
 
 def wait_for_hold(ros_node, pub, states, grasp, alive, limit=5.0):
@@ -71,23 +96,26 @@ def wait_for_hold(ros_node, pub, states, grasp, alive, limit=5.0):
         drive(ros_node, pub, [(0.1, grasp, 0.0)], alive)
 
 
-def z_at(poses, t0, t1):
-    zs = [p.pose.position.z for p, tt in zip(poses.msgs, poses.times) if t0 <= tt <= t1]
-    return np.array(zs)
+def xyz_at(poses, t0, t1):
+    """The object's positions [m] received in [t0, t1] (monotonic time)."""
+    return np.array([(p.pose.position.x, p.pose.position.y, p.pose.position.z)
+                     for p, tt in zip(poses.msgs, poses.times) if t0 <= tt <= t1])
 
 
 @pytest.mark.parametrize("grasp", GRASPS)
 def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
-    sim, ctl, states, poses, pub = start_pair(graph, ros_node, grasp)
+    sim, ctl, states, poses, contacts, pub = start_pair(graph, ros_node, grasp)
 
     def alive():
         return sim.alive() and ctl.alive()
 
     drive(ros_node, pub, [(1.0, grasp, 0.0), (0.3, grasp, 0.6)], alive)
     wait_for_hold(ros_node, pub, states, grasp, alive)
+    t_hold = time.monotonic()
     drive(ros_node, pub, [(1.0, grasp, 0.0)], alive)
     t_hold_end = time.monotonic()
     drive(ros_node, pub, [(0.3, grasp, -0.6), (0.8, grasp, 0.0)], alive)
+    t_open = time.monotonic()
     names = [m.state_name for m in states.msgs]
     runs = [n for i, n in enumerate(names) if i == 0 or names[i - 1] != n]
     assert "Closing" in runs and "Hold" in runs, runs
@@ -97,14 +125,19 @@ def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
     holds = [(m, t) for m, t in zip(states.msgs, states.times) if m.state_name == "Hold"]
     assert any(m.digits_in_contact for m, _ in holds)
     assert all(max(m.actuator_torque) <= 0.15 + 1e-9 for m in states.msgs)
-    # The object stayed in the hand during Hold (the table is 8 cm below the palm).
-    z = z_at(poses, holds[0][1], t_hold_end)
-    assert z.size and z.min() > 0.0, z.min() if z.size else None
+    # Held: gripped from two sides over the Hold, and not moved; let go once open (the
+    # object still lies on the palm then: a criterion a released object fails).
+    share, n = gripped(contacts, t_hold, t_hold_end, grasp)
+    assert n > 20 and share >= 0.9, (share, n)
+    xyz = xyz_at(poses, t_hold, t_hold_end)
+    assert np.linalg.norm(xyz - xyz[0], axis=1).max() < 0.02
+    share, n = gripped(contacts, t_open - 0.4, t_open, grasp)
+    assert n > 10 and share == 0.0, (share, n)
     assert "reset" not in sim.output()
 
 
 def test_loss_of_input_keeps_the_object_held(graph, ros_node):
-    sim, ctl, states, poses, pub = start_pair(graph, ros_node, "power")
+    sim, ctl, states, poses, contacts, pub = start_pair(graph, ros_node, "power")
 
     def alive():
         return sim.alive() and ctl.alive()
@@ -122,8 +155,10 @@ def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     first = list(during[0][0].actuator_torque)
     assert all(list(m.actuator_torque) == first for m, _ in during)
     assert max(first) > 0
-    z = z_at(poses, t_lost, time.monotonic())
-    assert z.min() > 0.0                                     # not dropped
+    share, n = gripped(contacts, t_lost, time.monotonic(), "power")     # not let go
+    assert n > 50 and share >= 0.9, (share, n)
+    xyz = xyz_at(poses, t_lost, time.monotonic())
+    assert np.linalg.norm(xyz - xyz[0], axis=1).max() < 0.02
     # Input returns: an open signal opens.
     drive(ros_node, pub, [(0.3, "power", -0.6), (0.6, "power", 0.0)], alive)
     assert states.msgs[-1].state_name == "Neutral" and not states.msgs[-1].input_timed_out

@@ -7,15 +7,20 @@ from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from emg_classifier.lda import LDA, DegenerateTrainingData, ledoit_wolf_shrinkage
 
 
-def dataset(seed, n_per=60, k=6, p=12, sep=1.5):
+def dataset(seed, n_per=60, k=6, p=12, sep=0.5, n_test=40):
+    """Training features (x, y) of k Gaussian classes with a shared covariance, and test
+    features drawn from the same classes (``n_test`` each): where the classes overlap,
+    so that the posteriors compared are not all saturated at 0 and 1."""
     rng = np.random.default_rng(seed)
     a = rng.standard_normal((p, p))
     cov = a @ a.T / p + 0.1 * np.eye(p)
     means = rng.standard_normal((k, p)) * sep
+    scale = rng.uniform(0.01, 100, p)               # features of very different scales
     counts = rng.integers(n_per // 2, n_per * 2, k)
     x = np.vstack([rng.multivariate_normal(means[i], cov, counts[i]) for i in range(k)])
     y = np.repeat([f"c{i}" for i in range(k)], counts)
-    return x * rng.uniform(0.01, 100, p), y       # features of very different scales
+    xt = np.vstack([rng.multivariate_normal(means[i], cov, n_test) for i in range(k)])
+    return x * scale, y, xt * scale
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -25,11 +30,13 @@ def dataset(seed, n_per=60, k=6, p=12, sep=1.5):
     ({"shrinkage": 0.3}, {"solver": "lsqr", "shrinkage": 0.3}),
 ])
 def test_agrees_with_sklearn(seed, ours_kw, sk_kw):
-    x, y = dataset(seed)
-    xt, _ = dataset(seed + 100)
+    x, y, xt = dataset(seed)
     ours = LDA(**ours_kw).fit(x, y)
     ref = LinearDiscriminantAnalysis(**sk_kw).fit(x, y)
     assert list(ours.classes_) == list(ref.classes_)
+    # The test points are where the classifier is uncertain too, not only where it is sure.
+    top = ref.predict_proba(xt).max(axis=1)
+    assert np.mean(top < 0.99) > 0.5 and np.mean(top < 0.9) > 0.3, np.percentile(top, [5, 50])
     same = np.mean(ours.predict(xt) == ref.predict(xt))
     assert same >= 0.999
     assert np.max(np.abs(ours.predict_proba(xt) - ref.predict_proba(xt))) < 1e-6
@@ -41,7 +48,7 @@ def test_agrees_with_sklearn(seed, ours_kw, sk_kw):
 
 
 def test_priors_as_given():
-    x, y = dataset(7)
+    x, y, _ = dataset(7)
     pri = np.linspace(1, 2, 6)
     pri /= pri.sum()
     ours = LDA(priors=pri).fit(x, y)
@@ -58,7 +65,7 @@ def test_ledoit_wolf_intensity_matches_sklearn():
 
 
 def test_degenerate_training_data_is_a_clear_error():
-    x, y = dataset(1)
+    x, y, _ = dataset(1)
     with pytest.raises(DegenerateTrainingData, match=r"class\(es\) \['c9'\] have fewer than 2"):
         LDA().fit(np.vstack([x, x[:1]]), np.r_[y, ["c9"]])
     xc = x.copy()

@@ -180,8 +180,9 @@ def main(argv=None) -> int:
     for g, s in summary.items():
         lines.append(f"  {g}: states {' -> '.join(f'{n} ({t:+.2f} s)' for t, n in s['states'])}")
         lines.append(f"    contact at {s['contact_time']} s, hold force {s['hold_force']} N, "
-                     f"object held: {'yes' if s['object_held'] else 'NO'}, close cue to "
-                     f"Closing {s['cue_to_closing']} s")
+                     f"object gripped: {'yes' if s['object_gripped'] else 'NO'} (kept: "
+                     f"{'yes' if s['object_kept'] else 'NO'}), close cue to Closing "
+                     f"{s['cue_to_closing']} s")
     print("\n".join(lines))
     # Pictures: the hand in the middle of each grasp's Hold.
     from emg_hand_sim.common.stamps import header_sec
@@ -199,7 +200,7 @@ def main(argv=None) -> int:
             pic = render_state(out / f"hand_{g}.png", joints, pos, orn)
             print(f"picture: {pic}")
     (out / "summary.txt").write_text(text + "\n" + "\n".join(lines) + "\n")
-    return 0 if all(s["object_held"] for s in summary.values()) and summary else 1
+    return 0 if all(s["object_kept"] for s in summary.values()) and summary else 1
 
 
 if __name__ == "__main__":

@@ -194,12 +194,50 @@ def plot_fig8(bag, out, grasp="tripod") -> Path:
     return out
 
 
+#: The share of a Hold's contacts messages that must grip the object (emg_hand_sim.system.
+#: grip) for it to count as gripped; the rest allows for contacts that chatter.
+HELD_SHARE = 0.9
+#: [m] How far a kept object may move over the Hold (the hand is fixed).
+HELD_DRIFT = 0.02
+
+
+def _kept(poses) -> bool:
+    """Whether the object stayed on the hand over a Hold: above the table (z > 0) and
+    moved less than :data:`HELD_DRIFT`. An object lying on the open, palm-up hand is
+    kept too: see :func:`_gripped`."""
+    xyz = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for m in poses])
+    return bool(len(xyz)) and xyz[:, 2].min() > 0.0 and \
+        np.linalg.norm(xyz - xyz[0], axis=1).max() < HELD_DRIFT
+
+
+def _gripped(contacts, mass: float, friction: float) -> bool:
+    """Whether the object was gripped over a Hold (:mod:`emg_hand_sim.system.grip`) in
+    :data:`HELD_SHARE` of its contacts messages."""
+    from emg_hand_sim.hand.model import HandModel
+    from emg_hand_sim.system.grip import grip_force_needed, gripped_fraction
+    triples = [[(c.body_a, c.body_b, c.normal_force) for c in m.contacts] for m in contacts]
+    share = gripped_fraction(triples, HandModel(), grip_force_needed(mass, friction))
+    return share >= HELD_SHARE
+
+
+def _object_of_the_main_job() -> tuple:
+    """The object's mass [kg] and friction coefficient of config/hand_sim.yaml."""
+    import yaml
+
+    from emg_hand_sim.common.paths import config_path
+    params = yaml.safe_load(config_path("", "hand_sim.yaml").read_text())
+    params = params["hand_sim"]["ros__parameters"]
+    return params["object_mass"], params["friction"]
+
+
 def grasp_summary(bag) -> dict:
     """Per grasp: states visited (with times), contact time, hold force, whether the object
-    stayed held, and the delay from the close cue to Closing."""
+    stayed on the hand (:func:`_kept`) and whether it was gripped (:func:`_gripped`, for
+    the main job's object), and the delay from the close cue to Closing."""
     from emg_hand_sim.common.stamps import header_sec
     from emg_hand_sim.forearm.recording import read_bag
     st, sv, ct, js, po = _series(bag)
+    mass, friction = _object_of_the_main_job()
     cues = [(header_sec(m.header), m.intent) for _, m in
             read_bag(bag, {"/emg/intent"}).get("/emg/intent", [])]
     out = {}
@@ -213,14 +251,16 @@ def grasp_summary(bag) -> dict:
         touch = [t for t, m in st if a <= t <= b and m.digits_in_contact]
         forces = [sum(c.normal_force for c in m.contacts if c.body_b == "object")
                   for t, m in ct if holds and holds[0] <= t <= holds[-1]]
-        z = [m.pose.position.z for t, m in po if holds and holds[0] <= t <= holds[-1]]
+        during = [[m for t, m in series if holds and holds[0] <= t <= holds[-1]]
+                  for series in (ct, po)]
         closing = [t for t, m in st if a <= t <= b and m.state_name == "Closing"]
         close_cue = [t for t, i in cues if i == "hand_close" and a - 0.5 <= t <= b]
         out[grasp] = {
             "states": seq,
             "contact_time": round(touch[0] - a, 2) if touch else None,
             "hold_force": round(float(np.mean(forces)), 3) if forces else None,
-            "object_held": bool(z) and min(z) > 0.0,
+            "object_kept": bool(holds) and _kept(during[1]),
+            "object_gripped": bool(holds) and _gripped(during[0], mass, friction),
             "cue_to_closing": (round(closing[0] - close_cue[0], 3) if closing and close_cue
                                else None),
         }
