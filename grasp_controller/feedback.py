@@ -14,17 +14,33 @@ from emg_hand_sim.hand.model import DIGITS, HandModel
 RANGE_TOLERANCE = 0.1
 
 
+#: [N] A contact force beyond this is not the hand's (its actuators cannot press that hard).
+MAX_CONTACT_FORCE = 1000.0
+
+
 def joint_state_fault(hand: HandModel, names, positions) -> str | None:
     """What is wrong with a joint state (positions [rad] by name), or None: a hand joint
-    farther than :data:`RANGE_TOLERANCE` outside its range. Names the hand does not have
-    are left to the caller."""
+    missing, or farther than :data:`RANGE_TOLERANCE` outside its range. Other names are
+    left out."""
     known = set(hand.joint_names)
+    missing = known - set(names)
+    if missing:
+        return f"joints {sorted(missing)} missing"
     for name, q in zip(names, positions):
         if name in known:
             jt = hand.joint(name)
             if not jt.lower - RANGE_TOLERANCE <= q <= jt.upper + RANGE_TOLERANCE:
                 return (f"{name} at {q:g} rad, outside its range [{jt.lower:.3f}, "
                         f"{jt.upper:.3f}] rad")
+    return None
+
+
+def contacts_fault(forces) -> str | None:
+    """What is wrong with a contacts message's normal forces [N], or None: one that is
+    not finite, negative or beyond :data:`MAX_CONTACT_FORCE`."""
+    bad = [f for f in forces if not 0.0 <= f <= MAX_CONTACT_FORCE]
+    if bad:
+        return f"normal force {bad[0]:g} N outside [0, {MAX_CONTACT_FORCE:g}] N"
     return None
 
 
@@ -44,17 +60,27 @@ def digit_object_forces(hand: HandModel, contacts) -> dict:
 
 
 class ObjectSpeed:
-    """The object's speed [m/s] from successive stamped positions."""
+    """The object's speed [m/s] from successive stamped positions. A position or stamp
+    that is not finite is rejected (counted in ``rejected``; nothing changes); a stamp
+    before the last one starts afresh from it, so that one stamp far ahead holds the
+    estimate up for one position only."""
 
     def __init__(self):
         self.speed = None
+        self.rejected = 0
         self._last = None
 
     def update(self, t: float, position) -> float | None:
         """Take the position [m] at time t [s]; the speed since the previous one (None
-        before a second position, kept when the time does not advance)."""
+        before a second position and after a stamp that went back, kept when the time
+        does not advance or the input is rejected)."""
         pos = np.asarray(position, float)
+        if not (math.isfinite(t) and np.isfinite(pos).all()):
+            self.rejected += 1
+            return self.speed
         if self._last is not None and t > self._last[0]:
             self.speed = float(np.linalg.norm(pos - self._last[1]) / (t - self._last[0]))
+        elif self._last is not None and t < self._last[0]:
+            self.speed = None
         self._last = (t, pos)
         return self.speed

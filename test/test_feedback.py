@@ -30,12 +30,42 @@ def test_object_speed_from_successive_positions():
     assert speed.update(2.5, (9.0, 9.0, 9.0)) == pytest.approx(0.0)
 
 
+def test_a_bad_pose_never_poisons_the_speed_after_it():
+    speed = ObjectSpeed()
+    speed.update(1.0, (0.0, 0.0, 0.0))
+    assert speed.update(1.5, (0.3, 0.4, 0.0)) == pytest.approx(1.0)
+    assert speed.update(1.6, (math.nan, 0.0, 0.0)) == pytest.approx(1.0)      # rejected
+    assert speed.update(math.inf, (0.0, 0.0, 0.0)) == pytest.approx(1.0)      # rejected
+    assert speed.rejected == 2
+    assert speed.update(2.0, (0.3, 0.4, 0.0)) == pytest.approx(0.0)           # from 1.5
+    # One stamp far ahead: the next good one goes back, and starts afresh.
+    assert speed.update(1e9, (5.0, 5.0, 5.0)) == pytest.approx(0.0, abs=1e-8)
+    assert speed.update(2.5, (0.3, 0.4, 0.0)) is None
+    assert speed.update(3.0, (0.3, 0.9, 0.0)) == pytest.approx(1.0)
+
+
 def test_joint_states_outside_the_joints_ranges_are_a_fault():
     from grasp_controller.feedback import RANGE_TOLERANCE, joint_state_fault
     hand = HandModel()
+    names = list(hand.joint_names)
+    rest = [hand.joint(j).lower for j in names]
+
+    def fault(**q):
+        return joint_state_fault(hand, names + ["other"], [
+            q.get(j, r) for j, r in zip(names, rest)] + [99.0])
+
     mcp = hand.joint("index_mcp_flex")
-    assert joint_state_fault(hand, ["index_mcp_flex", "other"], [mcp.upper, 99.0]) is None
-    assert joint_state_fault(hand, ["index_mcp_flex"], [mcp.lower - RANGE_TOLERANCE / 2]) is None
-    fault = joint_state_fault(hand, ["index_mcp_flex"], [mcp.upper + 2 * RANGE_TOLERANCE])
-    assert fault and "index_mcp_flex" in fault
-    assert joint_state_fault(hand, ["wrist_rotation"], [-100.0])
+    assert fault() is None and fault(index_mcp_flex=mcp.upper) is None
+    assert fault(index_mcp_flex=mcp.lower - RANGE_TOLERANCE / 2) is None
+    assert "index_mcp_flex" in fault(index_mcp_flex=mcp.upper + 2 * RANGE_TOLERANCE)
+    assert "wrist_rotation" in fault(wrist_rotation=-100.0)
+    # A joint state without every joint of the hand is not the hand's.
+    assert "missing" in joint_state_fault(hand, ["index_mcp_flex"], [mcp.upper])
+    assert "missing" in joint_state_fault(hand, ["a", "b"], [0.0, 0.0])
+
+
+def test_contact_forces_that_are_not_the_hands_are_a_fault():
+    from grasp_controller.feedback import MAX_CONTACT_FORCE, contacts_fault
+    assert contacts_fault([]) is None and contacts_fault([0.0, MAX_CONTACT_FORCE]) is None
+    for bad in (math.nan, math.inf, -0.1, 1e308):
+        assert "outside" in contacts_fault([1.0, bad])

@@ -7,9 +7,10 @@ Subscribes to ``sensing_vector`` (myo_hand/SensingVector), ``joint_states``
 at ``rate`` and at once on every accepted sensing vector, and ``grasp_controller/state``
 (myo_hand/ControllerState) on every change and at ``state_rate``. Runs on the node's clock
 (simulated time with ``use_sim_time``).
-Invalid input (unknown grasp, H out of [-1, 1], NaN, joint states whose sizes or values
-are wrong) is rejected with a rate-limited warning and changes nothing; a rejected joint
-state does not count as hearing from the hand.
+Invalid input (unknown grasp, H out of [-1, 1], NaN, joint states whose sizes, names or
+values are wrong, contact forces outside [0, 1000] N, object poses with NaN) is rejected
+with a rate-limited warning and changes nothing; a rejected joint state does not count as
+hearing from the hand.
 Its grip survives a restart of its process: it saves what it holds to ``resume_file`` and a
 new controller resumes from it (grasp_controller.resume); while the hand has not yet
 confirmed a resumed Hold, it commands nothing (the hand keeps its last command).
@@ -35,7 +36,8 @@ from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.stamps import header_sec
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
-from grasp_controller.feedback import ObjectSpeed, digit_object_forces, joint_state_fault
+from grasp_controller.feedback import (
+    ObjectSpeed, contacts_fault, digit_object_forces, joint_state_fault)
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.resume import ResumeFileError, default_path, load, save
 from grasp_controller.state_machine import State
@@ -167,12 +169,19 @@ class GraspControllerNode(Node):
         self.state_time = self.now()
 
     def on_contacts(self, msg: Contacts) -> None:
+        fault = contacts_fault([c.normal_force for c in msg.contacts])
+        if fault is not None:
+            self.warn.warn("contacts", f"rejected contacts: {fault}")
+            return
         self.digit_force = digit_object_forces(
             self.hand_model, ((c.body_a, c.body_b, c.normal_force) for c in msg.contacts))
 
     def on_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
+        rejected = self.speed.rejected
         self.object_speed = self.speed.update(header_sec(msg.header), (p.x, p.y, p.z))
+        if self.speed.rejected != rejected:
+            self.warn.warn("pose", "rejected object pose: NaN or infinite position")
 
     def on_timer(self) -> None:
         t = self.now()
