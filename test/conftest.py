@@ -44,6 +44,23 @@ def graph(tmp_path):
     print(g.report())
 
 
+@pytest.fixture(scope="session")
+def main_job(tmp_path_factory):
+    """The main job (``python -m emg_hand_sim.system.demo``), run once for the session: its
+    output folder, stdout, every message of its bag, the grasp summary and windows."""
+    import subprocess
+    from harness import ROOT
+    out = tmp_path_factory.mktemp("demo")
+    run = subprocess.run([sys.executable, "-m", "emg_hand_sim.system.demo", "--out", str(out)],
+                         capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    from emg_hand_sim.forearm.recording import read_bag
+    from emg_hand_sim.system.figures import grasp_summary, grasp_windows
+    bag = out / "bag"
+    return {"out": out, "stdout": run.stdout, "msgs": read_bag(bag),
+            "summary": grasp_summary(bag), "windows": grasp_windows(bag)}
+
+
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     """With ``-m faults`` (make faults): a table of the fault tests (test, what was tried,
     result, what was lost) and, last, ``faults_survived: N/M``."""

@@ -2,8 +2,8 @@
 controller to the simulator, every node its own installed process, on simulated time;
 the paper's lateral then tripod grasps; bag, figures, pictures, summary.
 
-The graph runs once for the module; each grasp has its own test of what the paper's
-Section IV shows for it."""
+The graph runs once for the session (the ``main_job`` fixture of conftest.py); each grasp
+has its own test of what the paper's Section IV shows for it."""
 import subprocess
 import sys
 
@@ -18,35 +18,22 @@ TOPICS = ("/emg/raw", "/emg/intent", "/emg/features", "/sensing_vector",
 DIGITS = ("thumb", "index", "middle", "ring", "little")
 
 
-@pytest.fixture(scope="module")
-def demo(tmp_path_factory):
-    out = tmp_path_factory.mktemp("demo")
-    run = subprocess.run([sys.executable, "-m", "emg_hand_sim.system.demo", "--out", str(out)],
-                         capture_output=True, text=True, timeout=300, cwd=ROOT)
-    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
-    from emg_hand_sim.system.figures import grasp_summary, grasp_windows
-    from emg_hand_sim.forearm.recording import read_bag
-    bag = out / "bag"
-    return {"out": out, "stdout": run.stdout, "msgs": read_bag(bag),
-            "summary": grasp_summary(bag), "windows": grasp_windows(bag)}
-
-
 def sec(header):
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
-def test_outputs_and_a_complete_bag(demo):
-    out, msgs = demo["out"], demo["msgs"]
+def test_outputs_and_a_complete_bag(main_job):
+    out, msgs = main_job["out"], main_job["msgs"]
     for topic in TOPICS:
         assert msgs.get(topic), topic
-    assert set(demo["summary"]) == {"lateral", "tripod"}
+    assert set(main_job["summary"]) == {"lateral", "tripod"}
     for name in ("fig7_lateral.png", "fig8_tripod.png", "hand_lateral.png", "hand_tripod.png",
                  "emg_features.png", "summary.txt"):
         assert (out / name).stat().st_size > 1000, name
-    assert demo["stdout"].count("(kept: yes)") == 2
+    assert main_job["stdout"].count("(kept: yes)") == 2
     # The tripod grasp always grips the box; the lateral grasp, in about one run of three,
     # only rests the thumb on it (docs/main_job.md).
-    assert "object gripped: yes" in demo["stdout"].split("tripod:")[-1]
+    assert "object gripped: yes" in main_job["stdout"].split("tripod:")[-1]
     # One clock per bag: every message (the early /rosout lines too) on simulated time, so
     # that the bag lasts the run (metadata.yaml, as ros2 bag info and Foxglove show it).
     import yaml
@@ -93,12 +80,12 @@ def closing_digits(grasp):
 
 
 @pytest.mark.parametrize("grasp", ["lateral", "tripod"])
-def test_grasp_as_in_the_paper(demo, grasp):
+def test_grasp_as_in_the_paper(main_job, grasp):
     from emg_hand_sim.hand.bond_graph import default_digit
     from emg_hand_sim.hand.model import HandModel
     model = HandModel()
-    msgs, summary = demo["msgs"], demo["summary"][grasp]
-    a, b = demo["windows"][grasp]
+    msgs, summary = main_job["msgs"], main_job["summary"][grasp]
+    a, b = main_job["windows"][grasp]
     states = [(sec(m.header), m) for _, m in msgs["/grasp_controller/state"]
               if a - 0.01 <= sec(m.header) <= b + 1.0]
     names = [n for _, n in summary["states"]]
@@ -163,10 +150,10 @@ def test_grasp_as_in_the_paper(demo, grasp):
     assert summary["cue_to_closing"] is not None and 0 < summary["cue_to_closing"] < 0.125
 
 
-def test_the_figures_command_draws_a_bags_figures(demo, tmp_path):
+def test_the_figures_command_draws_a_bags_figures(main_job, tmp_path):
     # The README's `python -m emg_hand_sim.system.figures BAG OUT_DIR`, on the main job's bag.
     run = subprocess.run([sys.executable, "-m", "emg_hand_sim.system.figures",
-                          str(demo["out"] / "bag"), str(tmp_path)], capture_output=True,
+                          str(main_job["out"] / "bag"), str(tmp_path)], capture_output=True,
                          text=True, timeout=120, cwd=ROOT)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     for name in ("fig7_lateral.png", "fig8_tripod.png", "emg_features.png"):

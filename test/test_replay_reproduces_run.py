@@ -37,10 +37,10 @@ def state_runs(bag):
     return [n for i, n in enumerate(names) if i == 0 or names[i - 1] != n]
 
 
-def test_replay_reproduces_decisions_and_states(tmp_path):
-    run_demo(tmp_path / "live")
-    run_demo(tmp_path / "replay", "--replay", str(tmp_path / "live" / "bag"))
-    live, raw_live = decisions(tmp_path / "live" / "bag")
+def test_replay_reproduces_decisions_and_states(tmp_path, main_job):
+    live_bag = main_job["out"] / "bag"
+    run_demo(tmp_path / "replay", "--replay", str(live_bag))
+    live, raw_live = decisions(live_bag)
     again, raw_again = decisions(tmp_path / "replay" / "bag")
     # The replay restamps the recorded timeline to its own start: the shift is the same for
     # every chunk (the same raw chunk, by its sequence number, in both bags).
@@ -61,4 +61,4 @@ def test_replay_reproduces_decisions_and_states(tmp_path):
               if live_by_key[k][:2] != again_by_key[k][:2]
               or abs(live_by_key[k][2] - again_by_key[k][2]) > 1e-6]
     assert not differ, differ[:5]
-    assert state_runs(tmp_path / "live" / "bag") == state_runs(tmp_path / "replay" / "bag")
+    assert state_runs(live_bag) == state_runs(tmp_path / "replay" / "bag")

@@ -57,7 +57,7 @@ class EmgClassifierNode(Node):
         self.nonnegative = [i for i, f in enumerate(self.model.feature_names) if f in NONNEGATIVE]
         self.pub = self.create_publisher(SensingVector, "sensing_vector", qos.STREAM)
         self.sub = linked_subscription(self, EmgFeatures, "emg/features", self.on_features,
-                                       qos.STREAM)
+                                       qos.STREAM_IN)
         ev = self.model.evaluation.get("heldout", {})
         self.get_logger().info(
             f"model {path}: {len(self.model.classes)} classes, features "

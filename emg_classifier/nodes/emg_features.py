@@ -68,7 +68,7 @@ class EmgFeaturesNode(Node):
         self.pipeline = FeaturePipeline(self.cfg)
         self.warn = warner(self)
         self.pub = self.create_publisher(EmgFeatures, "emg/features", qos.STREAM)
-        self.sub = linked_subscription(self, EmgRaw, "emg/raw", self.on_raw, qos.STREAM)
+        self.sub = linked_subscription(self, EmgRaw, "emg/raw", self.on_raw, qos.STREAM_IN)
         self.frame_id = ""
         self.chunks_in = 0
         self.last_sequence = None

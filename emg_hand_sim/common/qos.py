@@ -1,7 +1,8 @@
 """The QoS profiles of the graph's topics, as the README's topic table lists them.
 
 A publisher uses its topic's profile from :data:`TOPIC_QOS`; a subscriber uses the same
-profile, or :data:`LATEST` where only the newest message counts.
+profile, :data:`STREAM_IN` for the EMG streams, or :data:`LATEST` where only the newest
+message counts.
 """
 from __future__ import annotations
 
@@ -14,8 +15,13 @@ def _reliable(depth: int, latched: bool = False) -> QoSProfile:
                       else DurabilityPolicy.VOLATILE)
 
 
-#: The streams of the EMG pipeline: deep enough for a few seconds of a late reader.
-STREAM = _reliable(200)
+#: The streams of the EMG pipeline, as their publishers offer them: deep enough for a few
+#: seconds of a late reader, and kept (transient local) for a reader that asks, so that
+#: the recorder, which subscribes once it sees a topic, has a stream from its first message.
+STREAM = _reliable(200, latched=True)
+#: The same streams as the pipeline's nodes take them: only what comes after they
+#: subscribed (volatile), never a stale backlog of EMG to act on.
+STREAM_IN = _reliable(200)
 #: Intent cues: every change, the last ones kept for a late subscriber (the recorder).
 CUES = _reliable(10, latched=True)
 #: Commands sent to the intent source by a person, GUI or test.

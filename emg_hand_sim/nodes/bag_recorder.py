@@ -73,8 +73,11 @@ class BagRecorder(Node):
                 self.skipped.add(topic)
                 continue
             # Match the publishers' durability: latched topics (transient local) are
-            # subscribed likewise so their last message is recorded too.
+            # subscribed likewise so their kept messages are recorded too. A topic seen
+            # through its subscribers only waits for a publisher to match.
             infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
             latched = any(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
                           for i in infos)
             # KEEP_ALL: a reliable publisher waits for us rather than overwrite what we have

@@ -111,7 +111,8 @@ class GraspControllerNode(Node):
                                              qos.CONTROL)
         self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state",
                                                qos.CONTROL)
-        linked_subscription(self, SensingVector, "sensing_vector", self.on_sensing, qos.STREAM)
+        linked_subscription(self, SensingVector, "sensing_vector", self.on_sensing,
+                            qos.STREAM_IN)
         linked_subscription(self, JointState, "joint_states", self.on_joints, qos.LATEST)
         linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, qos.LATEST)
         linked_subscription(self, PoseStamped, "object/pose", self.on_pose, qos.LATEST)
