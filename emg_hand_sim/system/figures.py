@@ -129,15 +129,21 @@ def _grasp_series(bag, grasp: str, before: float, after: float = 0.5):
 _HAND = None
 
 
-def _digit_force(contacts_msg, digit):
-    """Normal force [N] of the digit on the object: contacts of the segments it moves
-    (not the palm's) with bodies that are not the hand's."""
+def _hand():
+    """The default hand model, built once (the figures name the digit of each segment)."""
     global _HAND
     if _HAND is None:
         from emg_hand_sim.hand.model import HandModel
         _HAND = HandModel()
+    return _HAND
+
+
+def _digit_force(contacts_msg, digit):
+    """Normal force [N] of the digit on the object: contacts of the segments it moves
+    (not the palm's) with bodies that are not the hand's."""
+    hand = _hand()
     return sum(c.normal_force for c in contacts_msg.contacts
-               if _HAND.digit_moving(c.body_a) == digit and c.body_b not in _HAND.segments)
+               if hand.digit_moving(c.body_a) == digit and c.body_b not in hand.segments)
 
 
 def plot_fig7(bag, out, grasp="lateral") -> Path:
@@ -213,10 +219,9 @@ def _kept(poses) -> bool:
 def _gripped(contacts, mass: float, friction: float) -> bool:
     """Whether the object was gripped over a Hold (:mod:`emg_hand_sim.system.grip`) in
     :data:`HELD_SHARE` of its contacts messages."""
-    from emg_hand_sim.hand.model import HandModel
     from emg_hand_sim.system.grip import grip_force_needed, gripped_fraction
     triples = [[(c.body_a, c.body_b, c.normal_force) for c in m.contacts] for m in contacts]
-    share = gripped_fraction(triples, HandModel(), grip_force_needed(mass, friction))
+    share = gripped_fraction(triples, _hand(), grip_force_needed(mass, friction))
     return share >= HELD_SHARE
 
 
@@ -251,16 +256,16 @@ def grasp_summary(bag) -> dict:
         touch = [t for t, m in st if a <= t <= b and m.digits_in_contact]
         forces = [sum(c.normal_force for c in m.contacts if c.body_b == "object")
                   for t, m in ct if holds and holds[0] <= t <= holds[-1]]
-        during = [[m for t, m in series if holds and holds[0] <= t <= holds[-1]]
-                  for series in (ct, po)]
+        hold_contacts, hold_poses = ([m for t, m in series if holds and
+                                      holds[0] <= t <= holds[-1]] for series in (ct, po))
         closing = [t for t, m in st if a <= t <= b and m.state_name == "Closing"]
         close_cue = [t for t, i in cues if i == "hand_close" and a - 0.5 <= t <= b]
         out[grasp] = {
             "states": seq,
             "contact_time": round(touch[0] - a, 2) if touch else None,
             "hold_force": round(float(np.mean(forces)), 3) if forces else None,
-            "object_kept": bool(holds) and _kept(during[1]),
-            "object_gripped": bool(holds) and _gripped(during[0], mass, friction),
+            "object_kept": bool(holds) and _kept(hold_poses),
+            "object_gripped": bool(holds) and _gripped(hold_contacts, mass, friction),
             "cue_to_closing": (round(closing[0] - close_cue[0], 3) if closing and close_cue
                                else None),
         }
