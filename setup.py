@@ -16,5 +16,6 @@ setup(
     packages=find_packages(include=["emg_hand_sim*", "emg_classifier*",
                                     "grasp_controller*"]),
     install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "PyWavelets>=1.4",
-                      "pybullet>=3.2", "numba>=0.58", "matplotlib>=3.7", "rosbags>=0.10"],
+                      "pybullet>=3.2", "numba>=0.58", "matplotlib>=3.7", "rosbags>=0.10",
+                      "mcap>=1.2"],
 )

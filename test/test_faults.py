@@ -158,3 +158,55 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     t_cue = min(stamp_sec(m.header) for m in cues.msgs if m.intent == "hand_open")
     t_open = stamp_sec(opening()[0].header)
     assert t_cue < t_open < t_cue + OPEN_CUE_BOUND, (t_cue, t_open)
+
+
+def sequences(bag, topic, field, read):
+    """The ``field`` of every ``topic`` message in ``bag`` as read by ``read``."""
+    from rclpy.serialization import deserialize_message
+    from emg_hand_sim.nodes.bag_recorder import message_class
+    out = []
+    for bm in read(bag, {topic}):
+        out.append(getattr(deserialize_message(bm.raw, message_class(bm.msgtype)), field))
+    return out
+
+
+#: The EMG streams and the field that numbers their messages.
+NUMBERED = {"/emg/raw": "sequence", "/emg/features": "window_index"}
+
+
+@pytest.mark.slow
+def test_the_recorder_killed_during_hold_loses_nothing(
+        graph, ros_node, held_graph, tmp_path, request):
+    from myo_hand.msg import EmgRaw
+    from emg_hand_sim.forearm.bag_recovery import iter_readable
+    from emg_hand_sim.forearm.recording import iter_bag
+    request.node.user_properties.append(("tried", "SIGKILL bag_recorder in Hold, restart"))
+    raws = Collector(ros_node, EmgRaw, "/emg/raw")
+    spin_until(ros_node, lambda: len(raws.msgs) > 40, 10, "a second of raw EMG")
+    victim = proc_of(graph, "bag_recorder")
+    os.killpg(victim.popen.pid, signal.SIGKILL)
+    victim.wait_exit(10)
+    t_kill = time.monotonic()
+    # Started again at once, to a new bag: the streams' publishers keep their last 200
+    # messages (5 s) for it.
+    again = start_node(graph, "bag_recorder", "-p", f"output:={tmp_path / 'bag.restarted'}",
+                       "-p", "use_sim_time:=true", params_file=False,
+                       log_name="bag_recorder_restarted.log")
+    spin_until(ros_node, lambda: "recording /emg/features" in again.output(), 30,
+               "the restarted recorder", [again])
+    spin_until(ros_node, lambda: time.monotonic() > t_kill + 8.0, 10, "more of the run")
+    assert again.stop() == 0, again.output()
+    # The killed recorder's bag holds, once rescued, all it had received up to its last
+    # flush (flush_period 0.2 s): every chunk the test had a second before the kill.
+    killed = sequences(tmp_path / "bag", "/emg/raw", "sequence", iter_readable)
+    early = [m.sequence for m, t in zip(raws.msgs, raws.times) if t < t_kill - 1.0]
+    assert set(early) <= set(killed), sorted(set(early) - set(killed))[:10]
+    # The two bags together hold every message of the numbered streams, from the first.
+    lost = 0
+    for topic, field in NUMBERED.items():
+        both = set(sequences(tmp_path / "bag", topic, field, iter_readable))
+        both |= set(sequences(tmp_path / "bag.restarted", topic, field, iter_bag))
+        missing = set(range(max(both) + 1)) - both
+        lost += len(missing)
+        assert not missing, (topic, sorted(missing)[:10])
+    request.node.user_properties.append(("lost", lost))

@@ -24,7 +24,9 @@ def synthetic_session(seconds=2.0):
     return np.vstack(out).astype(np.float32).astype(float), cues
 
 
-def write_bag(path, x, cues, t0=50.0):
+def write_bag(path, x, cues, t0=50.0, flush_every=0):
+    """A bag of the session; ``flush_every`` > 0: handed to the OS every that many chunks,
+    as the recorder does at its flush period."""
     from myo_hand.msg import EmgRaw, UserIntent
     with BagWriter(path) as w:
         w.add_topic("/emg/raw", "myo_hand/msg/EmgRaw")
@@ -42,6 +44,8 @@ def write_bag(path, x, cues, t0=50.0):
                 [f"ch{i}" for i in range(8)], 20, k
             m.data = array.array("f", x[20 * k:20 * k + 20].astype(np.float32).tobytes())
             w.write("/emg/raw", int(t * 1e9), serialize_message(m))
+            if flush_every and k % flush_every == flush_every - 1:
+                w.flush()
 
 
 def test_bag_round_trip_in_core(tmp_path):
@@ -127,9 +131,9 @@ def test_replay_without_source_fails_at_startup(graph):
     assert "parameter 'source' is required" in proc.output()
 
 
-def _truncated_bag(tmp_path):
+def _truncated_bag(tmp_path, flush_every=0):
     x, cues = synthetic_session(1.0)
-    write_bag(tmp_path / "bag", x, cues)
+    write_bag(tmp_path / "bag", x, cues, flush_every=flush_every)
     mcap = next((tmp_path / "bag").glob("*.mcap"))
     data = mcap.read_bytes()
     mcap.write_bytes(data[:len(data) // 2])          # a recording cut off half way
@@ -167,3 +171,19 @@ def test_training_on_a_truncated_bag_is_one_line_and_exit_2(tmp_path):
     assert r.returncode == 2, r.stdout + r.stderr
     assert r.stderr.strip().count("\n") == 0 and "not a readable rosbag2 bag" in r.stderr, \
         r.stderr
+
+
+@pytest.mark.faults
+def test_replay_with_recover_publishes_what_a_truncated_bag_holds(graph, ros_node, tmp_path):
+    from myo_hand.msg import EmgRaw
+    from emg_hand_sim.forearm.bag_recovery import iter_readable
+    bag, _ = _truncated_bag(tmp_path, flush_every=5)
+    readable = [m for m in iter_readable(bag, {"/emg/raw"})]
+    assert 5 <= len(readable) < 50           # the first half's complete chunks of 50
+    raws = Collector(ros_node, EmgRaw, "/emg/raw")
+    rep = graph.start("emg_replay", params={"source": str(bag), "recover": True,
+                                            "rate": 2.0}, node_name="emg_replay")
+    spin_until(ros_node, lambda: not rep.alive(), 30, "the replay to finish")
+    assert rep.popen.returncode == 0, rep.output()
+    spin_until(ros_node, lambda: len(raws.msgs) >= len(readable), 5, "the readable chunks")
+    assert [m.sequence for m in raws.msgs] == list(range(len(readable)))

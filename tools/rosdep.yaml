@@ -22,3 +22,13 @@ python3-rosbags-pip:
   ubuntu:
     pip:
       packages: [rosbags]
+python3-mcap-pip:
+  debian:
+    pip:
+      packages: [mcap]
+  fedora:
+    pip:
+      packages: [mcap]
+  ubuntu:
+    pip:
+      packages: [mcap]

@@ -52,9 +52,24 @@ class RecordingError(ValueError):
 
 
 def _bag_errors():
+    """What rosbags raises for a bag it cannot read (a directory without metadata.yaml:
+    FileNotFoundError)."""
     from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag2 import ReaderError
-    return AnyReaderError, ReaderError
+    return AnyReaderError, ReaderError, FileNotFoundError
+
+
+def _unreadable(path, exc) -> str:
+    """What is wrong with a bag, and what rescues the readable part of one that has its
+    storage files (:mod:`emg_hand_sim.forearm.bag_recovery`)."""
+    path = Path(path)
+    files = [*path.glob("*.mcap"), *path.glob("*.db3")] if path.is_dir() else []
+    hint = ""
+    if files and not (path / "metadata.yaml").exists():
+        hint = "; it was never closed (its recorder killed?): bag-recover rescues what it holds"
+    elif files or path.suffix == ".mcap":
+        hint = "; bag-recover rescues what its complete records hold"
+    return f"{path}: not a readable rosbag2 bag ({exc}){hint}"
 
 
 def iter_bag(path, topics=None) -> Iterator[BagMessage]:
@@ -68,7 +83,7 @@ def iter_bag(path, topics=None) -> Iterator[BagMessage]:
             for conn, t, raw in reader.messages(connections=conns):
                 yield BagMessage(conn.topic, conn.msgtype, int(t), bytes(raw))
     except _bag_errors() as exc:
-        raise RecordingError(f"{path}: not a readable rosbag2 bag ({exc})") from None
+        raise RecordingError(_unreadable(path, exc)) from None
 
 
 def read_bag(path, topics=None) -> dict[str, list]:
@@ -83,7 +98,7 @@ def read_bag(path, topics=None) -> dict[str, list]:
                 out.setdefault(conn.topic, []).append(
                     (int(t), reader.deserialize(raw, conn.msgtype)))
     except _bag_errors() as exc:
-        raise RecordingError(f"{path}: not a readable rosbag2 bag ({exc})") from None
+        raise RecordingError(_unreadable(path, exc)) from None
     return out
 
 
@@ -195,6 +210,19 @@ class BagWriter:
     def write(self, topic: str, log_time_ns: int, raw: bytes) -> None:
         self._writer.write(self._conns[topic], int(log_time_ns), raw)
         self.counts[topic] += 1
+
+    def flush(self) -> None:
+        """Hand everything written so far to the operating system: a process killed from
+        now on leaves it readable (:mod:`emg_hand_sim.forearm.bag_recovery`). The pending
+        mcap chunk is closed and written (rosbags keeps up to 1 MiB of it in memory), or
+        the sqlite3 transaction committed."""
+        storage = self._writer.storage
+        if hasattr(storage, "close_chunk"):
+            if storage.chunk.bio.tell():
+                storage.close_chunk()
+            storage.bio.flush()
+        else:
+            storage.conn.commit()
 
     def close(self) -> None:
         self._writer.close()

@@ -4,7 +4,9 @@ Records every topic it discovers (or the ones given), custom messages included, 
 their definitions, so that ``ros2 bag``, Foxglove or ``rosbags`` read the bag without
 this package. Messages are written as received (serialised CDR, no conversion), each
 with its receive time on the node's one clock as log time (simulated time with
-``use_sim_time``: what comes before the first /clock is logged at 0). On a ROS install,
+``use_sim_time``: what comes before the first /clock is logged at 0). What was written is
+handed to the operating system every ``flush_period``: a recorder killed leaves a bag
+without its metadata whose data up to the last flush ``bag-recover`` rescues. On a ROS install,
 ``ros2 bag record -a`` records the same topics.
 """
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -25,6 +28,9 @@ PARAMS = [
     Param("exclude", ["/parameter_events"], "", "topics never recorded"),
     Param("storage", "mcap", "", "rosbag2 storage plugin", choices=("mcap", "sqlite3")),
     Param("discovery_period", 0.2, "s", "how often new topics are looked for", low=0.01,
+          high=10.0),
+    Param("flush_period", 0.2, "s", "how often what was written is handed to the operating "
+          "system: a recorder killed loses at most this much (steady time)", low=0.01,
           high=10.0),
     Param("queue_depth", 2000, "1", "subscription queue depth per topic", low=10,
           high=1000000),
@@ -54,8 +60,11 @@ class BagRecorder(Node):
         self.skipped = set()
         self.closed = False
         self.received = 0
-        self.timer = self.create_timer(params["discovery_period"], self.discover,
-                                       clock=None)
+        # On the steady clock: both go on while simulated time stands still or has not
+        # started yet.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timer = self.create_timer(params["discovery_period"], self.discover, clock=steady)
+        self.flush_timer = self.create_timer(params["flush_period"], self.flush, clock=steady)
         self.discover()
         what = 'every topic' if not self.wanted else sorted(self.wanted)
         self.get_logger().info(f"recording {what} to {out} ({params['storage']})")
@@ -105,6 +114,10 @@ class BagRecorder(Node):
         # One clock per bag: the node's (simulated time with use_sim_time, where what comes
         # before the first /clock is logged at its time 0).
         self.writer.write(topic, self.get_clock().now().nanoseconds, raw)
+
+    def flush(self) -> None:
+        if not self.closed:
+            self.writer.flush()
 
     def close(self) -> None:
         if self.closed:

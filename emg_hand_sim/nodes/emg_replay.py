@@ -20,6 +20,7 @@ from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_top
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.clock import ClockSteps
 from emg_hand_sim.common.stamps import sec_to_stamp, stamp_to_sec
+from emg_hand_sim.forearm.bag_recovery import iter_readable
 from emg_hand_sim.forearm.recording import CHUNK_DURATION, iter_bag, load_samples
 from myo_hand.msg import EmgRaw, UserIntent
 
@@ -28,6 +29,8 @@ PARAMS = [
     Param("format", "auto", "", "source format", choices=("auto", "bag", "csv", "npz")),
     Param("bag_topic", "/emg/raw", "", "raw-EMG topic inside the bag"),
     Param("bag_intent_topic", "/emg/intent", "", "intent-cue topic inside the bag"),
+    Param("recover", False, "", "a bag that was never closed or is truncated: replay what "
+          "its complete records hold (false: refuse it)"),
     Param("replay_intent", True, "", "also publish the bag's intent cues on emg/intent"),
     Param("sample_rate", 0.0, "Hz", "sample rate of a CSV file (NPZ and bags carry theirs)",
           low=0.0, high=100000.0),
@@ -86,7 +89,8 @@ class EmgReplay(Node):
         if self.params["replay_intent"]:
             topics.add(self.params["bag_intent_topic"])
         msgs = []
-        for bm in iter_bag(path, topics):
+        read = iter_readable if self.params["recover"] else iter_bag
+        for bm in read(path, topics):
             if bm.topic == self.params["bag_topic"]:
                 msgs.append(deserialize_message(bm.raw, EmgRaw))
             else:
