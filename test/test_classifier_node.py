@@ -113,33 +113,53 @@ def start_classifier(graph, ros_node):
 @pytest.mark.faults
 def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     from myo_hand.msg import EmgFeatures
+    from emg_classifier.sensing import SensingVectorBuilder
     m, svs, pub, cl = start_classifier(graph, ros_node)
+    rng = np.random.default_rng(4)
+    base = np.array([1e-5] * 8 + [60.0] * 8 + [80.0] * 8 + [1e-4] * 8 + [1.2e-5] * 8)
 
-    def feat(values, names=None, k=0):
+    def feat(k, values, names=None, channels=None, sec=None):
         f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
                         window_index=k)
-        f.header.stamp.sec, f.header.stamp.nanosec = 100 + k, 0    # to match decisions
-        f.channel_names = m.channel_names
+        f.header.stamp.sec = 100 + k if sec is None else sec    # to match decisions
+        f.channel_names = channels or m.channel_names
         f.feature_names = names or m.feature_names
         f.values = list(values)
         return f
 
-    good = [1e-5] * 8 + [60.0] * 8 + [80.0] * 8 + [1e-4] * 8 + [1.2e-5] * 8
-    pub.publish(feat(good, k=0))
-    pub.publish(feat([float("nan")] + good[1:], k=1))
-    pub.publish(feat(good[:-1], k=2))
-    pub.publish(feat(good, names=["MAV", "ZC", "SSC", "WL", "VAR"], k=3))
-    pub.publish(feat([-1e-5] + good[1:], k=5))                 # a negative MAV
-    pub.publish(feat(good, k=4))
-    spin_until(ros_node, lambda: len(svs.msgs) >= 2, 10, "two sensing vectors", [cl])
-    # Quiet for a while: nothing else comes, and the two are the good windows' decisions.
+    good = [base * rng.uniform(0.5, 2.0, base.size) for _ in range(12)]
+    nan, neg = base.copy(), base.copy()
+    nan[3], neg[0] = np.nan, -1e-5
+    bad = [nan, np.r_[np.inf, base[1:]], base[:-1], [], np.zeros(10 ** 6), neg,
+           dict(names=["MAV", "ZC", "SSC", "WL", "VAR"]),
+           dict(channels=[f"emg{i}" for i in range(8)])]
+    # Between the good ones: each malformed message, and two that are taken (features of
+    # 1e308: a decision marked rejected; a stamp far back: its decision, stamped so).
+    sent = []                                     # (stamp sec, published, rejected)
+    for k, values in enumerate(good):
+        pub.publish(feat(k, values))
+        sent.append((100 + k, True, None))
+        if k < len(bad):
+            b = bad[k]
+            pub.publish(feat(50 + k, base, **b) if isinstance(b, dict) else feat(50 + k, b))
+    pub.publish(feat(70, np.full(base.size, 1e308)))
+    pub.publish(feat(71, good[0], sec=1))
+    ref = SensingVectorBuilder(m, 1, 0.6, "", 8)
+    want = [ref.update(np.asarray(v).reshape(len(m.feature_names), -1)) for v in good]
+    spin_until(ros_node, lambda: len(svs.msgs) >= len(good) + 2, 10, "the sensing vectors",
+               [cl])
     quiet(ros_node, [cl])
-    assert cl.alive() and [m.header.stamp.sec for m in svs.msgs] == [100, 104]
-    assert not any(m.rejected for m in svs.msgs)
+    assert cl.alive()
+    assert [v.header.stamp.sec for v in svs.msgs] == [100 + k for k in range(12)] + [170, 1]
+    # The good messages' decisions are those of the good messages alone.
+    assert [(v.decision, v.rejected) for v in svs.msgs[:12]] == \
+        [(w.decision, w.rejected) for w in want]
+    assert svs.msgs[12].rejected and svs.msgs[12].confidence == 0.0
     cl.stop()
     log = cl.output()
-    assert "NaN" in log and "39 values, expected 40" in log and "'VAR'" in log, log
-    assert "rejected features message 5: negative values" in log, log
+    for said in ("NaN or infinite", "39 values, expected 40", "'VAR'", "negative values"):
+        assert said in log, (said, log)
+    assert "rejected features message 50" in log, log
 
 
 def _mismatched(k=0):

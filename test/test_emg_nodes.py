@@ -115,8 +115,10 @@ def test_bad_scenario_fails_at_startup(graph, tmp_path):
     assert "unknown intent 'jump'" in proc.output()
 
 
+@pytest.mark.faults
 def test_features_node_rejects_bad_chunks_and_keeps_running(graph, ros_node):
     from myo_hand.msg import EmgFeatures, EmgRaw
+    from emg_classifier.pipeline import FeaturePipeline, PipelineConfig
     feats = Collector(ros_node, EmgFeatures, "/emg/features")
     qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
     pub = ros_node.create_publisher(EmgRaw, "/emg/raw", qos)
@@ -125,39 +127,60 @@ def test_features_node_rejects_bad_chunks_and_keeps_running(graph, ros_node):
     spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "emg_features", [fe])
     rng = np.random.default_rng(5)
     names = [f"ch{i}" for i in range(8)]
+    good = [rng.standard_normal((20, 8)) * 1e-4 for _ in range(40)]
 
-    def chunk(seq, t, n_ch=8, fs=1000.0, data=None, n=20):
+    def chunk(seq, t, n_ch=8, fs=1000.0, data=None, n=20, chans=None):
         m = EmgRaw()
         m.header.stamp.sec, m.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
-        m.sample_rate, m.channel_names, m.num_samples, m.sequence = fs, names[:n_ch], n, seq
-        d = rng.standard_normal(n * n_ch) * 1e-4 if data is None else data
-        m.data = array.array("f", np.asarray(d, np.float32).tobytes())
+        m.sample_rate, m.num_samples, m.sequence = fs, n, seq
+        m.channel_names = chans if chans is not None else names[:n_ch]
+        m.data = array.array("f", np.asarray(data, np.float32).tobytes())
         return m
 
     t0 = 100.0
-    good = 0
+
+    def bad(k):
+        """The malformed chunks sent after good chunk k (each in the place of chunk k+1)."""
+        t, d = t0 + 0.02 * (k + 1), good[0].ravel()
+        return [chunk(k + 1, t, n_ch=7, data=d[:140]),                          # channels
+                chunk(k + 1, t, chans=[f"emg{i}" for i in range(8)], data=d),     # names
+                chunk(k + 1, t, data=np.full(160, np.nan)),                       # NaN
+                chunk(k + 1, t, data=np.r_[np.inf, np.zeros(159)]),               # Inf
+                chunk(k + 1, t, data=np.r_[-np.inf, np.zeros(159)]),
+                chunk(k + 1, t, fs=2000.0, data=d),                               # rate
+                chunk(k + 1, t0 - 1.0, data=d),                                   # back
+                chunk(k + 1, t + 1e6, data=d),                                    # ahead
+                chunk(2 ** 63, t, data=d),                                        # sequence
+                chunk(k + 1, t, data=np.zeros(150)),                              # size
+                chunk(k + 1, t, data=[], n=0),                                    # empty
+                chunk(k + 1, t, data=np.zeros(10 ** 6), n=20)]                    # 10^6
+    n_bad = 0
     for k in range(40):
-        pub.publish(chunk(k, t0 + 0.02 * k))
-        good += 1
-        if k == 20:
-            bad = [chunk(k + 1, t0 + 0.02 * (k + 1), n_ch=7),                        # channels
-                   chunk(k + 1, t0 + 0.02 * (k + 1), data=np.full(160, np.nan)),      # NaN
-                   chunk(k + 1, t0 + 0.02 * (k + 1), data=np.r_[np.inf, np.zeros(159)]),
-                   chunk(k + 1, t0 + 0.02 * (k + 1), fs=2000.0),                      # rate
-                   chunk(k + 1, t0 - 1.0),                                            # stamp
-                   chunk(k + 1, t0 + 0.02 * (k + 1), data=np.zeros(150))]             # size
-            for b in bad:
-                pub.publish(b)
-    # All 40 good chunks count: (800 - 200) / 25 + 1 windows, none lost, node alive.
-    spin_until(ros_node, lambda: len(feats.msgs) >= 25, 15, "25 feature windows", [fe])
-    assert len(feats.msgs) == 25 and fe.alive()
-    assert all(m.flags & 1 == 0 for m in feats.msgs)
+        pub.publish(chunk(k, t0 + 0.02 * k, data=good[k]))
+        if 5 <= k < 5 + len(bad(0)):       # one malformed chunk after each good one
+            pub.publish(bad(k)[k - 5])
+            n_bad += 1
+    # Every good chunk counts, as if the bad ones had never come: the windows are the
+    # offline pipeline's on the good chunks alone, none flagged, the node alive.
+    ref = FeaturePipeline(PipelineConfig(**yaml.safe_load(open(share(
+        "config", "emg_features.yaml")))["emg_features"]["ros__parameters"]))
+    expected = [w for k in range(40) for w in ref.process(
+        1000.0, tuple(names), 20, np.float32(good[k]).ravel().astype(float),
+        t0 + 0.02 * k, k)]
+    spin_until(ros_node, lambda: len(feats.msgs) >= len(expected), 15,
+               f"{len(expected)} feature windows", [fe])
+    assert len(feats.msgs) == len(expected) and fe.alive()
+    assert [m.flags for m in feats.msgs] == [w.flags for w in expected]     # no gap
+    for got, want in zip(feats.msgs, expected):
+        assert np.allclose(np.asarray(got.values), want.values.ravel(), rtol=1e-5,
+                           atol=1e-12), got.window_index
     fe.stop()
     log = fe.output()
-    for text in ("7 channels", "NaN or infinite", "sample_rate changed", "goes back",
+    # One warning per kind of fault (rate-limited): the rest only counted.
+    for text in ("7 channels", "NaN or infinite", "sample_rate changed", "goes back", "jumps",
                  "150 values"):
-        assert text in log, (text, log)
-    assert "received 46 raw chunks" in log and "rejected 6 chunks" in log, log
+        assert text in log, (text, [ln for ln in log.splitlines() if "reject" in ln])
+    assert f"received {40 + n_bad} raw chunks" in log and f"rejected {n_bad} chunks" in log, log
 
 
 def test_source_on_simulated_time_sends_each_chunk_as_it_ends(graph, ros_node):
@@ -216,3 +239,31 @@ def test_a_parameter_file_that_is_not_yaml_is_one_line_and_exit_2(graph, tmp_pat
     assert "Traceback" not in out, out
     ours = [line for line in out.splitlines() if "[myo_hand]" in line]
     assert len(ours) == 1 and "bad arguments" in ours[0] and str(bad) in ours[0], out
+
+
+@pytest.mark.faults
+def test_source_rejects_bad_intent_commands_and_takes_the_next_good_one(graph, ros_node):
+    from myo_hand.msg import UserIntent
+    from emg_hand_sim.common import qos
+    cues = Collector(ros_node, UserIntent, "/emg/intent", qos.CUES)
+    pub = ros_node.create_publisher(UserIntent, "/emg/intent_command", qos.INTENT_COMMAND)
+    src = graph.start("emg_source", params_files=[share("config", "emg_source.yaml")],
+                      params={"intent_source": "topic", "wait_for_subscribers": 0,
+                              "wait_for_topics": [""]})
+    wait_matched(ros_node, cues.sub, procs=[src])
+    spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 20, "emg_source", [src])
+    bad = [("pinch", 0.5), ("", 0.5), ("x" * 100000, 0.5), ("hand_open", float("nan")),
+           ("hand_open", float("inf")), ("hand_open", 1e308), ("hand_open", -0.1),
+           ("hand_open", 1.5)]
+    for k, (intent, level) in enumerate(bad):
+        pub.publish(UserIntent(intent=intent, level=level))
+        good = ("hand_close", 0.4 + 0.05 * k) if k % 2 == 0 else ("rest", 0.0)
+        pub.publish(UserIntent(intent=good[0], level=good[1]))
+        spin_until(ros_node, lambda: cues.msgs and (cues.msgs[-1].intent, cues.msgs[-1].level)
+                   == good, 5, f"the good command after bad #{k}", [src])
+    # No cue but the good ones: the bad ones changed nothing.
+    assert all(m.intent in ("rest", "hand_close") and 0.0 <= m.level <= 1.0 for m in cues.msgs)
+    assert src.alive()
+    src.stop()
+    out = src.output()
+    assert "unknown intent 'pinch'" in out and "outside [0, 1]" in out, out

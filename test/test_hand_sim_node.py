@@ -1,6 +1,7 @@
 """hand_sim from its installed executable: every joint published, a digit closing around
 an object under an actuator command, /clock, and bad commands rejected."""
 import math
+import time
 
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -48,13 +49,23 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
                                joint_velocities=[w])
 
     P, V = ActuatorCommand.MODE_POSITION, ActuatorCommand.MODE_VELOCITY
-    for bad in (ActuatorCommand(actuator_names=["pinky"], actuator_torque=[1.0]),
-                ActuatorCommand(actuator_names=["index"], actuator_torque=[math.nan]),
-                # Finite but absurd: beyond the actuator, the joint's range or its speed.
-                ActuatorCommand(actuator_names=["index"], actuator_torque=[50.0]),
-                ActuatorCommand(actuator_names=["index"], actuator_torque=[-50.0]),
-                joint("wrist_rotation", V, 0.0, 1e308), joint("thumb_cmc_abd", P, 100.0, 1.0),
-                joint("thumb_cmc_abd", P, -100.0, 1.0)):
+    bads = (ActuatorCommand(actuator_names=["pinky"], actuator_torque=[1.0]),
+            ActuatorCommand(actuator_names=["index"], actuator_torque=[math.nan]),
+            # Finite but absurd: beyond the actuator, the joint's range or its speed.
+            ActuatorCommand(actuator_names=["index"], actuator_torque=[50.0]),
+            ActuatorCommand(actuator_names=["index"], actuator_torque=[-50.0]),
+            joint("wrist_rotation", V, 0.0, 1e308), joint("thumb_cmc_abd", P, 100.0, 1.0),
+            joint("thumb_cmc_abd", P, -100.0, 1.0),
+            ActuatorCommand(actuator_names=["index"], actuator_torque=[math.inf]),
+            ActuatorCommand(actuator_names=["index"], actuator_torque=[1e308]),
+            joint("wrist_rotation", V, math.nan, 0.5), joint("wrist_rotation", 99, 0.0, 0.5),
+            # Mismatched and oversized arrays.
+            ActuatorCommand(actuator_names=["index", "middle"], actuator_torque=[0.1]),
+            ActuatorCommand(actuator_names=["index"], actuator_torque=[0.1] * 10 ** 6))
+    # Building the oversized one took a while: the joint states of meanwhile come first.
+    t_built = time.monotonic()
+    spin_until(ros_node, lambda: time.monotonic() > t_built + 0.3, 2, "the joint states")
+    for bad in bads:
         pub.publish(bad)
         t_bad = stamp(js.msgs[-1].header)
         spin_until(ros_node, lambda: stamp(js.msgs[-1].header) > t_bad + 0.05, 10,
