@@ -237,8 +237,9 @@ def test_a_parameter_file_that_is_not_yaml_is_one_line_and_exit_2(graph, tmp_pat
     assert proc.wait_exit(20) == 2
     out = proc.output()
     assert "Traceback" not in out, out
-    ours = [line for line in out.splitlines() if "[myo_hand]" in line]
-    assert len(ours) == 1 and "bad arguments" in ours[0] and str(bad) in ours[0], out
+    said = [line for line in out.splitlines() if line.startswith("[")]
+    assert len(said) == 1 and "[myo_hand]" in said[0] and str(bad) in said[0], out
+    assert "is not YAML" in said[0] and "at line" in said[0], said
 
 
 @pytest.mark.faults

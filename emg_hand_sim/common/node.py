@@ -137,9 +137,33 @@ class BadArguments(Exception):
     """The node's command line or parameter files cannot be read (rclpy.init refused them)."""
 
 
+def check_params_files(args) -> None:
+    """Each ``--params-file`` of ``args`` read as YAML, before rcl reads it (rcl says its
+    refusal in a line of its own, and a second one from rclpy); :class:`BadArguments`
+    naming the file and what is wrong in it."""
+    import yaml
+    args = list(args or [])
+    for flag, path in zip(args, args[1:]):
+        if flag != "--params-file":
+            continue
+        try:
+            with open(path, encoding="utf-8") as f:
+                yaml.safe_load(f)
+        except OSError as exc:
+            raise BadArguments(f"parameter file '{path}': {exc.strerror}") from None
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}" if mark is not None else ""
+            problem = getattr(exc, "problem", None) or type(exc).__name__
+            raise BadArguments(f"parameter file '{path}' is not YAML: {problem}{where}") \
+                from None
+
+
 def init(args, **kwargs) -> None:
     """``rclpy.init``, its refusal of the arguments (e.g. a parameter file that is not
-    YAML) as :class:`BadArguments` with rcl's first line."""
+    YAML, checked first by :func:`check_params_files`) as :class:`BadArguments` with
+    rcl's first line."""
+    check_params_files(args)
     try:
         rclpy.init(args=args, **kwargs)
     except RuntimeError as exc:           # rclpy's RCLError
