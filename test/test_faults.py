@@ -60,6 +60,7 @@ def proc_of(graph, name):
     return next(p for p in graph.procs if p.name == name and p.alive())
 
 
+@pytest.mark.slow
 def test_hand_sim_killed_and_restarted_during_hold_never_raises_the_torque(
         graph, ros_node, held_graph, request):
     cmds, states = held_graph
