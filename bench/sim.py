@@ -55,10 +55,10 @@ def breakdown(n: int) -> dict:
 
     step_simulation = sim.pb.stepSimulation
     sim.pb.stepSimulation = timed("Bullet step", step_simulation)   # in the module, for now
-    sim.link_states = timed("link states", sim.link_states)
+    sim.dynamics.link_states = timed("link states", sim.dynamics.link_states)
     sim._apply_contacts = timed("contact model", sim._apply_contacts)
-    sim.dynamics.update_inertia = timed("apparent inertia", sim.dynamics.update_inertia)
-    sim.dynamics.update_gravity = timed("apparent inertia", sim.dynamics.update_gravity)
+    sim.dynamics.update_inertia_and_gravity = timed(
+        "apparent inertia", sim.dynamics.update_inertia_and_gravity)
     try:
         total = run_scenario(sim, n)
     finally:

@@ -6,7 +6,7 @@ and share one signature::
 
     rows, torque = backend(links, obj_state, apparent_inertia, tracked)
 
-``links``: every link's state (:func:`~emg_hand_sim.simulator.dynamics.link_states`);
+``links``: every link's state (:data:`~emg_hand_sim.simulator.kinematics.LINK_ROW`);
 ``obj_state``: the object's position, orientation (x, y, z, w), velocity and angular
 velocity, or None; ``tracked``: the :class:`TrackedNormals`, moved on by the call.
 ``rows`` are the step's contacts (:func:`no_contacts` gives the layout), ``torque`` the

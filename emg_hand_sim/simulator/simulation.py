@@ -34,7 +34,7 @@ from emg_hand_sim.simulator.contact import ContactParameters
 from emg_hand_sim.simulator.contact_model import (ContactRecord, ContactScene, TrackedNormals,
                                                   no_contacts, segment_chains,
                                                   self_contact_pairs)
-from emg_hand_sim.simulator.dynamics import JointDynamics, link_states
+from emg_hand_sim.simulator.dynamics import JointDynamics
 from emg_hand_sim.simulator.geometry import dot3
 from emg_hand_sim.simulator.scene import ObjectSpec
 
@@ -196,8 +196,9 @@ class HandSimulation:
         return pos, vel, eff
 
     def link_states(self) -> np.ndarray:
-        """Every link's state (:func:`~emg_hand_sim.simulator.dynamics.link_states`)."""
-        return link_states(self.pb, self.client, self.hand, self.dynamics.links)
+        """Every link's state now (:data:`~emg_hand_sim.simulator.kinematics.LINK_ROW`)."""
+        _, pos, vel = self._read_joints()
+        return self.dynamics.link_states(pos, vel)
 
     def object_state(self):
         """The object's position, orientation, velocity, angular velocity; None without
@@ -230,16 +231,13 @@ class HandSimulation:
         """One physics step; False if the state had to be reset."""
         pb, c = self.pb, self.client
         _, pos, vel = self._read_joints()
-        links = None
+        links = self.dynamics.link_states(pos, vel)
         if self._steps % INERTIA_UPDATE_STEPS == 0:
-            links = self.link_states()
-            self.dynamics.update_inertia(pos)
-            if self.cfg.balance_external:
-                self.dynamics.update_gravity(links)
+            self.dynamics.update_inertia_and_gravity()
         self._steps += 1
         # The paper's contact first: its forces on the phalanges enter the joints' balance.
         if self.contact_backend is not None:
-            self._apply_contacts(self.link_states() if links is None else links)
+            self._apply_contacts(links)
         else:
             self._read_bullet_contacts()
         external = self.dynamics.gravity_torque + self._contact_torque \

@@ -1,0 +1,250 @@
+"""The hand's multibody as machine code: every link's pose and velocity from the joints'
+(forward kinematics of the chain Bullet loaded), the joints' mass matrix and the torques
+gravity puts on them, without a Bullet call per link.
+
+The chain is read once from Bullet (:func:`chain_of`): each link's parent, its joint's
+frame in the parent's frame, axis and type, its mass, centre of mass and principal
+inertia (the inertial frames are not rotated against the links' frames, as
+:func:`emg_hand_sim.simulator.scene.load_hand` checks). :meth:`Kinematics.link_rows` then
+gives the rows ``getLinkStates`` returns (:data:`LINK_ROW`),
+:meth:`Kinematics.mass_matrix_and_gravity` the matrix ``calculateMassMatrix`` returns and
+the generalised force of gravity (minus the potential energy's gradient). The tests hold
+each to Bullet's. Bullet's ``calculateInverseDynamics`` takes a fixed base as unrotated
+(its gravity torques are those of the hand standing upright), so it is not the reference
+for gravity here.
+
+For link l with parent p, joint frame (R_j, o_l) = (R_p R_jp, o_p + R_p t_jp), link frame
+R_l = R_j Rot(a_l, q_l); angular velocity w_l = w_p + R_l a_l qd_l, frame-origin velocity
+v_l = v_p + w_p x (o_l - o_p). Column k of the centre-of-mass Jacobian of link l, for
+each revolute joint k on its way to the base, is (z_k x (c_l - o_k), z_k), so that
+M = sum_l m_l Jv^T Jv + Jw^T I_l Jw and the gravity force G = sum_l Jv^T m_l g.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+#: Values per link in :meth:`Kinematics.link_rows`, as ``getLinkStates`` (with
+#: velocities) gives them: centre of mass [0:3] and its orientation [3:7], the centre of
+#: mass in the link frame [7:10] and its orientation [10:14], the link frame's origin
+#: [14:17] and orientation [17:21], the centre of mass's linear velocity [21:24] and the
+#: link's angular velocity [24:27].
+LINK_ROW = 27
+
+
+@dataclass
+class Chain:
+    """The multibody's links as arrays, in Bullet's link order (a parent before its
+    children)."""
+
+    parent: np.ndarray        # (L,) parent link, -1: the base
+    dof: np.ndarray           # (L,) the link's joint's position among the joints, -1: fixed
+    joint_pos: np.ndarray     # (L, 3) joint frame origin in the parent's link frame
+    joint_rot: np.ndarray     # (L, 3, 3) joint frame rotation against the parent's
+    axis: np.ndarray          # (L, 3) joint axis in the link's frame
+    mass: np.ndarray          # (L,)
+    com: np.ndarray           # (L, 3) centre of mass in the link's frame
+    inertia: np.ndarray       # (L, 3) principal moments about the centre of mass
+    base_pos: np.ndarray      # (3,) the base's link frame in the world
+    base_rot: np.ndarray      # (3, 3)
+
+
+def _quat_matrix(q) -> np.ndarray:
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def chain_of(pb, client: int, body: int, joint_ids) -> Chain:
+    """The chain of a fixed-base multibody loaded in Bullet; ``joint_ids``: the Bullet
+    joint index of each joint position."""
+    n = pb.getNumJoints(body, physicsClientId=client)
+    dof_of = {j: k for k, j in enumerate(joint_ids)}
+    base_com = np.array(pb.getDynamicsInfo(body, -1, physicsClientId=client)[3])
+    com = np.array([pb.getDynamicsInfo(body, i, physicsClientId=client)[3] for i in range(n)])
+    rows = []
+    for i in range(n):
+        info = pb.getJointInfo(body, i, physicsClientId=client)
+        parent = info[16]
+        # Bullet gives the joint frame in the parent's inertial frame; the link frame lies
+        # at minus the centre of mass from it (unrotated).
+        # Its orientation there comes inverted (checked against getLinkStates).
+        parent_com = base_com if parent < 0 else com[parent]
+        rows.append((parent, dof_of.get(i, -1), np.array(info[14]) + parent_com,
+                     _quat_matrix(info[15]).T, np.array(info[13], float)))
+    dyn = [pb.getDynamicsInfo(body, i, physicsClientId=client) for i in range(n)]
+    pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
+    base_rot = _quat_matrix(orn)
+    return Chain(
+        parent=np.array([r[0] for r in rows], dtype=np.int64),
+        dof=np.array([r[1] for r in rows], dtype=np.int64),
+        joint_pos=np.array([r[2] for r in rows]), joint_rot=np.array([r[3] for r in rows]),
+        axis=np.array([r[4] for r in rows]), mass=np.array([d[0] for d in dyn]),
+        com=com, inertia=np.array([d[2] for d in dyn]),
+        # The base's link frame: Bullet reports the base's inertial frame.
+        base_pos=np.array(pos) - base_rot @ base_com, base_rot=base_rot)
+
+
+@numba.njit(cache=True)
+def _rotation(axis, angle, out):
+    """Rodrigues: the rotation by ``angle`` about the unit ``axis`` into ``out``."""
+    c, s = np.cos(angle), np.sin(angle)
+    x, y, z = axis[0], axis[1], axis[2]
+    t = 1.0 - c
+    out[0, 0], out[0, 1], out[0, 2] = c + x * x * t, x * y * t - z * s, x * z * t + y * s
+    out[1, 0], out[1, 1], out[1, 2] = y * x * t + z * s, c + y * y * t, y * z * t - x * s
+    out[2, 0], out[2, 1], out[2, 2] = z * x * t - y * s, z * y * t + x * s, c + z * z * t
+
+
+@numba.njit(cache=True)
+def _quaternion(R, out):
+    """The unit quaternion (x, y, z, w) of rotation ``R`` into ``out`` (Shepperd)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0.0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        out[3], out[0] = 0.25 * s, (R[2, 1] - R[1, 2]) / s
+        out[1], out[2] = (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        out[3], out[0] = (R[2, 1] - R[1, 2]) / s, 0.25 * s
+        out[1], out[2] = (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        out[3], out[0] = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s
+        out[1], out[2] = 0.25 * s, (R[1, 2] + R[2, 1]) / s
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        out[3], out[0] = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s
+        out[1], out[2] = (R[1, 2] + R[2, 1]) / s, 0.25 * s
+
+
+@numba.njit(cache=True)
+def _cross(a, b, out):
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@numba.njit(cache=True)
+def frames(parent, dof, joint_pos, joint_rot, axis, base_pos, base_rot, q, qd,
+           R, origin, w, v):
+    """Every link's frame (``R``, ``origin``), angular velocity ``w`` and frame-origin
+    velocity ``v`` for joint positions ``q`` and velocities ``qd`` (by joint position)."""
+    rot = np.empty((3, 3))
+    wv = np.empty(3)
+    for link in range(parent.size):
+        p = parent[link]
+        Rp = base_rot if p < 0 else R[p]
+        op = base_pos if p < 0 else origin[p]
+        Rj = Rp @ joint_rot[link]
+        origin[link] = op + Rp @ joint_pos[link]
+        k = dof[link]
+        if k >= 0:
+            _rotation(axis[link], q[k], rot)
+            R[link] = Rj @ rot
+        else:
+            R[link] = Rj
+        if p < 0:
+            w[link] = 0.0
+            v[link] = 0.0
+        else:
+            _cross(w[p], origin[link] - origin[p], wv)
+            v[link] = v[p] + wv
+            w[link] = w[p]
+        if k >= 0:
+            w[link] += (R[link] @ axis[link]) * qd[k]
+
+
+@numba.njit(cache=True)
+def link_rows_kernel(parent, dof, joint_pos, joint_rot, axis, com, base_pos, base_rot,
+                     q, qd, R, origin, w, v, rows):
+    """The rows of ``getLinkStates`` (:data:`LINK_ROW` each) into ``rows``."""
+    frames(parent, dof, joint_pos, joint_rot, axis, base_pos, base_rot, q, qd, R, origin,
+           w, v)
+    quat = np.empty(4)
+    arm = np.empty(3)
+    wc = np.empty(3)
+    for link in range(parent.size):
+        arm[:] = R[link] @ com[link]
+        _quaternion(R[link], quat)
+        _cross(w[link], arm, wc)
+        rows[link, 0:3] = origin[link] + arm
+        rows[link, 3:7] = quat
+        rows[link, 7:10] = com[link]
+        rows[link, 10:13] = 0.0
+        rows[link, 13] = 1.0
+        rows[link, 14:17] = origin[link]
+        rows[link, 17:21] = quat
+        rows[link, 21:24] = v[link] + wc
+        rows[link, 24:27] = w[link]
+
+
+@numba.njit(cache=True)
+def mass_matrix_kernel(parent, dof, axis, mass, com, inertia, gravity, R, origin, M, G):
+    """The joints' mass matrix ``M`` and generalised gravity force ``G`` at the frames
+    :func:`frames` computed last."""
+    M[:, :] = 0.0
+    G[:] = 0.0
+    n_links = parent.size
+    zs = np.empty((n_links, 3))
+    for link in range(n_links):
+        zs[link] = R[link] @ axis[link]
+    cols = np.empty(16, dtype=np.int64)       # the joints on a link's way to the base
+    jv = np.empty((16, 3))
+    jw = np.empty((16, 3))
+    Iw = np.empty((3, 3))
+    c = np.empty(3)
+    for link in range(n_links):
+        if mass[link] <= 0.0:
+            continue
+        c[:] = origin[link] + R[link] @ com[link]
+        Iw[:, :] = (R[link] * inertia[link]) @ R[link].T
+        n = 0
+        a = link
+        while a >= 0:
+            if dof[a] >= 0:
+                cols[n] = dof[a]
+                jw[n] = zs[a]
+                _cross(zs[a], c - origin[a], jv[n])
+                n += 1
+            a = parent[a]
+        for i in range(n):
+            G[cols[i]] += mass[link] * (jv[i] @ gravity)
+            Ijw = Iw @ jw[i]
+            for j in range(n):
+                M[cols[i], cols[j]] += mass[link] * (jv[i] @ jv[j]) + jw[j] @ Ijw
+
+
+class Kinematics:
+    """The chain's link states, mass matrix and gravity torques, computed in machine code
+    from the joints' positions and velocities."""
+
+    def __init__(self, chain: Chain, gravity: float):
+        self.chain = chain
+        n_links, n_dof = chain.parent.size, int(chain.dof.max()) + 1
+        self.gravity = np.array([0.0, 0.0, -gravity])
+        self.R = np.zeros((n_links, 3, 3))
+        self.origin = np.zeros((n_links, 3))
+        self.w = np.zeros((n_links, 3))
+        self.v = np.zeros((n_links, 3))
+        self.rows = np.zeros((n_links, LINK_ROW))
+        self.M = np.zeros((n_dof, n_dof))
+        self.G = np.zeros(n_dof)
+
+    def link_rows(self, q, qd) -> np.ndarray:
+        """Every link's state as ``getLinkStates`` gives it (with velocities), by link."""
+        c = self.chain
+        link_rows_kernel(c.parent, c.dof, c.joint_pos, c.joint_rot, c.axis, c.com,
+                         c.base_pos, c.base_rot, np.asarray(q, float), np.asarray(qd, float),
+                         self.R, self.origin, self.w, self.v, self.rows)
+        return self.rows
+
+    def mass_matrix_and_gravity(self) -> tuple[np.ndarray, np.ndarray]:
+        """(M, G) by joint position, at the pose of the last :meth:`link_rows`."""
+        c = self.chain
+        mass_matrix_kernel(c.parent, c.dof, c.axis, c.mass, c.com, c.inertia, self.gravity,
+                           self.R, self.origin, self.M, self.G)
+        return self.M, self.G

@@ -1,0 +1,89 @@
+"""The compiled kinematics of the hand's chain against Bullet's own: link states
+(getLinkStates), the mass matrix (calculateMassMatrix) and gravity's joint torques (the
+potential energy's gradient, and calculateInverseDynamics at rest), at random poses and
+velocities."""
+import dataclasses
+from itertools import chain as flatten
+
+import numpy as np
+import pytest
+
+from emg_hand_sim.simulator.kinematics import Kinematics, chain_of
+from emg_hand_sim.simulator.simulation import GRAVITY, HandSimulation, SimConfig
+
+
+def link_states(pb, client, body, links) -> np.ndarray:
+    """Bullet's own link states (getLinkStates with velocities), a row per link."""
+    st = pb.getLinkStates(body, links, computeLinkVelocity=1, physicsClientId=client)
+    return np.array([list(flatten.from_iterable(row)) for row in st])
+
+
+@pytest.fixture(scope="module")
+def sim():
+    s = HandSimulation(SimConfig(), obj=None)
+    yield s
+    s.close()
+
+
+def random_state(sim, rng):
+    """A random pose within the joints' ranges and random joint velocities, set in
+    Bullet: (q, qd) by joint position."""
+    lo = np.array([sim.model.joint(j).lower for j in sim.joint_names])
+    hi = np.array([sim.model.joint(j).upper for j in sim.joint_names])
+    q = rng.uniform(lo, hi)
+    qd = rng.uniform(-3.0, 3.0, len(q))
+    for ji, a, w in zip(sim.joint_ids, q, qd):
+        sim.pb.resetJointState(sim.hand, ji, a, w, physicsClientId=sim.client)
+    return q, qd
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_link_states_are_bullets(sim, seed):
+    kin = Kinematics(chain_of(sim.pb, sim.client, sim.hand, sim.joint_ids), GRAVITY)
+    q, qd = random_state(sim, np.random.default_rng(seed))
+    ours = kin.link_rows(q, qd)
+    bullet = link_states(sim.pb, sim.client, sim.hand, sim.dynamics.links)
+    # Centres of mass [m] and velocities to 1e-12; the frame origins to 1e-8 (Bullet
+    # derives them from the centres of mass with errors of a few 1e-9); quaternions up to
+    # their sign.
+    for name, cols, tol in (("centre of mass", slice(0, 3), 1e-12),
+                            ("frame origin", slice(14, 17), 1e-8),
+                            ("linear velocity", slice(21, 24), 1e-12),
+                            ("angular velocity", slice(24, 27), 1e-12)):
+        assert np.abs(ours[:, cols] - bullet[:, cols]).max() < tol, name
+    for a, b in zip(ours[:, 3:7], bullet[:, 3:7]):
+        assert min(np.abs(a - b).max(), np.abs(a + b).max()) < 1e-6
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_mass_matrix_and_gravity_are_bullets(sim, seed):
+    kin = Kinematics(chain_of(sim.pb, sim.client, sim.hand, sim.joint_ids), GRAVITY)
+    q, qd = random_state(sim, np.random.default_rng(10 + seed))
+    kin.link_rows(q, qd)
+    M, G = kin.mass_matrix_and_gravity()
+    order = np.argsort(sim.joint_ids)            # Bullet's dofs in joint-index order
+    qb = [float(x) for x in q[order]]
+    n = len(qb)
+    Mb = np.fromiter(flatten.from_iterable(sim.pb.calculateMassMatrix(
+        sim.hand, qb, physicsClientId=sim.client)), float, count=n * n).reshape(n, n)
+    at_rest = np.array(sim.pb.calculateInverseDynamics(sim.hand, qb, [0.0] * n, [0.0] * n,
+                                                       physicsClientId=sim.client))
+    ours_M = M[np.ix_(order, order)]
+    assert np.abs(ours_M - Mb).max() < 1e-9 * np.abs(Mb).max()
+    assert np.allclose(ours_M, ours_M.T)
+    # Gravity's torques are minus the gradient of the potential energy.
+    G = G.copy()
+
+    def potential(x):
+        rows = kin.link_rows(x, np.zeros_like(x))
+        return GRAVITY * float(kin.chain.mass @ rows[:, 2])
+
+    eps = 1e-6
+    gradient = np.array([(potential(q + e) - potential(q - e)) / (2 * eps)
+                         for e in np.eye(len(q)) * eps])
+    assert np.abs(G + gradient).max() < 1e-7 * np.abs(G).max()
+    # Bullet's inverse dynamics takes a fixed base as unrotated: ours agrees with it then.
+    unrotated = dataclasses.replace(kin.chain, base_rot=np.eye(3), base_pos=np.zeros(3))
+    upright = Kinematics(unrotated, GRAVITY)
+    upright.link_rows(q, qd)
+    assert np.abs(upright.mass_matrix_and_gravity()[1][order] + at_rest).max() < 1e-12
