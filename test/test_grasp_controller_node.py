@@ -131,7 +131,11 @@ def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
     assert n > 20 and share >= 0.9, (share, n)
     xyz = xyz_at(poses, t_hold, t_hold_end)
     assert np.linalg.norm(xyz - xyz[0], axis=1).max() < 0.02
-    share, n = gripped(contacts, t_open - 0.4, t_open, grasp)
+    # The open hand's last 0.4 s, and on a slow machine as long as it takes for 10 of the
+    # hand's contacts messages (in Neutral the hand stays open).
+    spin_until(ros_node, lambda: sum(t >= t_open - 0.4 for t in contacts.times) > 10, 10,
+               "contacts of the open hand", [sim, ctl])
+    share, n = gripped(contacts, t_open - 0.4, time.monotonic(), grasp)
     assert n > 10 and share == 0.0, (share, n)
     assert "reset" not in sim.output()
 
