@@ -2,11 +2,13 @@
 against bare Bullet stepping of the same multibody, in one run (one core).
 
 10 simulated seconds: 1 s at rest with the box on the palm, then the four fingers
-close on it (0.03 N m each) and hold it against the palm. The reference steps the same loaded
-URDF and object
-with Bullet alone (no bond graphs, no custom contact, no state read-back). The same
-scenario also runs on the contact model's numpy reference path (``contact_backend=
-"numpy"``), to show what the compiled kernel (emg_hand_sim.simulator.contact_kernel) saves.
+close on it (0.03 N m each) and hold it against the palm. The references step with Bullet
+alone (no bond graphs, no custom contact, no state read-back): the multibody as the model
+loads it (no joint limits, no collision shapes, the same object and table), and the hand's
+URDF with its joint limits and collision shapes, as Bullet would simulate it by itself.
+The same scenario also runs on the contact model's numpy reference path
+(``contact_backend="numpy"``), to show what the compiled kernel
+(emg_hand_sim.simulator.contact_kernel) saves.
 
 Last line: ``sim_rtf_at_1khz: X`` (simulated seconds per wall-clock second).
 """
@@ -55,10 +57,10 @@ def breakdown(n: int) -> dict:
 
     step_simulation = sim.pb.stepSimulation
     sim.pb.stepSimulation = timed("Bullet step", step_simulation)   # in the module, for now
-    sim.dynamics.link_states = timed("link states", sim.dynamics.link_states)
+    sim.dynamics.update = timed("link states", sim.dynamics.update)
     sim._apply_contacts = timed("contact model", sim._apply_contacts)
-    sim.dynamics.update_inertia_and_gravity = timed(
-        "apparent inertia", sim.dynamics.update_inertia_and_gravity)
+    sim.dynamics.update_apparent_inertia = timed(
+        "apparent inertia", sim.dynamics.update_apparent_inertia)
     try:
         total = run_scenario(sim, n)
     finally:
@@ -66,6 +68,39 @@ def breakdown(n: int) -> dict:
         sim.close()
     spent["rest"] = total - sum(spent.values())
     return spent
+
+
+def bare_steps(pb, client: int, n: int) -> float:
+    """The wall time [s] of n bare ``stepSimulation`` calls."""
+    t0 = time.perf_counter()
+    for _ in range(n):
+        pb.stepSimulation(physicsClientId=client)
+    return time.perf_counter() - t0
+
+
+def bare_urdf_with_limits(n: int) -> float:
+    """The wall time [s] of n bare steps of the hand's URDF as written for other tools
+    (joint limits, collision shapes), fixed palm up, torque control, at rest, with the
+    same object and table."""
+    import tempfile
+    import pybullet as pb
+    from emg_hand_sim.hand.model import HandModel
+    from emg_hand_sim.hand.urdf import write_urdf
+    from emg_hand_sim.simulator import scene
+    with tempfile.TemporaryDirectory() as tmp:
+        model = HandModel()
+        urdf = write_urdf(model, tmp)
+        client = pb.connect(pb.DIRECT)
+        try:
+            scene.start_world(pb, client, 1e-3, 9.81)
+            body = scene.load_hand(pb, client, urdf, model)
+            config = SimConfig()
+            scene.make_object(pb, client, body, scene.ObjectSpec(), config.contact.friction,
+                              False)
+            scene.make_table(pb, client, body, config.table_height)
+            return bare_steps(pb, client, n)
+        finally:
+            pb.disconnect(client)
 
 
 def main() -> None:
@@ -79,14 +114,11 @@ def main() -> None:
     t_numpy = run_scenario(sim_numpy, n)
     sim_numpy.close()
     # Bare Bullet: the same bodies, only stepSimulation.
-    sim2 = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="bullet"))
-    pb = sim2.pb
-    t0 = time.perf_counter()
-    for _ in range(n):
-        pb.stepSimulation(physicsClientId=sim2.client)
-    t_bare = time.perf_counter() - t0
+    sim2 = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
+    t_bare = bare_steps(sim2.pb, sim2.client, n)
     sim.close()
     sim2.close()
+    t_limits = bare_urdf_with_limits(n)
     parts = breakdown(n)
     rtf, rtf_bare = SECONDS / t_model, SECONDS / t_bare
     print(f"{SECONDS:g} s simulated at 1 kHz: paper's model {t_model:.2f} s wall "
@@ -96,6 +128,9 @@ def main() -> None:
           f"({t_numpy / n * 1e6:.0f} us per step, {t_numpy / t_model:.2f}x the compiled)")
     print(f"bare Bullet stepping of the same multibody: {t_bare:.2f} s wall "
           f"({t_bare / n * 1e6:.0f} us per step), real-time factor {rtf_bare:.1f}")
+    print(f"bare Bullet stepping of the hand's URDF with its joint limits and collision "
+          f"shapes: {t_limits / n * 1e6:.0f} us per step, real-time factor "
+          f"{SECONDS / t_limits:.1f}")
     print("where a step's time goes (the same run again, timed per part, us per step): "
           + ", ".join(f"{k} {v / n * 1e6:.0f}" for k, v in parts.items()))
     print(f"cost of the custom model relative to bare stepping: {t_model / t_bare:.2f}x")

@@ -1,8 +1,8 @@
 """A soak of the simulated hand with random commands, each one the hand takes
 (emg_hand_sim.simulator.commands at its default limits): actuator torques at random and at
 the maximum, preshape and wrist joints to random targets, their range's ends and at random
-speeds, switched every 50 ms. Every step the joints stay within their ranges (by Bullet's
-limit constraints' give, stated below), nothing is NaN, and the hand never has to reset."""
+speeds, switched every 50 ms. Every step the joints stay within their ranges (by their end
+stops' give, stated below), nothing is NaN, and the hand never has to reset."""
 import numpy as np
 import pytest
 
@@ -13,9 +13,11 @@ from emg_hand_sim.simulator.simulation import HandSimulation, SimConfig
 pytestmark = [pytest.mark.faults, pytest.mark.slow]
 
 LIMITS = CommandLimits()
-#: [rad] How far a joint may go beyond its range: Bullet's limit constraints give when a
-#: phalanx reaches its stop at speed (0.032-0.053 rad measured over seven seeds).
-RANGE_TOLERANCE = 0.07
+#: [rad] How far a joint may go beyond its range: into its end stop (the model's, stiff:
+#: the largest actuator torque holds a flexion joint 1.2 mrad into it), more when it
+#: reaches the stop at speed (6.7-8.0 mrad over three seeds: a distal phalanx snapping
+#: open at 12 rad/s).
+RANGE_TOLERANCE = 0.01
 COMMAND_PERIOD = 50      # [steps] 50 ms at 1 kHz
 COMMANDS = 100           # 5 s of simulated time per seed
 
@@ -62,6 +64,7 @@ def test_random_commands_keep_the_hand_in_range_and_never_reset(seed, request):
                 worst = max(worst, float(np.max(np.maximum(lower - q, q - upper))))
         request.node.user_properties.append(("tried", f"{COMMANDS} random commands, seed {seed}"))
         request.node.user_properties.append(("lost", f"{sim.resets}"))
+        print(f"seed {seed}: at most {worst:.4f} rad beyond a joint's range")
         assert sim.resets == 0, sim.last_reset_reason
         assert worst <= RANGE_TOLERANCE, worst
         pos, _ = sim.object_pose()

@@ -40,11 +40,52 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from emg_hand_sim.hand.model import DIGITS
 
 
+@dataclass(frozen=True)
+class JointStop:
+    """A joint's end stop: beyond its range the joint's 1-junction has a one-sided C and R
+    more (the bone, capsule and ligaments that end a finger joint's motion, or a
+    prosthetic finger's hard stop). The damping grows from 0 at the stop's edge to its
+    full value at ``damping_depth``, so that the stop's torque is continuous as a joint
+    reaches it."""
+
+    stiffness: float = 200.0        # [N m/rad]
+    damping: float = 0.5            # [N m s/rad]
+    damping_depth: float = 0.002    # [rad]
+
+
+#: The hand's joint stops: stiff against the joints' springs and the tendon. The springs'
+#: pre-load holds a joint 0.05-0.12 mrad into its extension stop, the largest actuator
+#: torque (0.2 N m) presses one at most 1.2 mrad into its flexion stop.
+JOINT_STOP = JointStop()
+
+
+@numba.njit(cache=True)
+def stop_element(theta, lower, upper, stiffness, damping, damping_depth):
+    """A joint's penetration beyond its range [rad] (negative below ``lower``) and its
+    stop's stiffness [N m/rad] and damping [N m s/rad] there (of a :class:`JointStop`'s
+    values; numba takes them as arguments: it would freeze module constants into its
+    cache), 0 within the range; the stop's torque is ``-k pen - b omega``."""
+    pen = min(theta - lower, 0.0) + max(theta - upper, 0.0)
+    if pen == 0.0:
+        return 0.0, 0.0, 0.0
+    return pen, stiffness, damping * min(1.0, abs(pen) / damping_depth)
+
+
+def stop_elements(theta, lower, upper, stop: JointStop = JOINT_STOP):
+    """:func:`stop_element` of every joint: arrays (penetration, stiffness, damping)."""
+    out = np.array([stop_element(float(t), float(lo), float(hi), stop.stiffness,
+                                 stop.damping, stop.damping_depth)
+                    for t, lo, hi in np.broadcast(theta, lower, upper)])
+    return out[:, 0], out[:, 1], out[:, 2]
+
+
+@numba.njit(cache=True)
 def one_junction_torque(r, tendon_force, k, theta, theta0, b, omega):
     """The effort sum of a joint's 1-junction, the torque on the multibody [N m]:
     tau_i = r_i F - k_i (theta_i - theta0_i) - b_i w_i (elementwise over joints)."""
@@ -135,10 +176,9 @@ def hand_bond_graphs(model) -> dict[str, DigitBondGraph]:
 
 
 def simulate_chain(bg: DigitBondGraph, tau_a, inertia, t_end: float, lower=None, upper=None,
-                   blocked: dict | None = None, k_stop: float = 50.0, b_stop: float = 0.5,
-                   max_step: float = 1e-4):
+                   blocked: dict | None = None, max_step: float = 1e-4):
     """Integrate the digit's bond graph with decoupled joint inertias (the I elements)
-    and joint end stops (stiff one-sided springs and dampers), for tests of the graph.
+    and the joints' end stops (:func:`stop_elements`), for tests of the graph.
 
     ``tau_a(t)`` is the actuator torque; ``blocked = {joint index: angle}`` holds joints at
     an angle (a flow source of zero, as a phalanx stopped by an object). Returns
@@ -155,19 +195,13 @@ def simulate_chain(bg: DigitBondGraph, tau_a, inertia, t_end: float, lower=None,
     free = np.array([i not in blocked for i in range(n)])
 
     def stop_torque(theta, omega):
-        below = np.minimum(theta - lower, 0.0)
-        above = np.maximum(theta - upper, 0.0)
-        pen = below + above
-        active = pen != 0
-        # Damping that grows with the penetration (continuous at the stop's edge).
-        damp = b_stop * np.minimum(1.0, np.abs(pen) / 0.01)
-        return np.where(active, -k_stop * pen - damp * omega, 0.0), active
+        pen, k, b = stop_elements(theta, lower, upper)
+        return -k * pen - b * omega
 
     def rhs(t, y):
         theta, omega = y[:n], y[n:]
         tau = bg.joint_torques(tau_a(t), theta, omega)
-        ts, _ = stop_torque(theta, omega)
-        acc = np.where(free, (tau + ts) / J, 0.0)
+        acc = np.where(free, (tau + stop_torque(theta, omega)) / J, 0.0)
         return np.concatenate([np.where(free, omega, 0.0), acc])
 
     # Start at rest: on the extension stop, where the pre-loaded springs hold the digit.
@@ -182,11 +216,8 @@ def simulate_chain(bg: DigitBondGraph, tau_a, inertia, t_end: float, lower=None,
     p_in = np.array([bg.power_in(tau_a(t), w) for t, w in zip(sol.t, omega)])
     stored, diss = [], []
     for th, w in zip(theta, omega):
-        below = np.minimum(th - lower, 0.0)
-        above = np.maximum(th - upper, 0.0)
-        pen = below + above
+        pen, k, b = stop_elements(th, lower, upper)
         stored.append(bg.stored_energy(th) + 0.5 * np.sum(J * w * w * free)
-                      + 0.5 * k_stop * np.sum(pen * pen))
-        damp = b_stop * np.minimum(1.0, np.abs(pen) / 0.01)
-        diss.append(bg.dissipation(w) + np.sum(damp * w * w))
+                      + 0.5 * np.sum(k * pen * pen))
+        diss.append(bg.dissipation(w) + np.sum(b * w * w))
     return sol.t, theta, omega, p_in, np.array(stored), np.array(diss)

@@ -3,7 +3,7 @@
 Every link's state and the joints' mass matrix and gravity torques come from the
 compiled kinematics of the chain (:mod:`emg_hand_sim.simulator.kinematics`), not from a
 Bullet call per link; each joint's world axis; the apparent inertia of each joint (the
-I element its 1-junction sees, with the other joints free).
+I element its 1-junction sees, with the other joints free), for the contact model.
 """
 from __future__ import annotations
 
@@ -25,8 +25,8 @@ def joint_axes(links, joint_ids, axis_local, R_links=None) -> tuple[np.ndarray, 
 
 
 class JointDynamics:
-    """The links' states, and the joints' apparent inertia J and gravity torque G, from
-    the joints' positions and velocities."""
+    """The links' states, and the joints' mass matrix M, gravity torque G and apparent
+    inertia J, from the joints' positions and velocities."""
 
     def __init__(self, pb, client: int, body: int, joint_ids: list, gravity: float):
         self.joint_ids = joint_ids
@@ -34,17 +34,18 @@ class JointDynamics:
         self.axis_local = np.array([pb.getJointInfo(body, i, physicsClientId=client)[13]
                                     for i in joint_ids], dtype=float)
         self.kinematics = Kinematics(chain_of(pb, client, body, joint_ids), gravity)
+        self.mass_matrix = np.eye(len(joint_ids))
         self.apparent_inertia = np.ones(len(joint_ids))
         self.gravity_torque = np.zeros(len(joint_ids))
 
-    def link_states(self, pos, vel) -> np.ndarray:
+    def update(self, pos, vel) -> np.ndarray:
         """Every link's state (:meth:`~emg_hand_sim.simulator.kinematics.Kinematics.
-        link_rows`) at joint positions ``pos`` and velocities ``vel``."""
-        return self.kinematics.link_rows(pos, vel)
+        link_rows`), M and G at joint positions ``pos`` and velocities ``vel``."""
+        rows = self.kinematics.link_rows(pos, vel)
+        self.mass_matrix, self.gravity_torque = self.kinematics.mass_matrix_and_gravity()
+        return rows
 
-    def update_inertia_and_gravity(self) -> None:
-        """J_i = 1 / (M^-1)_ii, the inertia each joint 'feels' with the others free, and
-        gravity's torques, at the pose of the last :meth:`link_states`."""
-        M, G = self.kinematics.mass_matrix_and_gravity()
-        self.apparent_inertia = 1.0 / np.diag(np.linalg.inv(M))
-        self.gravity_torque = G.copy()
+    def update_apparent_inertia(self) -> None:
+        """J_i = 1 / (M^-1)_ii, the inertia each joint 'feels' with the others free, at
+        the pose of the last :meth:`update`."""
+        self.apparent_inertia = 1.0 / np.diag(np.linalg.inv(self.mass_matrix))

@@ -121,11 +121,32 @@ def _quaternion(R, out):
         out[1], out[2] = (R[1, 2] + R[2, 1]) / s, 0.25 * s
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _cross(a, b, out):
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
     out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@numba.njit(cache=True, inline="always")
+def _matmul(A, B, out):
+    """Write A B of 3x3 matrices into ``out`` (in loops: numba's @ calls BLAS, slow for
+    3x3)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@numba.njit(cache=True, inline="always")
+def _matvec(A, x, out):
+    """Write A x of a 3x3 matrix and a 3-vector into ``out``."""
+    for i in range(3):
+        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
+
+
+@numba.njit(cache=True, inline="always")
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @numba.njit(cache=True)
@@ -133,29 +154,36 @@ def frames(parent, dof, joint_pos, joint_rot, axis, base_pos, base_rot, q, qd,
            R, origin, w, v):
     """Every link's frame (``R``, ``origin``), angular velocity ``w`` and frame-origin
     velocity ``v`` for joint positions ``q`` and velocities ``qd`` (by joint position)."""
-    rot = np.empty((3, 3))
-    wv = np.empty(3)
+    rot, Rj = np.empty((3, 3)), np.empty((3, 3))
+    t, arm, wv, z = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for link in range(parent.size):
         p = parent[link]
         Rp = base_rot if p < 0 else R[p]
         op = base_pos if p < 0 else origin[p]
-        Rj = Rp @ joint_rot[link]
-        origin[link] = op + Rp @ joint_pos[link]
+        _matmul(Rp, joint_rot[link], Rj)
+        _matvec(Rp, joint_pos[link], t)
+        for i in range(3):
+            origin[link, i] = op[i] + t[i]
         k = dof[link]
         if k >= 0:
             _rotation(axis[link], q[k], rot)
-            R[link] = Rj @ rot
+            _matmul(Rj, rot, R[link])
         else:
             R[link] = Rj
         if p < 0:
             w[link] = 0.0
             v[link] = 0.0
         else:
-            _cross(w[p], origin[link] - origin[p], wv)
-            v[link] = v[p] + wv
-            w[link] = w[p]
+            for i in range(3):
+                arm[i] = origin[link, i] - origin[p, i]
+            _cross(w[p], arm, wv)
+            for i in range(3):
+                v[link, i] = v[p, i] + wv[i]
+                w[link, i] = w[p, i]
         if k >= 0:
-            w[link] += (R[link] @ axis[link]) * qd[k]
+            _matvec(R[link], axis[link], z)
+            for i in range(3):
+                w[link, i] += z[i] * qd[k]
 
 
 @numba.njit(cache=True)
@@ -164,22 +192,22 @@ def link_rows_kernel(parent, dof, joint_pos, joint_rot, axis, com, base_pos, bas
     """The rows of ``getLinkStates`` (:data:`LINK_ROW` each) into ``rows``."""
     frames(parent, dof, joint_pos, joint_rot, axis, base_pos, base_rot, q, qd, R, origin,
            w, v)
-    quat = np.empty(4)
-    arm = np.empty(3)
-    wc = np.empty(3)
+    quat, arm, wc = np.empty(4), np.empty(3), np.empty(3)
     for link in range(parent.size):
-        arm[:] = R[link] @ com[link]
+        _matvec(R[link], com[link], arm)
         _quaternion(R[link], quat)
         _cross(w[link], arm, wc)
-        rows[link, 0:3] = origin[link] + arm
-        rows[link, 3:7] = quat
-        rows[link, 7:10] = com[link]
-        rows[link, 10:13] = 0.0
+        for i in range(3):
+            rows[link, i] = origin[link, i] + arm[i]
+            rows[link, 7 + i] = com[link, i]
+            rows[link, 10 + i] = 0.0
+            rows[link, 14 + i] = origin[link, i]
+            rows[link, 21 + i] = v[link, i] + wc[i]
+            rows[link, 24 + i] = w[link, i]
+        for i in range(4):
+            rows[link, 3 + i] = quat[i]
+            rows[link, 17 + i] = quat[i]
         rows[link, 13] = 1.0
-        rows[link, 14:17] = origin[link]
-        rows[link, 17:21] = quat
-        rows[link, 21:24] = v[link] + wc
-        rows[link, 24:27] = w[link]
 
 
 @numba.njit(cache=True)
@@ -191,31 +219,81 @@ def mass_matrix_kernel(parent, dof, axis, mass, com, inertia, gravity, R, origin
     n_links = parent.size
     zs = np.empty((n_links, 3))
     for link in range(n_links):
-        zs[link] = R[link] @ axis[link]
+        _matvec(R[link], axis[link], zs[link])
     cols = np.empty(16, dtype=np.int64)       # the joints on a link's way to the base
-    jv = np.empty((16, 3))
-    jw = np.empty((16, 3))
-    Iw = np.empty((3, 3))
-    c = np.empty(3)
+    jv, jw, Ijw = np.empty((16, 3)), np.empty((16, 3)), np.empty((16, 3))
+    c, arm, d = np.empty(3), np.empty(3), np.empty(3)
     for link in range(n_links):
-        if mass[link] <= 0.0:
+        m = mass[link]
+        if m <= 0.0:
             continue
-        c[:] = origin[link] + R[link] @ com[link]
-        Iw[:, :] = (R[link] * inertia[link]) @ R[link].T
+        _matvec(R[link], com[link], arm)
+        for i in range(3):
+            c[i] = origin[link, i] + arm[i]
         n = 0
         a = link
         while a >= 0:
             if dof[a] >= 0:
                 cols[n] = dof[a]
-                jw[n] = zs[a]
-                _cross(zs[a], c - origin[a], jv[n])
+                for i in range(3):
+                    jw[n, i] = zs[a, i]
+                    d[i] = c[i] - origin[a, i]
+                _cross(zs[a], d, jv[n])
+                # I_world jw = R diag(I) R^T jw
+                _matvec(R[link].T, jw[n], arm)
+                for i in range(3):
+                    arm[i] *= inertia[link, i]
+                _matvec(R[link], arm, Ijw[n])
                 n += 1
             a = parent[a]
         for i in range(n):
-            G[cols[i]] += mass[link] * (jv[i] @ gravity)
-            Ijw = Iw @ jw[i]
+            G[cols[i]] += m * _dot(jv[i], gravity)
             for j in range(n):
-                M[cols[i], cols[j]] += mass[link] * (jv[i] @ jv[j]) + jw[j] @ Ijw
+                M[cols[i], cols[j]] += m * _dot(jv[i], jv[j]) + _dot(jw[i], Ijw[j])
+
+
+@numba.njit(cache=True)
+def add_generalised_force(parent, dof, axis, R, origin, link, point, force, out):
+    """Add to ``out`` (by joint position) the joints' torques of a ``force`` [N] on
+    ``link`` at world ``point``: z_k . ((point - o_k) x force) for each revolute joint k
+    on the link's way to the base."""
+    moment, d, z = np.empty(3), np.empty(3), np.empty(3)
+    a = link
+    while a >= 0:
+        if dof[a] >= 0:
+            for i in range(3):
+                d[i] = point[i] - origin[a, i]
+            _cross(d, force, moment)
+            _matvec(R[a], axis[a], z)
+            out[dof[a]] += _dot(z, moment)
+        a = parent[a]
+
+
+@numba.njit(cache=True)
+def contact_wrenches(parent, dof, axis, R, origin, seg_links, ij, vec, centre, torque,
+                     wrench):
+    """The contact rows' (:func:`~emg_hand_sim.simulator.contact_model.no_contacts`)
+    forces as the joints' torques, added to ``torque``, and as the object's force and
+    moment about ``centre``, into ``wrench`` (6,): each row's force on b, ``vec[i, 3]``,
+    acts on b at its point ``vec[i, 1]`` (the object, or segment ``ij[i, 1]``) and,
+    reversed, on segment ``ij[i, 0]`` at its point ``vec[i, 0]``."""
+    wrench[:] = 0.0
+    reverse, arm, moment = np.empty(3), np.empty(3), np.empty(3)
+    for i in range(ij.shape[0]):
+        for k in range(3):
+            reverse[k] = -vec[i, 3, k]
+        add_generalised_force(parent, dof, axis, R, origin, seg_links[ij[i, 0]], vec[i, 0],
+                              reverse, torque)
+        if ij[i, 1] >= 0:
+            add_generalised_force(parent, dof, axis, R, origin, seg_links[ij[i, 1]],
+                                  vec[i, 1], vec[i, 3], torque)
+            continue
+        for k in range(3):
+            arm[k] = vec[i, 1, k] - centre[k]
+        _cross(arm, vec[i, 3], moment)
+        for k in range(3):
+            wrench[k] += vec[i, 3, k]
+            wrench[3 + k] += moment[k]
 
 
 class Kinematics:
@@ -241,6 +319,19 @@ class Kinematics:
                          c.base_pos, c.base_rot, np.asarray(q, float), np.asarray(qd, float),
                          self.R, self.origin, self.w, self.v, self.rows)
         return self.rows
+
+    def add_force(self, link: int, point, force, out) -> None:
+        """Add the joints' torques of ``force`` [N] on ``link`` at world ``point`` [m] to
+        ``out``, at the pose of the last :meth:`link_rows`."""
+        c = self.chain
+        add_generalised_force(c.parent, c.dof, c.axis, self.R, self.origin, link,
+                              np.asarray(point, float), np.asarray(force, float), out)
+
+    def contact_wrenches(self, seg_links, ij, vec, centre, torque, wrench) -> None:
+        """:func:`contact_wrenches` at the pose of the last :meth:`link_rows`."""
+        c = self.chain
+        contact_wrenches(c.parent, c.dof, c.axis, self.R, self.origin, seg_links, ij, vec,
+                         centre, torque, wrench)
 
     def mass_matrix_and_gravity(self) -> tuple[np.ndarray, np.ndarray]:
         """(M, G) by joint position, at the pose of the last :meth:`link_rows`."""

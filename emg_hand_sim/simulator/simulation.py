@@ -3,17 +3,23 @@ contact model (or Bullet's own contact, for comparison). Pure Python: no rclpy.
 
 Each physics step (default 1 kHz):
 
-1. the flexion joints of each digit get the torques of the digit's bond graph for the
-   commanded actuator torque (:mod:`emg_hand_sim.simulator.actuation`);
-2. the preshape and wrist joints follow their position / velocity commands (Bullet's
-   joint motors, with a torque limit);
-3. with ``contact_model="ellipsoid"``, the signed distance Δ of every hand ellipsoid to
+1. the joints' state is read once (one PyBullet call), and the links' states, the mass
+   matrix and gravity's torques come from the compiled kinematics
+   (:mod:`emg_hand_sim.simulator.kinematics`);
+2. with ``contact_model="ellipsoid"``, the signed distance Δ of every hand ellipsoid to
    the object (analytic against the box's faces; tracked ellipsoid-ellipsoid for a
-   sphere) and between the fingertips of different digits gives viscoelastic forces,
-   applied to both bodies at the contact points; Bullet's collision between hand and
-   object is off. With ``contact_model="bullet"``, Bullet's own contact acts instead
-   (the ellipsoids' convex hulls);
-4. Bullet integrates the multibody (the bond graphs' I elements).
+   sphere) and between the fingertips of different digits gives viscoelastic forces:
+   on the hand as the joints' torques, on the object as one force and one torque;
+   Bullet's collision between hand and object is off (the multibody has no collision
+   shapes). With ``contact_model="bullet"``, Bullet's own contact acts instead (the
+   ellipsoids' convex hulls);
+3. the flexion joints get the torques of the digits' bond graphs and of the joints' end
+   stops, integrated implicitly over the joints together
+   (:mod:`emg_hand_sim.simulator.actuation`), all torques sent in one call;
+4. the preshape and wrist joints follow their position / velocity commands (Bullet's
+   joint motors, with a torque limit, within the joints' ranges);
+5. Bullet integrates the multibody (the bond graphs' I elements), which carries no joint
+   limits: the model's stops hold the joints.
 
 A non-finite or exploding state resets the simulation to its initial pose
 (:attr:`HandSimulation.last_reset_reason` says why).
@@ -39,7 +45,7 @@ from emg_hand_sim.simulator.geometry import dot3
 from emg_hand_sim.simulator.scene import ObjectSpec
 
 GRAVITY = 9.81                  # [m/s^2]
-INERTIA_UPDATE_STEPS = 5        # the apparent inertia and gravity torques every 5 steps
+INERTIA_UPDATE_STEPS = 5        # the apparent inertia (for the contact model) every 5 steps
 MAX_OBJECT_SPEED = 50.0         # [m/s] beyond these the object's state "exploded"
 MAX_OBJECT_SPIN = 500.0         # [rad/s]
 BACKENDS = ("compiled", "numpy")
@@ -90,7 +96,11 @@ class HandSimulation:
         self.model = HandModel(config.hand_length, config.hand_breadth)
         self.dt = 1.0 / config.physics_rate
         self._tmp = tempfile.TemporaryDirectory(prefix="myo_hand_urdf_")
-        self.urdf = write_urdf(self.model, urdf_dir or self._tmp.name)
+        # Bullet's multibody without joint limits (the model's end stops hold the joints)
+        # and, under the paper's contact model, without collision shapes: Bullet's limit
+        # constraints cost most of its step.
+        self.urdf = write_urdf(self.model, urdf_dir or self._tmp.name, limits=False,
+                               collision=config.contact_model == "bullet")
         self.client = pybullet.connect(pybullet.DIRECT)
         self.obj_spec = obj
         self._build()
@@ -98,6 +108,7 @@ class HandSimulation:
     # ------------------------------------------------------------------ set-up
     def _build(self) -> None:
         pb, c, cfg = self.pb, self.client, self.cfg
+        self._state = None
         scene.start_world(pb, c, self.dt, cfg.gravity)
         self.body = scene.load_hand(pb, c, self.urdf, self.model)
         self.hand = self.body.body
@@ -115,6 +126,7 @@ class HandSimulation:
         self._build_contact_model()
         self.applied = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
+        self._hand_contact_torque = np.zeros(len(self.joint_ids))
         self._no_torque = np.zeros(len(self.joint_ids))
         self._steps = 0
         self.time = 0.0
@@ -127,7 +139,9 @@ class HandSimulation:
         self.digits = hand_bond_graphs(self.model)
         flex = {d: [position[self.body.joint_index[j]] for j in bg.joints]
                 for d, bg in self.digits.items()}
-        self.flexion = FlexionActuators(self.digits, flex, self.dt)
+        ranges = [[self.model.joint(j).lower, self.model.joint(j).upper]
+                  for bg in self.digits.values() for j in bg.joints]
+        self.flexion = FlexionActuators(self.digits, flex, self.dt, *zip(*ranges))
         self.actuator_torque = {d: 0.0 for d in DIGITS}
         joints = {j: (self.body.joint_index[j], position[self.body.joint_index[j]])
                   for j in self.driven}
@@ -155,6 +169,8 @@ class HandSimulation:
             params=self.cfg.contact, dt=self.dt, balance_external=self.cfg.balance_external,
             **obj)
         self.contact_scene = cs
+        self._seg_links = np.array(cs.seg_links, dtype=np.int64)
+        self._wrench, self._no_centre = np.zeros(6), np.zeros(3)
         self.tracked = TrackedNormals.empty(len(self.segments), len(pairs))
         self._contact_rows, self._contacts = no_contacts(), []
         self.contact_backend = None
@@ -182,9 +198,22 @@ class HandSimulation:
         self.motors.targets[joint] = (mode, float(position), float(velocity))
 
     # ------------------------------------------------------------------ state
+    def _read_state(self):
+        """(Bullet's joint states, positions, velocities, the object's state) now, read
+        from Bullet once after each step (and after a reset)."""
+        if self._state is None:
+            pb, c = self.pb, self.client
+            st = pb.getJointStates(self.hand, self.joint_ids, physicsClientId=c)
+            obj = None
+            if self.object is not None:
+                obj = (*pb.getBasePositionAndOrientation(self.object, physicsClientId=c),
+                       *pb.getBaseVelocity(self.object, physicsClientId=c))
+            self._state = (st, np.array([s[0] for s in st]), np.array([s[1] for s in st]),
+                           obj)
+        return self._state
+
     def _read_joints(self):
-        st = self.pb.getJointStates(self.hand, self.joint_ids, physicsClientId=self.client)
-        return st, np.array([s[0] for s in st]), np.array([s[1] for s in st])
+        return self._read_state()[:3]
 
     def joint_states(self):
         """(position [rad], velocity [rad/s], effort [N m]) of every joint: the effort of a
@@ -198,17 +227,12 @@ class HandSimulation:
     def link_states(self) -> np.ndarray:
         """Every link's state now (:data:`~emg_hand_sim.simulator.kinematics.LINK_ROW`)."""
         _, pos, vel = self._read_joints()
-        return self.dynamics.link_states(pos, vel)
+        return self.dynamics.update(pos, vel)
 
     def object_state(self):
         """The object's position, orientation, velocity, angular velocity; None without
         one."""
-        if self.object is None:
-            return None
-        pos, orn = self.pb.getBasePositionAndOrientation(self.object,
-                                                         physicsClientId=self.client)
-        v, w = self.pb.getBaseVelocity(self.object, physicsClientId=self.client)
-        return pos, orn, v, w
+        return self._read_state()[3]
 
     def object_pose(self):
         """The object's position [m] and orientation (x, y, z, w); (None, None) without one."""
@@ -220,6 +244,7 @@ class HandSimulation:
     def reset(self) -> None:
         """Back to the initial pose, every command cleared."""
         self.pb.restoreState(self._initial_state, physicsClientId=self.client)
+        self._state = None
         scene.release_motors(self.pb, self.client, self.body)
         self.tracked.forget()
         self.actuator_torque = {d: 0.0 for d in DIGITS}
@@ -231,25 +256,29 @@ class HandSimulation:
         """One physics step; False if the state had to be reset."""
         pb, c = self.pb, self.client
         _, pos, vel = self._read_joints()
-        links = self.dynamics.link_states(pos, vel)
+        links = self.dynamics.update(pos, vel)
         if self._steps % INERTIA_UPDATE_STEPS == 0:
-            self.dynamics.update_inertia_and_gravity()
+            self.dynamics.update_apparent_inertia()
         self._steps += 1
-        # The paper's contact first: its forces on the phalanges enter the joints' balance.
+        # The paper's contact first: its forces on the phalanges enter the joints' balance
+        # and, as the joints' torques, what the joints are sent.
+        self._hand_contact_torque[:] = 0.0
         if self.contact_backend is not None:
             self._apply_contacts(links)
         else:
             self._read_bullet_contacts()
         external = self.dynamics.gravity_torque + self._contact_torque \
             if self.cfg.balance_external else self._no_torque
-        torques = np.zeros(len(self.joint_ids))
-        self.flexion.torques(self.actuator_torque, pos, vel, self.dynamics.apparent_inertia,
-                             external, torques)
+        torques, bond_graph = np.zeros(len(self.joint_ids)), np.zeros(len(self.joint_ids))
+        self.flexion.torques(self.actuator_torque, pos, vel, self.dynamics.mass_matrix,
+                             external, torques, bond_graph)
         pb.setJointMotorControlArray(self.hand, self.joint_ids, pb.TORQUE_CONTROL,
-                                     forces=torques.tolist(), physicsClientId=c)
-        self.applied = torques
+                                     forces=(torques + self._hand_contact_torque).tolist(),
+                                     physicsClientId=c)
+        self.applied = bond_graph
         self.motors.send(pos)
         pb.stepSimulation(physicsClientId=c)
+        self._state = None
         self.time += self.dt
         reason = self._exploded()
         if reason:
@@ -260,14 +289,14 @@ class HandSimulation:
 
     def _exploded(self) -> str | None:
         """Why the state after a step cannot go on (non-finite, too fast), or None."""
-        _, pos, vel = self._read_joints()
+        _, pos, vel, obj = self._read_state()
         if not np.isfinite(pos).all() or not np.isfinite(vel).all():
             return "non-finite joint state"
         if not (np.abs(vel) < self.cfg.max_speed).all():
             k = int(np.argmax(np.abs(vel)))
             return f"{self.joint_names[k]} at {vel[k]:.0f} rad/s"
-        if self.object is not None:
-            v, w = self.pb.getBaseVelocity(self.object, physicsClientId=self.client)
+        if obj is not None:
+            v, w = obj[2], obj[3]
             # False for a non-finite velocity, too.
             if not (dot3(v, v) < MAX_OBJECT_SPEED ** 2 and dot3(w, w) < MAX_OBJECT_SPIN ** 2):
                 return "the object's velocity exploded"
@@ -275,22 +304,25 @@ class HandSimulation:
 
     def _apply_contacts(self, links) -> None:
         """The paper's contact model for one step: every hand ellipsoid against the
-        object, and the fingertips of neighbouring digits against each other; each
-        contact's force applied to both bodies at its points."""
-        rows, torque = self.contact_backend(links, self.object_state(),
-                                            self.dynamics.apparent_inertia, self.tracked)
+        object, and the fingertips of neighbouring digits against each other. Each
+        contact's force on the hand goes to the joints as their torques (J^T F); on the
+        object, all of them as one force at its centre and one torque."""
+        obj_state = self.object_state()
+        rows, torque = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
+                                            self.tracked)
         self._contact_rows, self._contacts, self._contact_torque = rows, None, torque
         ij, vec, _ = rows
-        pb, c, hand, obj = self.pb, self.client, self.hand, self.object
-        seg_links = self.contact_scene.seg_links
-        for (i, j), (pa, pb_, _, f) in zip(ij.tolist(), vec.tolist()):
-            pb.applyExternalForce(hand, seg_links[i], (-f[0], -f[1], -f[2]), pa,
-                                  pb.WORLD_FRAME, physicsClientId=c)
-            if j < 0:
-                pb.applyExternalForce(obj, -1, f, pb_, pb.WORLD_FRAME, physicsClientId=c)
-            else:
-                pb.applyExternalForce(hand, seg_links[j], f, pb_, pb.WORLD_FRAME,
-                                      physicsClientId=c)
+        if not len(ij):
+            return
+        centre = self._no_centre if obj_state is None else np.asarray(obj_state[0], float)
+        self.dynamics.kinematics.contact_wrenches(self._seg_links, ij, vec, centre,
+                                                  self._hand_contact_torque, self._wrench)
+        if obj_state is not None and self._wrench.any():
+            w = self._wrench.tolist()
+            self.pb.applyExternalForce(self.object, -1, w[:3], obj_state[0],
+                                       self.pb.WORLD_FRAME, physicsClientId=self.client)
+            self.pb.applyExternalTorque(self.object, -1, w[3:], self.pb.WORLD_FRAME,
+                                        physicsClientId=self.client)
 
     @property
     def contacts(self) -> list[ContactRecord]:
@@ -306,7 +338,10 @@ class HandSimulation:
         return self._contacts
 
     def _read_bullet_contacts(self) -> None:
+        """Bullet's contacts of the last step, and their joint torques (for the joints'
+        balance)."""
         self._contacts = []
+        self._contact_torque = np.zeros(len(self.joint_ids))
         if self.object is None:
             return
         link_names = {v: k for k, v in self.link_index.items()}
@@ -316,6 +351,10 @@ class HandSimulation:
             self._contacts.append(ContactRecord(link_names.get(cp[3], "?"), self.obj_spec.name,
                                                 np.array(cp[5]), np.array(cp[6]), n, cp[8],
                                                 fn, fn * n))
+            if cp[3] >= 0:      # on the hand: the normal force and the two of friction
+                on_hand = fn * np.array(cp[7]) + cp[10] * np.array(cp[11]) \
+                    + cp[12] * np.array(cp[13])
+                self.dynamics.kinematics.add_force(cp[3], cp[5], on_hand, self._contact_torque)
 
     def digit_contact_force(self) -> dict:
         """Total normal contact force [N] per digit (against the object and other digits)
