@@ -78,17 +78,20 @@ def flexion_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper,
     for m in range(n):
         acting[m] = _engage(theta[m] + h * omega[m], lower[m], upper[m], stop, m,
                             bound, k_stop, b_stop)
+    # M's block of the flexion joints with each joint's own damping, once; every pass of
+    # the active set adds its stops to a copy.
+    base = np.empty((n, n))
+    for a in range(n):
+        for b in range(n):
+            base[a, b] = mass_matrix[joints[a], joints[b]]
+        base[a, a] += h * damp[a]
     system, rhs = np.empty((n, n)), np.empty(n)
     dw, solved = np.zeros(n), acting.copy()
     for _ in range(n + 1):
+        system[:, :] = base
         for a in range(n):
-            for b in range(n):
-                system[a, b] = mass_matrix[joints[a], joints[b]]
-            e, d = effort[a], damp[a]
-            if acting[a]:
-                e -= k_stop[a] * (theta[a] + h * omega[a] - bound[a]) + b_stop[a] * omega[a]
-                d += b_stop[a] + h * k_stop[a]
-            system[a, a] += h * d
+            e, d = _with_stop(a, acting, effort, damp, theta, omega, h, bound, k_stop, b_stop)
+            system[a, a] += h * (d - damp[a])
             rhs[a] = h * (e + external[joints[a]])
         dw = np.linalg.solve(system, rhs)
         solved = acting.copy()            # the stops of this solution
@@ -96,12 +99,18 @@ def flexion_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper,
                               b_stop, acting):
             break
     for m in range(n):
-        e, d = effort[m], damp[m]
-        bond_graph[joints[m]] = e - d * dw[m]
-        if solved[m]:
-            e -= k_stop[m] * (theta[m] + h * omega[m] - bound[m]) + b_stop[m] * omega[m]
-            d += b_stop[m] + h * k_stop[m]
+        bond_graph[joints[m]] = effort[m] - damp[m] * dw[m]
+        e, d = _with_stop(m, solved, effort, damp, theta, omega, h, bound, k_stop, b_stop)
         out[joints[m]] = e - d * dw[m]
+
+
+@numba.njit(cache=True)
+def _with_stop(m, acting, effort, damp, theta, omega, h, bound, k_stop, b_stop):
+    """Joint m's effort E and damping D, its stop's C and R added where it acts."""
+    if not acting[m]:
+        return effort[m], damp[m]
+    e = effort[m] - k_stop[m] * (theta[m] + h * omega[m] - bound[m]) - b_stop[m] * omega[m]
+    return e, damp[m] + b_stop[m] + h * k_stop[m]
 
 
 @numba.njit(cache=True)

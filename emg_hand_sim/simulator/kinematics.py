@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from emg_hand_sim.simulator.contact_kernel import _cross
+
 #: Values per link in :meth:`Kinematics.link_rows`, as ``getLinkStates`` (with
 #: velocities) gives them: centre of mass [0:3] and its orientation [3:7], the centre of
 #: mass in the link frame [7:10] and its orientation [10:14], the link frame's origin
@@ -119,13 +121,6 @@ def _quaternion(R, out):
         s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
         out[3], out[0] = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s
         out[1], out[2] = (R[1, 2] + R[2, 1]) / s, 0.25 * s
-
-
-@numba.njit(cache=True, inline="always")
-def _cross(a, b, out):
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
 
 
 @numba.njit(cache=True, inline="always")
