@@ -2,6 +2,7 @@
 nodes as processes, simulated time): a node killed with SIGKILL during Hold and started
 again. The hand must never close harder because a process restarted, and the graph must
 resume and obey the user."""
+import math
 import os
 import signal
 import time
@@ -12,6 +13,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.common.stamps import header_sec as stamp_sec
 from emg_hand_sim.system.demo import start_node, start_pipeline, start_source
+from grasp_controller.controller import ControllerParams
 from harness import Collector, spin_until
 
 pytestmark = pytest.mark.faults
@@ -34,6 +36,10 @@ SCENARIO = {"name": "fault", "loop": False, "steps": [
 OPEN_CUE_BOUND = 1.0
 
 
+#: [s] of Hold (simulated time) after which the grasp counts as settled.
+HOLD_SETTLED = 1.0
+
+
 def thumb(msg) -> float:
     return msg.actuator_torque[list(msg.actuator_names).index("thumb")]
 
@@ -50,8 +56,10 @@ def held_graph(graph, ros_node, tmp_path):
     scenario.write_text(yaml.safe_dump(SCENARIO))
     start_pipeline(graph, tmp_path / "bag", priority=0, sim_nice=0)
     start_source(graph, 0, str(scenario), None)
-    spin_until(ros_node, lambda: any(m.state_name == "Hold" for m in states.msgs), 40,
-               "the lateral grasp's Hold", graph.procs,
+    # Settled: the close cue's Squeeze (if it came) is over and the object at rest.
+    spin_until(ros_node, lambda: any(m.state_name == "Hold" and m.time_in_state >= HOLD_SETTLED
+                                     for m in states.msgs), 40,
+               "the lateral grasp's settled Hold", graph.procs,
                detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
     return cmds, states
 
@@ -100,6 +108,26 @@ def test_hand_sim_killed_and_restarted_during_hold_never_raises_the_torque(
     assert "no time has passed on the node's clock" in ctl.output()
 
 
+#: The controller's slip response: its hold torque rises at ``slip_gain`` [N m/s] while
+#: the object moves faster than ``slip_speed`` [m/s] (config/grasp_controller.yaml).
+SLIP_GAIN, SLIP_SPEED = ControllerParams.slip_gain, ControllerParams.slip_speed
+#: [s] what the controller may see of a slip that the test's poses do not show (it takes
+#: the latest pose each period; the test takes every one): two control periods.
+SLIP_LAG = 0.02
+
+
+def slip_time(poses, since):
+    """[s] The simulated time after ``since`` [s] during which the object moved faster
+    than SLIP_SPEED, from successive received poses."""
+    track = sorted((stamp_sec(m.header), (m.pose.position.x, m.pose.position.y,
+                                          m.pose.position.z)) for m in poses.msgs)
+    total = 0.0
+    for (t0, p0), (t1, p1) in zip(track, track[1:]):
+        if t1 > max(t0, since) and math.dist(p0, p1) > SLIP_SPEED * (t1 - t0):
+            total += t1 - t0
+    return total
+
+
 def object_at(poses, since):
     """The object's positions [m] received since ``since`` (monotonic time)."""
     return [(m.pose.position.x, m.pose.position.y, m.pose.position.z)
@@ -120,7 +148,6 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     t_hold = time.monotonic()
     spin_until(ros_node, lambda: len(object_at(poses, t_hold)) > 10, 5, "object poses")
-    held = max(thumb(m) for m in cmds.msgs[-20:])
     victim = proc_of(graph, node)
     os.killpg(victim.popen.pid, signal.SIGKILL)
     victim.wait_exit(10)
@@ -128,6 +155,8 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     t_kill = time.monotonic()
     spin_until(ros_node, lambda: time.monotonic() > t_kill + 2.0, 3, "2 s without it")
     n_before = len(cmds.msgs)          # what the victim sent before it died is in by now
+    # The grip the controller last commanded (a slip may have raised it up to its death).
+    held = max(thumb(m) for m in cmds.msgs[n_before - 20:n_before])
     args = ["-p", "use_sim_time:=true"] if node in ("grasp_controller", "emg_source") else []
     if node == "emg_source":
         args += ["-p", "intent_source:=topic"]      # at rest: the user does nothing new
@@ -140,9 +169,12 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
                    "the restarted controller to resume the Hold", alive)
     spin_until(ros_node, lambda: len(cmds.msgs) > n_before + 100, 30,
                "commands after the restart", alive)
-    # Held through the outage and the restart: the grip never rose, the object stayed put.
+    # Held through the outage and the restart: the restart never raised the grip (only
+    # the slip response may, at its rate while the object moves), the object stayed put.
     after = cmds.msgs[n_before:]
-    assert max(thumb(m) for m in after) <= held + 1e-9
+    assert thumb(after[0]) <= held + 1e-9, "the restart raised the grip"
+    slip_rise = SLIP_GAIN * (slip_time(poses, stamp_sec(after[0].header)) + SLIP_LAG)
+    assert max(thumb(m) for m in after) <= held + slip_rise + 1e-9, (held, slip_rise)
     assert min(thumb(m) for m in after) > 0.5 * held, "the grip was let go"
     path = object_at(poses, t_hold)
     drift = max(abs(a - b) for p in path for a, b in zip(p, path[0]))
@@ -154,9 +186,12 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     def opening():
         return [m for m in states.msgs if m.state_name == "Opening"]
 
-    spin_until(ros_node, lambda: opening(), 60, "Opening on the open cue", alive,
-               detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
-    t_cue = min(stamp_sec(m.header) for m in cues.msgs if m.intent == "hand_open")
+    def open_cues():
+        return [stamp_sec(m.header) for m in cues.msgs if m.intent == "hand_open"]
+
+    spin_until(ros_node, lambda: opening() and open_cues(), 60, "Opening on the open cue",
+               alive, detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
+    t_cue = min(open_cues())
     t_open = stamp_sec(opening()[0].header)
     assert t_cue < t_open < t_cue + OPEN_CUE_BOUND, (t_cue, t_open)
 
