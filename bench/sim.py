@@ -40,8 +40,9 @@ def run_scenario(sim, n: int) -> float:
 def breakdown(n: int) -> dict:
     """The same run with the step's parts timed [s in total]: Bullet's own step, reading
     the link states, the contact model (finding contacts and applying their forces), the
-    joints' apparent inertia and gravity (every 5 steps), and the rest (bond graphs,
-    motors, reading joints, state checks). Timing adds a little to each part."""
+    joints' apparent inertia and gravity (every 5 steps), and the rest (the joints'
+    implicit step with the bond graphs, stops and servos, reading joints, state checks).
+    Timing adds a little to each part."""
     sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
     spent = {"Bullet step": 0.0, "link states": 0.0, "contact model": 0.0,
              "apparent inertia": 0.0}

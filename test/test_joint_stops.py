@@ -20,7 +20,7 @@ def hand():
 
 def run(sim, seconds):
     """Step ``seconds``; the flexion joints' positions and velocities at every step."""
-    ids = sim.flexion.joints
+    ids = sim.actuation.joints
     out = []
     for _ in range(int(round(seconds / sim.dt))):
         assert sim.step()
@@ -30,7 +30,7 @@ def run(sim, seconds):
 
 
 def test_the_pre_loaded_springs_hold_each_joint_on_its_extension_stop(hand):
-    f = hand.flexion
+    f = hand.actuation
     q, _ = run(hand, 0.3)
     # At rest the stop carries the spring's pre-load k (lower - theta0): pen = that / k_s.
     expected = f.lower - f.k * (f.lower - f.theta0) / JOINT_STOP.stiffness
@@ -38,7 +38,7 @@ def test_the_pre_loaded_springs_hold_each_joint_on_its_extension_stop(hand):
 
 
 def test_a_digit_at_the_largest_torque_rests_on_its_stop_without_chatter(hand):
-    f = hand.flexion
+    f = hand.actuation
     hand.set_actuator_torque("index", MAX_TORQUE)
     q, w = run(hand, 1.5)
     index = np.flatnonzero(f.digit == f.digits.index("index"))

@@ -1,7 +1,7 @@
 """Node ``hand_sim``: the biomechanical hand on PyBullet (core: emg_hand_sim.simulator.simulation).
 
 Steps the physics at ``physics_rate``; applies ``hand/actuator_command`` through the
-digits' bond graphs (flexion actuators) and the joint motors (preshape and wrist joints);
+digits' bond graphs (flexion actuators) and the servos (preshape and wrist joints);
 publishes ``joint_states`` (sensor_msgs/JointState, every joint: position [rad],
 velocity [rad/s], effort [N m]), ``hand/contacts`` (myo_hand/Contacts) and
 ``object/pose`` (geometry_msgs/PoseStamped) at ``publish_rate``, and ``/clock`` (simulated

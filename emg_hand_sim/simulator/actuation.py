@@ -1,5 +1,6 @@
 """The hand's actuation in the step: the digits' bond graphs and the joints' end stops on
-the flexion joints, and Bullet's joint motors on the preshape and wrist joints."""
+the flexion joints, and servos on the directly driven (preshape and wrist) joints, all
+integrated in one implicit step over every joint with the multibody's mass matrix."""
 from __future__ import annotations
 
 import numba
@@ -7,30 +8,45 @@ import numpy as np
 
 from emg_hand_sim.hand.bond_graph import JOINT_STOP, one_junction_torque, stop_element
 
+#: [s] A position servo's velocity target is its position error over this (at most its
+#: speed): the error decays with this time constant (Bullet's position motor, gain 0.1 at
+#: 1 kHz, does the same).
+SERVO_TIME_CONSTANT = 0.01
+#: A driven joint's target kinds (the ``mode`` argument of
+#: :meth:`JointActuation.set_target`).
+SERVO_MODES = ("position", "velocity")
 
-class FlexionActuators:
-    """Every digit's bond graph side by side: row m of the arrays is flexion joint
-    ``joints[m]`` (a position among the movable joints) of digit ``digit[m]``, with its
-    range ``lower[m]``-``upper[m]``.
 
-    The joints' C and R elements, and their end stops beyond the range (a one-sided C and
-    R, :data:`~emg_hand_sim.hand.bond_graph.JOINT_STOP`), are stiff against the
-    phalanges' small inertia: they are integrated implicitly, backward Euler over the
-    flexion joints together, with their mass matrix M (the other joints held by their
-    motors) and the torques G of gravity and the contacts held over the step::
+class JointActuation:
+    """Every joint's torque for one step.
+
+    The flexion joints carry every digit's bond graph side by side: row m of the flexion
+    arrays is joint ``joints[m]`` (a position among the movable joints) of digit
+    ``digit[m]``, with its range ``lower[m]``-``upper[m]``. Their C and R elements, and
+    their end stops beyond the range (a one-sided C and R,
+    :data:`~emg_hand_sim.hand.bond_graph.JOINT_STOP`), are stiff against the phalanges'
+    small inertia. The driven joints (``servo_joints``) follow a position or velocity
+    target through a servo: a damper D_s towards the target velocity, its torque within
+    the joint's limit. All are integrated implicitly, backward Euler over every joint
+    together with the mass matrix M and the torques G of gravity and the contacts held
+    over the step::
 
         M (w+ - w) / h = E - D (w+ - w) + G,
 
     where the torque on the multibody at the end of the step is ``tau(w+) = E - D (w+ -
-    w)``: E the 1-junctions' efforts at the joints' positions a step ahead,
-    ``r F - k (theta + h w - theta0) - b w`` and the stop's ``-k_s pen - b_s w`` (pen
-    the penetration a step ahead), D = b + h k + b_s + h k_s. Bullet's explicit step
-    reproduces w+ when it is applied ``tau = E - D dw`` with ``(M + h D) dw = h (E + G)``.
-    At rest (tau = -G) that is the bond graph's own equilibrium; coupled through M, a
-    chain whose proximal joint sits on its stop is held as firmly as a single joint.
+    w)``: for a flexion joint E is its 1-junction's effort at its position a step ahead,
+    ``r F - k (theta + h w - theta0) - b w``, and its stop's ``-k_s pen - b_s w`` (pen
+    the penetration a step ahead), D = b + h k + b_s + h k_s. A servo is a velocity
+    constraint, like Bullet's joint motor: its row is ``w+ = v*``, v* its target
+    velocity, and its torque what the row of M then needs, unless that exceeds its limit
+    (saturated, its row has the limit for E and D = 0). Bullet's explicit step reproduces
+    w+ when it is applied ``tau = E - D dw`` with ``(M + h D) dw = h (E + G)``. At rest
+    (tau = -G) that is the bond graph's own equilibrium; coupled through M, a chain whose
+    proximal joint sits on its stop is held as firmly as a single joint.
     """
 
-    def __init__(self, bond_graphs: dict, joint_positions: dict, dt: float, lower, upper):
+    def __init__(self, bond_graphs: dict, joint_positions: dict, dt: float, lower, upper,
+                 servos: dict, default_speed: float):
         bgs = list(bond_graphs.values())
         self.digits = list(bond_graphs)
         self.joints = np.concatenate([joint_positions[d] for d in self.digits]).astype(int)
@@ -44,73 +60,144 @@ class FlexionActuators:
         self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
         self.stop = (JOINT_STOP.stiffness, JOINT_STOP.damping, JOINT_STOP.damping_depth)
         self.dt = dt
+        # The servos: name -> (position among the joints, lower, upper, torque limit).
+        self.servo_names = list(servos)
+        rows = np.array([servos[j] for j in self.servo_names], float).reshape(-1, 4)
+        self.servo_joints = rows[:, 0].astype(int)
+        self.servo_range, self.servo_limit = rows[:, 1:3].copy(), rows[:, 3].copy()
+        self.default_speed = default_speed
+        self.reset()
+
+    def reset(self) -> None:
+        """Every driven joint holds its initial (zero) angle."""
+        n = len(self.servo_names)
+        self.servo_mode = np.zeros(n, dtype=np.int64)         # index into SERVO_MODES
+        self.servo_target = np.zeros(n)                       # [rad] position target
+        self.servo_speed = np.full(n, self.default_speed)     # [rad/s]
+
+    def set_target(self, joint: str, mode: str, position: float, velocity: float) -> None:
+        """A position target [rad], reached at most at ``velocity`` [rad/s] (0: the default
+        speed), or a velocity target [rad/s], of the driven joint ``joint``."""
+        s = self.servo_names.index(joint)
+        self.servo_mode[s] = SERVO_MODES.index(mode)
+        self.servo_target[s] = position
+        if mode == "position":
+            self.servo_speed[s] = abs(velocity) if velocity else self.default_speed
+        else:
+            self.servo_speed[s] = velocity
 
     def torques(self, actuator_torque: dict, pos, vel, mass_matrix, external, out,
-                bond_graph) -> None:
-        """Write the applied torque of every flexion joint into ``out`` (by joint
-        position), and of it the bond graph's (the stop's left out) into ``bond_graph``,
-        for the actuators' torques [N m], the joints' positions, velocities, mass matrix
-        (by joint position) and external torque G."""
+                effort) -> None:
+        """Write the torque on every joint into ``out`` (by joint position), and what
+        its joint state reports as effort into ``effort`` (a flexion joint's bond graph,
+        its stop left out; a servo's torque), for the actuators' torques [N m], the
+        joints' positions, velocities, mass matrix and external torque G."""
         tau_a = np.array([actuator_torque[d] for d in self.digits])
-        flexion_step(self.joints, self.digit, self.r, self.k, self.theta0, self.damping,
-                     self.r_actuator, self.lower, self.upper, self.stop, self.dt, tau_a,
-                     pos, vel, mass_matrix, external, out, bond_graph)
+        servo_step(self.joints, self.digit, self.r, self.k, self.theta0, self.damping,
+                   self.r_actuator, self.lower, self.upper, self.stop, self.servo_joints,
+                   self.servo_mode, self.servo_target, self.servo_speed, self.servo_range,
+                   self.servo_limit, self.dt, tau_a, pos, vel, mass_matrix, external, out,
+                   effort)
 
 
 @numba.njit(cache=True)
-def flexion_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop, h,
-                 tau_a, pos, vel, mass_matrix, external, out, bond_graph):
-    """:meth:`FlexionActuators.torques` as machine code (its arrays as arguments). The
-    stops that act are found by an active set: a stop acts where the joint ends the step
-    beyond its range, and only while it pushes (a stop never pulls a joint back in)."""
-    n = joints.size
-    effort, damp = np.empty(n), np.empty(n)
-    theta, omega = np.empty(n), np.empty(n)
-    for m in range(n):
-        theta[m], omega[m] = pos[joints[m]], vel[joints[m]]
+def servo_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
+               s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, pos, vel,
+               mass_matrix, external, out, effort):
+    """:meth:`JointActuation.torques` as machine code (its arrays as arguments). The stops
+    that act and the servos that saturate are found by an active set: a stop acts where
+    the joint ends the step beyond its range, and only while it pushes (a stop never
+    pulls a joint back in); a servo saturates where its torque would exceed its limit, and
+    lets go when its joint would pass its target velocity."""
+    n, nf, ns = pos.size, joints.size, s_joints.size
+    e_base, d_base = np.zeros(n), np.zeros(n)
+    theta, omega = pos[joints], vel[joints]
+    for m in range(nf):
         tendon = tau_a[digit[m]] / r_actuator[m]               # the tendon force F
-        effort[m] = one_junction_torque(r[m], tendon, k[m], theta[m], theta0[m], damping[m],
-                                        omega[m])
-        damp[m] = damping[m]
-    # The stops: their end (the range's bound), stiffness and damping; acting or not.
-    bound, k_stop, b_stop = np.zeros(n), np.zeros(n), np.zeros(n)
-    acting = np.zeros(n, dtype=np.bool_)
-    for m in range(n):
+        e_base[joints[m]] = one_junction_torque(r[m], tendon, k[m], theta[m], theta0[m],
+                                                damping[m], omega[m])
+        d_base[joints[m]] = damping[m]
+    v_goal = np.empty(ns)
+    for s in range(ns):
+        v_goal[s] = servo_velocity(s_mode[s], s_target[s], s_speed[s], s_range[s, 0],
+                                   s_range[s, 1], pos[s_joints[s]])
+    # The stops: their end (the range's bound), stiffness and damping; acting or not. The
+    # servos: saturated at +-1 times their limit, or 0.
+    bound, k_stop, b_stop = np.zeros(nf), np.zeros(nf), np.zeros(nf)
+    acting = np.zeros(nf, dtype=np.bool_)
+    for m in range(nf):
         acting[m] = _engage(theta[m] + h * omega[m], lower[m], upper[m], stop, m,
                             bound, k_stop, b_stop)
-    # M's block of the flexion joints with each joint's own damping, once; every pass of
-    # the active set adds its stops to a copy.
-    base = np.empty((n, n))
-    for a in range(n):
-        for b in range(n):
-            base[a, b] = mass_matrix[joints[a], joints[b]]
-        base[a, a] += h * damp[a]
-    system, rhs = np.empty((n, n)), np.empty(n)
-    dw, solved = np.zeros(n), acting.copy()
-    for _ in range(n + 1):
-        system[:, :] = base
-        for a in range(n):
-            e, d = _with_stop(a, acting, effort, damp, theta, omega, h, bound, k_stop, b_stop)
-            system[a, a] += h * (d - damp[a])
-            rhs[a] = h * (e + external[joints[a]])
-        dw = np.linalg.solve(system, rhs)
-        solved = acting.copy()            # the stops of this solution
-        if not _update_acting(theta, omega, dw, h, lower, upper, stop, bound, k_stop,
-                              b_stop, acting):
+    saturated = np.zeros(ns)
+    e, d, tau_s = np.empty(n), np.empty(n), np.zeros(ns)
+    dw = np.zeros(n)
+    for _ in range(nf + ns + 1):
+        _elements(e_base, d_base, joints, acting, theta, omega, h, bound, k_stop, b_stop,
+                  s_joints, saturated, s_limit, e, d)
+        dw = _solve(mass_matrix, h, e, d, external, s_joints, saturated, v_goal - vel[s_joints])
+        for s in range(ns):       # what each servo's row of M needs: M dw / h = tau + G
+            j = s_joints[s]
+            tau_s[s] = mass_matrix[j] @ dw / h - external[j]
+        changed = _update_acting(theta, omega, dw[joints], h, lower, upper, stop, bound,
+                                 k_stop, b_stop, acting)
+        if not (_update_saturated(tau_s, s_limit, v_goal, vel[s_joints] + dw[s_joints],
+                                  saturated) or changed):
             break
-    for m in range(n):
-        bond_graph[joints[m]] = effort[m] - damp[m] * dw[m]
-        e, d = _with_stop(m, solved, effort, damp, theta, omega, h, bound, k_stop, b_stop)
-        out[joints[m]] = e - d * dw[m]
+    for a in range(n):
+        out[a] = e[a] - d[a] * dw[a]
+        effort[a] = out[a]
+    for s in range(ns):
+        if saturated[s] == 0.0:
+            out[s_joints[s]] = effort[s_joints[s]] = tau_s[s]
+    for m in range(nf):
+        effort[joints[m]] = e_base[joints[m]] - d_base[joints[m]] * dw[joints[m]]
 
 
 @numba.njit(cache=True)
-def _with_stop(m, acting, effort, damp, theta, omega, h, bound, k_stop, b_stop):
-    """Joint m's effort E and damping D, its stop's C and R added where it acts."""
-    if not acting[m]:
-        return effort[m], damp[m]
-    e = effort[m] - k_stop[m] * (theta[m] + h * omega[m] - bound[m]) - b_stop[m] * omega[m]
-    return e, damp[m] + b_stop[m] + h * k_stop[m]
+def _solve(mass_matrix, h, e, d, external, s_joints, saturated, dw_servo):
+    """The step's velocity change dw: ``(M + h D) dw = h (E + G)``, with the row of every
+    servo that holds (not saturated) replaced by its constraint ``dw = dw_servo``."""
+    system = mass_matrix.copy()
+    rhs = h * (e + external)
+    for a in range(e.size):
+        system[a, a] += h * d[a]
+    for s in range(s_joints.size):
+        if saturated[s] == 0.0:
+            j = s_joints[s]
+            system[j, :] = 0.0
+            system[j, j] = 1.0
+            rhs[j] = dw_servo[s]
+    return np.linalg.solve(system, rhs)
+
+
+@numba.njit(cache=True)
+def servo_velocity(mode, target, speed, lower, upper, q):
+    """A driven joint's velocity target [rad/s] at angle ``q``: towards its position
+    target (taken into its range) at most at ``speed`` (mode 0), or ``speed`` (mode 1),
+    0 at the range's end in the direction of motion."""
+    if mode == 0:
+        goal = min(max(target, lower), upper)
+        return min(max((goal - q) / SERVO_TIME_CONSTANT, -speed), speed)
+    if (q <= lower and speed < 0.0) or (q >= upper and speed > 0.0):
+        return 0.0
+    return speed
+
+
+@numba.njit(cache=True)
+def _elements(e_base, d_base, joints, acting, theta, omega, h, bound, k_stop, b_stop,
+              s_joints, saturated, s_limit, e, d):
+    """Every joint's effort E and damping D into ``e`` and ``d``: the stops that act
+    added to their joints, a saturated servo's limit in place of its damper."""
+    e[:] = e_base
+    d[:] = d_base
+    for m in range(joints.size):
+        if acting[m]:
+            j = joints[m]
+            e[j] -= k_stop[m] * (theta[m] + h * omega[m] - bound[m]) + b_stop[m] * omega[m]
+            d[j] += b_stop[m] + h * k_stop[m]
+    for s in range(s_joints.size):
+        if saturated[s] != 0.0:
+            e[s_joints[s]], d[s_joints[s]] = saturated[s] * s_limit[s], 0.0
 
 
 @numba.njit(cache=True)
@@ -143,50 +230,17 @@ def _update_acting(theta, omega, dw, h, lower, upper, stop, bound, k_stop, b_sto
     return changed
 
 
-class JointMotors:
-    """Bullet's motors on the directly driven joints (preshape and wrist): position or
-    velocity targets under a torque limit. A motor keeps its setting, so it is sent only
-    when it changes."""
-
-    def __init__(self, pb, client: int, body: int, joints: dict, ranges: dict,
-                 limits: dict, default_speed: float):
-        self.pb, self.client, self.body = pb, client, body
-        self.joints = joints              # name -> (Bullet index, position among joints)
-        self.ranges, self.limits = ranges, limits
-        self.default_speed = default_speed
-        self.reset()
-
-    def reset(self) -> None:
-        """Every driven joint holds its initial (zero) angle; nothing sent yet."""
-        self.targets = {j: ("position", 0.0, 0.0) for j in self.joints}
-        self.sent = {}
-
-    def motor_setting(self, joint: str, pos) -> tuple:
-        """(mode, position, speed) of the joint's motor now, within the joint's range (its
-        end stops): a position target is taken to the range, a velocity target is 0 at
-        the range's end in the direction of motion."""
-        mode, q, w = self.targets[joint]
-        lo, hi = self.ranges[joint]
-        if mode == "position":
-            return (mode, min(max(q, lo), hi), abs(w) if w else self.default_speed)
-        x = pos[self.joints[joint][1]]
-        free = lo < x < hi or (x <= lo and w > 0) or (x >= hi and w < 0)
-        return (mode, 0.0, w if free else 0.0)
-
-    def send(self, pos) -> None:
-        """Send every motor setting that changed, for the joints' positions ``pos``."""
-        pb, c = self.pb, self.client
-        for j in self.targets:
-            motor = self.motor_setting(j, pos)
-            if self.sent.get(j) == motor:
-                continue
-            self.sent[j] = motor
-            ji = self.joints[j][0]
-            if motor[0] == "position":
-                pb.setJointMotorControl2(self.body, ji, pb.POSITION_CONTROL,
-                                         targetPosition=motor[1], maxVelocity=motor[2],
-                                         force=self.limits[j], physicsClientId=c)
-            else:
-                pb.setJointMotorControl2(self.body, ji, pb.VELOCITY_CONTROL,
-                                         targetVelocity=motor[2], force=self.limits[j],
-                                         physicsClientId=c)
+@numba.njit(cache=True)
+def _update_saturated(tau_s, s_limit, v_goal, w_end, saturated):
+    """After a solve: a servo whose torque exceeds its limit saturates; a saturated one
+    whose joint would pass its target velocity lets go; whether anything changed."""
+    changed = False
+    for s in range(tau_s.size):
+        if saturated[s] == 0.0:
+            if abs(tau_s[s]) > s_limit[s]:
+                saturated[s] = 1.0 if tau_s[s] > 0.0 else -1.0
+                changed = True
+        elif saturated[s] * (v_goal[s] - w_end[s]) < 0.0:
+            saturated[s] = 0.0
+            changed = True
+    return changed

@@ -14,12 +14,12 @@ Each physics step (default 1 kHz):
    shapes). With ``contact_model="bullet"``, Bullet's own contact acts instead (the
    ellipsoids' convex hulls);
 3. the flexion joints get the torques of the digits' bond graphs and of the joints' end
-   stops, integrated implicitly over the joints together
-   (:mod:`emg_hand_sim.simulator.actuation`), all torques sent in one call;
-4. the preshape and wrist joints follow their position / velocity commands (Bullet's
-   joint motors, with a torque limit, within the joints' ranges);
-5. Bullet integrates the multibody (the bond graphs' I elements), which carries no joint
-   limits: the model's stops hold the joints.
+   stops, the preshape and wrist joints those of servos that follow their position /
+   velocity commands within the joints' ranges and torque limits, all integrated
+   implicitly over the joints together (:mod:`emg_hand_sim.simulator.actuation`) and
+   sent in one call;
+4. Bullet integrates the multibody (the bond graphs' I elements), which carries no joint
+   limits nor motors: the model's stops and servos hold the joints.
 
 A non-finite or exploding state resets the simulation to its initial pose
 (:attr:`HandSimulation.last_reset_reason` says why).
@@ -35,7 +35,7 @@ from emg_hand_sim.hand.bond_graph import hand_bond_graphs
 from emg_hand_sim.hand.model import DEFAULT_BREADTH, DEFAULT_LENGTH, DIGITS, HandModel
 from emg_hand_sim.hand.urdf import write_urdf
 from emg_hand_sim.simulator import scene
-from emg_hand_sim.simulator.actuation import FlexionActuators, JointMotors
+from emg_hand_sim.simulator.actuation import JointActuation
 from emg_hand_sim.simulator.contact import ContactParameters
 from emg_hand_sim.simulator.contact_model import (ContactRecord, ContactScene, TrackedNormals,
                                                   no_contacts, segment_chains,
@@ -141,17 +141,13 @@ class HandSimulation:
                 for d, bg in self.digits.items()}
         ranges = [[self.model.joint(j).lower, self.model.joint(j).upper]
                   for bg in self.digits.values() for j in bg.joints]
-        self.flexion = FlexionActuators(self.digits, flex, self.dt, *zip(*ranges))
+        servos = {j: (position[self.body.joint_index[j]], self.model.joint(j).lower,
+                      self.model.joint(j).upper,
+                      self.cfg.wrist_max_torque if j.startswith("wrist")
+                      else self.cfg.preshape_max_torque) for j in self.driven}
+        self.actuation = JointActuation(self.digits, flex, self.dt, *zip(*ranges), servos,
+                                        self.cfg.preshape_speed)
         self.actuator_torque = {d: 0.0 for d in DIGITS}
-        joints = {j: (self.body.joint_index[j], position[self.body.joint_index[j]])
-                  for j in self.driven}
-        ranges = {j: (self.model.joint(j).lower, self.model.joint(j).upper)
-                  for j in self.driven}
-        limits = {j: self.cfg.wrist_max_torque if j.startswith("wrist")
-                  else self.cfg.preshape_max_torque for j in self.driven}
-        self.motors = JointMotors(self.pb, self.client, self.hand, joints, ranges, limits,
-                                  self.cfg.preshape_speed)
-        self._driven_pos = [joints[j][1] for j in self.driven]
 
     def _build_contact_model(self) -> None:
         pairs = self_contact_pairs(self.segments) if self.cfg.self_contact else []
@@ -195,7 +191,7 @@ class HandSimulation:
         if joint not in self.driven:
             raise KeyError(f"'{joint}' is not a directly driven joint; driven: "
                            f"{', '.join(self.driven)}")
-        self.motors.targets[joint] = (mode, float(position), float(velocity))
+        self.actuation.set_target(joint, mode, float(position), float(velocity))
 
     # ------------------------------------------------------------------ state
     def _read_state(self):
@@ -217,12 +213,9 @@ class HandSimulation:
 
     def joint_states(self):
         """(position [rad], velocity [rad/s], effort [N m]) of every joint: the effort of a
-        flexion joint is its bond-graph torque, of a driven joint its motor's torque."""
-        st, pos, vel = self._read_joints()
-        eff = self.applied.copy()
-        for k in self._driven_pos:
-            eff[k] = st[k][3]
-        return pos, vel, eff
+        flexion joint is its bond-graph torque, of a driven joint its servo's torque."""
+        _, pos, vel = self._read_joints()
+        return pos, vel, self.applied.copy()
 
     def link_states(self) -> np.ndarray:
         """Every link's state now (:data:`~emg_hand_sim.simulator.kinematics.LINK_ROW`)."""
@@ -248,7 +241,7 @@ class HandSimulation:
         scene.release_motors(self.pb, self.client, self.body)
         self.tracked.forget()
         self.actuator_torque = {d: 0.0 for d in DIGITS}
-        self.motors.reset()         # the motors were switched off above
+        self.actuation.reset()
         self.resets += 1
 
     # ------------------------------------------------------------------ step
@@ -269,14 +262,13 @@ class HandSimulation:
             self._read_bullet_contacts()
         external = self.dynamics.gravity_torque + self._contact_torque \
             if self.cfg.balance_external else self._no_torque
-        torques, bond_graph = np.zeros(len(self.joint_ids)), np.zeros(len(self.joint_ids))
-        self.flexion.torques(self.actuator_torque, pos, vel, self.dynamics.mass_matrix,
-                             external, torques, bond_graph)
+        torques, effort = np.zeros(len(self.joint_ids)), np.zeros(len(self.joint_ids))
+        self.actuation.torques(self.actuator_torque, pos, vel, self.dynamics.mass_matrix,
+                               external, torques, effort)
         pb.setJointMotorControlArray(self.hand, self.joint_ids, pb.TORQUE_CONTROL,
                                      forces=(torques + self._hand_contact_torque).tolist(),
                                      physicsClientId=c)
-        self.applied = bond_graph
-        self.motors.send(pos)
+        self.applied = effort
         pb.stepSimulation(physicsClientId=c)
         self._state = None
         self.time += self.dt
@@ -308,9 +300,12 @@ class HandSimulation:
         contact's force on the hand goes to the joints as their torques (J^T F); on the
         object, all of them as one force at its centre and one torque."""
         obj_state = self.object_state()
-        rows, torque = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
-                                            self.tracked)
-        self._contact_rows, self._contacts, self._contact_torque = rows, None, torque
+        rows, _ = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
+                                       self.tracked)
+        # The joints' balance holds the torques the hand is sent: on every joint between
+        # a segment and the forearm, the wrist's included.
+        self._contact_rows, self._contacts = rows, None
+        self._contact_torque = self._hand_contact_torque
         ij, vec, _ = rows
         if not len(ij):
             return
