@@ -28,8 +28,9 @@ CUES = _reliable(10, latched=True)
 INTENT_COMMAND = _reliable(10)
 #: The controller's and the simulator's outputs.
 CONTROL = _reliable(100)
-#: The simulated clock.
-CLOCK = _reliable(10)
+#: The simulated clock: a second of it (200 messages) for a reader that stalls (the
+#: recorder, flushing its bag, once missed 16 with 10 kept).
+CLOCK = _reliable(200)
 #: For subscriptions where only the newest message counts (hand_sim's actuator commands,
 #: the controller's view of the hand: joint states, contacts, object pose): a command or
 #: a state is superseded by the next. With a deep queue the messages that pile up while a
