@@ -26,10 +26,9 @@ class JointActuation:
     their end stops beyond the range (a one-sided C and R,
     :data:`~emg_hand_sim.hand.bond_graph.JOINT_STOP`), are stiff against the phalanges'
     small inertia. The driven joints (``servo_joints``) follow a position or velocity
-    target through a servo: a damper D_s towards the target velocity, its torque within
-    the joint's limit. All are integrated implicitly, backward Euler over every joint
-    together with the mass matrix M and the torques G of gravity and the contacts held
-    over the step::
+    target through a servo, its torque within the joint's limit. All are integrated
+    implicitly, backward Euler over every joint together with the mass matrix M and the
+    torques G of gravity and the contacts held over the step::
 
         M (w+ - w) / h = E - D (w+ - w) + G,
 
@@ -93,7 +92,7 @@ class JointActuation:
         its stop left out; a servo's torque), for the actuators' torques [N m], the
         joints' positions, velocities, mass matrix and external torque G."""
         tau_a = np.array([actuator_torque[d] for d in self.digits])
-        servo_step(self.joints, self.digit, self.r, self.k, self.theta0, self.damping,
+        joint_step(self.joints, self.digit, self.r, self.k, self.theta0, self.damping,
                    self.r_actuator, self.lower, self.upper, self.stop, self.servo_joints,
                    self.servo_mode, self.servo_target, self.servo_speed, self.servo_range,
                    self.servo_limit, self.dt, tau_a, pos, vel, mass_matrix, external, out,
@@ -101,7 +100,7 @@ class JointActuation:
 
 
 @numba.njit(cache=True)
-def servo_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
+def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
                s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, pos, vel,
                mass_matrix, external, out, effort):
     """:meth:`JointActuation.torques` as machine code (its arrays as arguments). The stops
