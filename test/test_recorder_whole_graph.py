@@ -20,7 +20,6 @@ CYCLE = [("rest", 0.0, 1.0), ("select_lateral", 0.6, 0.6), ("rest", 0.0, 1.0),
          ("hand_close", 0.6, 0.6), ("rest", 0.0, 3.0), ("hand_open", 0.6, 0.8),
          ("rest", 0.0, 1.5)]
 CYCLES = 7                    # 59.5 s of simulated time
-START_MISSED = 40             # raw chunks (1 s) emg_features may miss at the start
 
 
 def test_the_recorder_keeps_every_message_of_a_minute_of_the_graph(tmp_path, request):
@@ -29,24 +28,28 @@ def test_the_recorder_keeps_every_message_of_a_minute_of_the_graph(tmp_path, req
         {"intent": i, "level": lv, "duration": d} for i, lv, d in CYCLE * CYCLES]}))
     bag = run_graph(tmp_path, str(scenario), pipeline_priority=0)
     msgs = read_bag(bag, {"/emg/raw", "/emg/features", "/sensing_vector", "/joint_states",
-                          "/clock"})
+                          "/clock", "/emg/intent"})
     raw = [m for _, m in msgs["/emg/raw"]]
     feats = [m for _, m in msgs["/emg/features"]]
     log = (tmp_path / "logs" / "emg_features.log").read_text()
-    said = re.search(r"received (\d+) raw chunks \(last sequence (\d+)\), published (\d+) "
+    said = re.search(r"received (\d+) raw chunks \(sequence (\d+) to (\d+)\), published (\d+) "
                      r"feature windows", log)
     assert said, log[-2000:]
-    received, last_sequence, published = map(int, said.groups())
+    received, first_received, last_sequence, published = map(int, said.groups())
     lost = (last_sequence + 1 - len(raw)) + (published - len(feats))
     request.node.user_properties.append(("tried", f"{len(raw)} raw chunks, {len(feats)} "
                                                   f"windows, {CYCLES * 8.5:g} s of the graph"))
     request.node.user_properties.append(("lost", str(lost)))
     # Every raw chunk the source numbered, and every window emg_features published.
     # emg_features itself takes the stream volatile, and its reader can match the source's
-    # writer after the source has begun (0.6 s late seen; the scenario starts at rest): it
-    # may miss the stream's first second, never a chunk after.
+    # writer after the source has begun publishing at rest (1.1 s and 1.65 s late seen): it
+    # may miss the rest before the scenario, never a chunk of the scenario, never one after
+    # the first it received.
     assert [m.sequence for m in raw] == list(range(last_sequence + 1))
-    assert len(raw) - START_MISSED <= received <= len(raw)
+    first_cue = next(m for _, m in msgs["/emg/intent"] if m.intent != "rest")
+    scenario_start = header_sec(first_cue.header) - CYCLE[0][2]
+    assert header_sec(raw[first_received].header) <= scenario_start
+    assert received == last_sequence + 1 - first_received
     assert len(feats) == published
     assert [m.window_index for m in feats] == list(range(feats[0].window_index,
                                                          feats[0].window_index + published))

@@ -71,6 +71,7 @@ class EmgFeaturesNode(Node):
         self.sub = linked_subscription(self, EmgRaw, "emg/raw", self.on_raw, qos.STREAM_IN)
         self.frame_id = ""
         self.chunks_in = 0
+        self.first_sequence = None
         self.last_sequence = None
         # Per-chunk processing time [s], for the benchmark's in-node figure.
         self.processing_times: deque[float] = deque(maxlen=10000)
@@ -78,13 +79,16 @@ class EmgFeaturesNode(Node):
 
     def close(self) -> None:
         self.get_logger().info(
-            f"received {self.chunks_in} raw chunks (last sequence {self.last_sequence}), "
+            f"received {self.chunks_in} raw chunks (sequence {self.first_sequence} to "
+            f"{self.last_sequence}), "
             f"published {self.pipeline.windows_out} feature windows, rejected "
             f"{sum(self.warn.counts.get(k, 0) for k in self.warn.counts if k != 'gap')} chunks")
 
     def on_raw(self, msg: EmgRaw) -> None:
         t_start = time.perf_counter()
         self.chunks_in += 1
+        if self.first_sequence is None:
+            self.first_sequence = msg.sequence
         self.last_sequence = msg.sequence
         first = self.pipeline.stream is None
         restarts = self.pipeline.guard.restarts
