@@ -33,16 +33,16 @@ def random_state(sim, rng):
     q = rng.uniform(lo, hi)
     qd = rng.uniform(-3.0, 3.0, len(q))
     for ji, a, w in zip(sim.joint_ids, q, qd):
-        sim.pb.resetJointState(sim.hand, ji, a, w, physicsClientId=sim.client)
+        sim.pb.resetJointState(sim.hand, ji, a, w, physicsClientId=sim.hand_client)
     return q, qd
 
 
 @pytest.mark.parametrize("seed", range(5))
 def test_link_states_are_bullets(sim, seed):
-    kin = Kinematics(chain_of(sim.pb, sim.client, sim.hand, sim.joint_ids), GRAVITY)
+    kin = Kinematics(chain_of(sim.pb, sim.hand_client, sim.hand, sim.joint_ids), GRAVITY)
     q, qd = random_state(sim, np.random.default_rng(seed))
     ours = kin.link_rows(q, qd)
-    bullet = link_states(sim.pb, sim.client, sim.hand, sim.dynamics.links)
+    bullet = link_states(sim.pb, sim.hand_client, sim.hand, sim.dynamics.links)
     # Centres of mass [m] and velocities to 1e-12; the frame origins to 1e-8 (Bullet
     # derives them from the centres of mass with errors of a few 1e-9); quaternions up to
     # their sign.
@@ -57,7 +57,7 @@ def test_link_states_are_bullets(sim, seed):
 
 @pytest.mark.parametrize("seed", range(5))
 def test_mass_matrix_and_gravity_are_bullets(sim, seed):
-    kin = Kinematics(chain_of(sim.pb, sim.client, sim.hand, sim.joint_ids), GRAVITY)
+    kin = Kinematics(chain_of(sim.pb, sim.hand_client, sim.hand, sim.joint_ids), GRAVITY)
     q, qd = random_state(sim, np.random.default_rng(10 + seed))
     kin.link_rows(q, qd)
     M, G = kin.mass_matrix_and_gravity()
@@ -65,9 +65,9 @@ def test_mass_matrix_and_gravity_are_bullets(sim, seed):
     qb = [float(x) for x in q[order]]
     n = len(qb)
     Mb = np.fromiter(flatten.from_iterable(sim.pb.calculateMassMatrix(
-        sim.hand, qb, physicsClientId=sim.client)), float, count=n * n).reshape(n, n)
+        sim.hand, qb, physicsClientId=sim.hand_client)), float, count=n * n).reshape(n, n)
     at_rest = np.array(sim.pb.calculateInverseDynamics(sim.hand, qb, [0.0] * n, [0.0] * n,
-                                                       physicsClientId=sim.client))
+                                                       physicsClientId=sim.hand_client))
     ours_M = M[np.ix_(order, order)]
     assert np.abs(ours_M - Mb).max() < 1e-9 * np.abs(Mb).max()
     assert np.allclose(ours_M, ours_M.T)
@@ -87,3 +87,24 @@ def test_mass_matrix_and_gravity_are_bullets(sim, seed):
     upright = Kinematics(unrotated, GRAVITY)
     upright.link_rows(q, qd)
     assert np.abs(upright.mass_matrix_and_gravity()[1][order] + at_rest).max() < 1e-12
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_velocity_torques_are_bullets(sim, seed):
+    """The Coriolis and centrifugal torques: Bullet's inverse dynamics at the velocities
+    less at rest, at zero joint acceleration (gravity's part, and Bullet's unrotated base,
+    cancel)."""
+    kin = Kinematics(chain_of(sim.pb, sim.hand_client, sim.hand, sim.joint_ids), GRAVITY)
+    q, qd = random_state(sim, np.random.default_rng(20 + seed))
+    kin.link_rows(q, qd)
+    C = kin.velocity_torque(qd)
+    order = np.argsort(sim.joint_ids)
+    qb, qdb = [float(x) for x in q[order]], [float(x) for x in qd[order]]
+    zero = [0.0] * len(qb)
+    moving = np.array(sim.pb.calculateInverseDynamics(sim.hand, qb, qdb, zero,
+                                                      physicsClientId=sim.hand_client))
+    at_rest = np.array(sim.pb.calculateInverseDynamics(sim.hand, qb, zero, zero,
+                                                       physicsClientId=sim.hand_client))
+    reference = moving - at_rest
+    assert np.abs(reference).max() > 1e-6          # the velocities do act
+    assert np.abs(C[order] - reference).max() < 1e-9 * np.abs(reference).max()

@@ -31,9 +31,9 @@ def hand():
 def test_a_position_target_is_reached_at_the_commanded_speed_and_held(hand):
     hand.set_joint_target("thumb_cmc_abd", "position", 0.8, 1.0)
     q, w, _ = trace(hand, "thumb_cmc_abd", 1.5).T
-    # Bullet's explicit step reproduces the implicit step's velocity to 1e-4 (the
-    # velocity-product terms the step leaves out).
-    assert np.abs(w).max() < 1.0 + 1e-4
+    # The servo's row holds the joint at its target velocity exactly (the velocities'
+    # torques are in the step).
+    assert np.abs(w).max() < 1.0 + 1e-9
     # At full speed until the error is speed x time constant, then exponentially.
     t_reach = 0.8 / 1.0 + 5 * SERVO_TIME_CONSTANT
     k = int(t_reach / hand.dt)

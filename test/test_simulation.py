@@ -47,7 +47,7 @@ def potential_energy_gradient(sim, joints, h=1e-5):
     c = pb.connect(pb.DIRECT)
     try:
         body = pb.loadURDF(str(sim.urdf), [0, 0, 0], pb.getBasePositionAndOrientation(
-            sim.hand, physicsClientId=sim.client)[1], useFixedBase=True,
+            sim.hand, physicsClientId=sim.hand_client)[1], useFixedBase=True,
             flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
         pos, _, _ = sim.joint_states()
         n = pb.getNumJoints(body, physicsClientId=c)
@@ -69,6 +69,34 @@ def potential_energy_gradient(sim, joints, h=1e-5):
         return np.array(grad)
     finally:
         pb.disconnect(c)
+
+
+def test_the_models_integration_of_the_hand_is_bullets():
+    """Under the paper's contact model the model integrates the hand itself; Bullet,
+    integrating the same multibody under the same torques (its own contact on, nothing to
+    touch), follows the same trajectory: digits closing at speed, servos moving the thumb
+    and the wrist against gravity (so that the velocities' torques act)."""
+    cfg = dict(self_contact=False)
+    ours = HandSimulation(SimConfig(**cfg), obj=None)
+    bullet = HandSimulation(SimConfig(contact_model="bullet", **cfg), obj=None)
+    try:
+        assert ours.bullet_contact is False and bullet.bullet_contact is True
+        for s in (ours, bullet):
+            for d, tau in (("index", 0.1), ("middle", 0.06), ("thumb", 0.05)):
+                s.set_actuator_torque(d, tau)
+            s.set_joint_target("thumb_cmc_abd", "position", 0.8, 2.0)
+            s.set_joint_target("wrist_rotation", "velocity", 0.0, 3.0)
+            s.set_joint_target("wrist_flexion", "position", 0.6, 2.0)
+        worst = 0.0
+        for _ in range(300):
+            assert ours.step() and bullet.step()
+            (qa, wa, _), (qb, wb, _) = ours.joint_states(), bullet.joint_states()
+            worst = max(worst, np.abs(qa - qb).max(), 1e-3 * np.abs(wa - wb).max())
+        assert np.abs(wb).max() > 2.0           # the hand did move fast
+        assert worst < 1e-9, worst
+    finally:
+        ours.close()
+        bullet.close()
 
 
 def test_free_digit_under_gravity_balances_tendon_spring_and_weight():

@@ -38,10 +38,13 @@ class JointActuation:
     the penetration a step ahead), D = b + h k + b_s + h k_s. A servo is a velocity
     constraint, like Bullet's joint motor: its row is ``w+ = v*``, v* its target
     velocity, and its torque what the row of M then needs, unless that exceeds its limit
-    (saturated, its row has the limit for E and D = 0). Bullet's explicit step reproduces
-    w+ when it is applied ``tau = E - D dw`` with ``(M + h D) dw = h (E + G)``. At rest
-    (tau = -G) that is the bond graph's own equilibrium; coupled through M, a chain whose
-    proximal joint sits on its stop is held as firmly as a single joint.
+    (saturated, its row has the limit for E and D = 0). The step solves
+    ``(M + h D) dw = h (E + G)`` for the velocity change dw, G the external torques less
+    the velocities' (Coriolis and centrifugal) torques; the simulation then integrates
+    w+ = w + dw itself, and Bullet's explicit step reproduces w+ when it is applied
+    ``tau = E - D dw``. At rest (tau = -G) that is
+    the bond graph's own equilibrium; coupled through M, a chain whose proximal joint
+    sits on its stop is held as firmly as a single joint.
     """
 
     def __init__(self, bond_graphs: dict, joint_positions: dict, dt: float, lower, upper,
@@ -86,17 +89,18 @@ class JointActuation:
             self.servo_speed[s] = velocity
 
     def torques(self, actuator_torque: dict, pos, vel, mass_matrix, external, out,
-                effort) -> None:
+                effort) -> np.ndarray:
         """Write the torque on every joint into ``out`` (by joint position), and what
         its joint state reports as effort into ``effort`` (a flexion joint's bond graph,
         its stop left out; a servo's torque), for the actuators' torques [N m], the
-        joints' positions, velocities, mass matrix and external torque G."""
+        joints' positions, velocities, mass matrix and external torque G; return the
+        step's velocity change Δw."""
         tau_a = np.array([actuator_torque[d] for d in self.digits])
-        joint_step(self.joints, self.digit, self.r, self.k, self.theta0, self.damping,
-                   self.r_actuator, self.lower, self.upper, self.stop, self.servo_joints,
-                   self.servo_mode, self.servo_target, self.servo_speed, self.servo_range,
-                   self.servo_limit, self.dt, tau_a, pos, vel, mass_matrix, external, out,
-                   effort)
+        return joint_step(self.joints, self.digit, self.r, self.k, self.theta0,
+                          self.damping, self.r_actuator, self.lower, self.upper, self.stop,
+                          self.servo_joints, self.servo_mode, self.servo_target,
+                          self.servo_speed, self.servo_range, self.servo_limit, self.dt,
+                          tau_a, pos, vel, mass_matrix, external, out, effort)
 
 
 @numba.njit(cache=True)
@@ -150,6 +154,7 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
             out[s_joints[s]] = effort[s_joints[s]] = tau_s[s]
     for m in range(nf):
         effort[joints[m]] = e_base[joints[m]] - d_base[joints[m]] * dw[joints[m]]
+    return dw
 
 
 @numba.njit(cache=True)

@@ -25,8 +25,9 @@ def joint_axes(links, joint_ids, axis_local, R_links=None) -> tuple[np.ndarray, 
 
 
 class JointDynamics:
-    """The links' states, and the joints' mass matrix M, gravity torque G and apparent
-    inertia J, from the joints' positions and velocities."""
+    """The links' states, and the joints' mass matrix M, gravity torque G, velocity
+    (Coriolis and centrifugal) torque C and apparent inertia J, from the joints' positions
+    and velocities."""
 
     def __init__(self, pb, client: int, body: int, joint_ids: list, gravity: float):
         self.joint_ids = joint_ids
@@ -37,12 +38,14 @@ class JointDynamics:
         self.mass_matrix = np.eye(len(joint_ids))
         self.apparent_inertia = np.ones(len(joint_ids))
         self.gravity_torque = np.zeros(len(joint_ids))
+        self.velocity_torque = np.zeros(len(joint_ids))
 
     def update(self, pos, vel) -> np.ndarray:
         """Every link's state (:meth:`~emg_hand_sim.simulator.kinematics.Kinematics.
-        link_rows`), M and G at joint positions ``pos`` and velocities ``vel``."""
+        link_rows`), M, G and C at joint positions ``pos`` and velocities ``vel``."""
         rows = self.kinematics.link_rows(pos, vel)
         self.mass_matrix, self.gravity_torque = self.kinematics.mass_matrix_and_gravity()
+        self.velocity_torque = self.kinematics.velocity_torque(vel)
         return rows
 
     def update_apparent_inertia(self) -> None:

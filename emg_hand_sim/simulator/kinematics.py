@@ -248,6 +248,88 @@ def mass_matrix_kernel(parent, dof, axis, mass, com, inertia, gravity, R, origin
 
 
 @numba.njit(cache=True)
+def _accelerations(parent, dof, R, origin, w, qd, z, alpha, acc):
+    """Every link's angular acceleration ``alpha`` and frame-origin acceleration ``acc``
+    at the velocities of :func:`frames` and no joint acceleration: a joint's axis z turns
+    with its parent, alpha_l = alpha_p + (w_p x z_l) qd_l, and the origin, fixed in the
+    parent, acc_l = acc_p + alpha_p x d + w_p x (w_p x d), d = o_l - o_p."""
+    d, t, u = np.empty(3), np.empty(3), np.empty(3)
+    for link in range(parent.size):
+        p = parent[link]
+        if p < 0:
+            alpha[link] = 0.0
+            acc[link] = 0.0
+            continue
+        for i in range(3):
+            d[i] = origin[link, i] - origin[p, i]
+        _cross(alpha[p], d, t)
+        _cross(w[p], d, u)
+        for i in range(3):
+            acc[link, i] = acc[p, i] + t[i]
+        _cross(w[p], u, t)
+        for i in range(3):
+            acc[link, i] += t[i]
+            alpha[link, i] = alpha[p, i]
+        k = dof[link]
+        if k >= 0:
+            _cross(w[p], z[link], t)
+            for i in range(3):
+                alpha[link, i] += t[i] * qd[k]
+
+
+@numba.njit(cache=True)
+def velocity_torque_kernel(parent, dof, axis, mass, com, inertia, R, origin, w, qd, C):
+    """The joints' Coriolis and centrifugal torques ``C`` (M qdd + C = the joints'
+    generalised forces) at the frames and velocities :func:`frames` computed last:
+    the inverse dynamics of the chain at zero joint acceleration and no gravity. Each
+    link's force m a_c and moment I alpha + w x I w about its centre of mass act on every
+    joint on its way to the base through the centre-of-mass Jacobian."""
+    n_links = parent.size
+    z = np.empty((n_links, 3))
+    for link in range(n_links):
+        _matvec(R[link], axis[link], z[link])
+    alpha, acc = np.empty((n_links, 3)), np.empty((n_links, 3))
+    _accelerations(parent, dof, R, origin, w, qd, z, alpha, acc)
+    C[:] = 0.0
+    r, t, u, force, moment, Iw, d = (np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+                                     np.empty(3), np.empty(3), np.empty(3))
+    for link in range(n_links):
+        m = mass[link]
+        if m <= 0.0:
+            continue
+        _matvec(R[link], com[link], r)
+        _cross(alpha[link], r, t)
+        _cross(w[link], r, u)
+        _cross(w[link], u, force)
+        for i in range(3):
+            force[i] = m * (acc[link, i] + t[i] + force[i])
+        _world_inertia_times(R[link], inertia[link], alpha[link], moment)
+        _world_inertia_times(R[link], inertia[link], w[link], Iw)
+        _cross(w[link], Iw, t)
+        for i in range(3):
+            moment[i] += t[i]
+        a = link
+        while a >= 0:
+            if dof[a] >= 0:
+                for i in range(3):
+                    d[i] = origin[link, i] + r[i] - origin[a, i]
+                _cross(d, force, t)
+                C[dof[a]] += _dot(z[a], t) + _dot(z[a], moment)
+            a = parent[a]
+
+
+@numba.njit(cache=True, inline="always")
+def _world_inertia_times(R, principal, x, out):
+    """Write R diag(principal) R^T x into ``out``: a link's inertia in the world frame
+    times ``x``."""
+    local = np.empty(3)
+    _matvec(R.T, x, local)
+    for i in range(3):
+        local[i] *= principal[i]
+    _matvec(R, local, out)
+
+
+@numba.njit(cache=True)
 def add_generalised_force(parent, dof, axis, R, origin, link, point, force, out):
     """Add to ``out`` (by joint position) the joints' torques of a ``force`` [N] on
     ``link`` at world ``point``: z_k . ((point - o_k) x force) for each revolute joint k
@@ -306,6 +388,7 @@ class Kinematics:
         self.rows = np.zeros((n_links, LINK_ROW))
         self.M = np.zeros((n_dof, n_dof))
         self.G = np.zeros(n_dof)
+        self.C = np.zeros(n_dof)
 
     def link_rows(self, q, qd) -> np.ndarray:
         """Every link's state as ``getLinkStates`` gives it (with velocities), by link."""
@@ -327,6 +410,15 @@ class Kinematics:
         c = self.chain
         contact_wrenches(c.parent, c.dof, c.axis, self.R, self.origin, seg_links, ij, vec,
                          centre, torque, wrench)
+
+    def velocity_torque(self, qd) -> np.ndarray:
+        """The Coriolis and centrifugal torques C by joint position (``M qdd + C`` is the
+        joints' generalised force), at the pose and velocities ``qd`` of the last
+        :meth:`link_rows`."""
+        c = self.chain
+        velocity_torque_kernel(c.parent, c.dof, c.axis, c.mass, c.com, c.inertia, self.R,
+                               self.origin, self.w, np.asarray(qd, float), self.C)
+        return self.C
 
     def mass_matrix_and_gravity(self) -> tuple[np.ndarray, np.ndarray]:
         """(M, G) by joint position, at the pose of the last :meth:`link_rows`."""

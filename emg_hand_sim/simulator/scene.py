@@ -88,14 +88,17 @@ def release_motors(pb, client: int, hand: HandBody) -> None:
                                  forces=[0.0] * len(hand.joint_ids), physicsClientId=client)
 
 
-def _hand_links(pb, client: int, hand: HandBody):
+def _hand_links(pb, client: int, hand: HandBody | None):
+    """The hand's links (the base as -1); none where the world holds no hand."""
+    if hand is None:
+        return range(0)
     return range(-1, pb.getNumJoints(hand.body, physicsClientId=client))
 
 
-def make_object(pb, client: int, hand: HandBody, spec: ObjectSpec, friction: float,
+def make_object(pb, client: int, hand: HandBody | None, spec: ObjectSpec, friction: float,
                 bullet_contact: bool) -> int:
-    """The test object; with ``bullet_contact`` False the hand does not collide with it in
-    Bullet (the paper's contact model acts instead)."""
+    """The test object; with ``bullet_contact`` False the hand (if in this world) does not
+    collide with it in Bullet (the paper's contact model acts instead)."""
     if spec.shape == "box":
         shape = dict(shapeType=pb.GEOM_BOX, halfExtents=list(spec.size))
     elif spec.shape == "sphere":
@@ -122,8 +125,9 @@ def object_min_inertia(pb, client: int, obj: int, mass: float) -> float:
     return max(1e-12, min(inertia)) if mass > 0 else 1.0
 
 
-def make_table(pb, client: int, hand: HandBody, height: float) -> int:
-    """A table whose top lies at ``height`` [m], which the hand passes through."""
+def make_table(pb, client: int, hand: HandBody | None, height: float) -> int:
+    """A table whose top lies at ``height`` [m], which the hand (if in this world) passes
+    through."""
     col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=list(TABLE_HALF),
                                   physicsClientId=client)
     vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=list(TABLE_HALF),

@@ -3,8 +3,8 @@ contact model (or Bullet's own contact, for comparison). Pure Python: no rclpy.
 
 Each physics step (default 1 kHz):
 
-1. the joints' state is read once (one PyBullet call), and the links' states, the mass
-   matrix and gravity's torques come from the compiled kinematics
+1. the links' states, the mass matrix, gravity's and the velocities' (Coriolis and
+   centrifugal) torques come from the joints' state through the compiled kinematics
    (:mod:`emg_hand_sim.simulator.kinematics`);
 2. with ``contact_model="ellipsoid"``, the signed distance Δ of every hand ellipsoid to
    the object (analytic against the box's faces; tracked ellipsoid-ellipsoid for a
@@ -16,10 +16,15 @@ Each physics step (default 1 kHz):
 3. the flexion joints get the torques of the digits' bond graphs and of the joints' end
    stops, the preshape and wrist joints those of servos that follow their position /
    velocity commands within the joints' ranges and torque limits, all integrated
-   implicitly over the joints together (:mod:`emg_hand_sim.simulator.actuation`) and
-   sent in one call;
-4. Bullet integrates the multibody (the bond graphs' I elements), which carries no joint
-   limits nor motors: the model's stops and servos hold the joints.
+   implicitly over the joints together with the multibody's mass matrix (the bond
+   graphs' I elements; :mod:`emg_hand_sim.simulator.actuation`). That step gives the
+   joints' velocities, and their positions follow (semi-implicit Euler, as Bullet
+   integrates a multibody): under the paper's contact model the hand's state is the
+   model's own, and Bullet steps only the object and the table, with the contacts'
+   force and torque on the object (two calls). Bullet's world then holds no hand: the
+   hand's multibody lives in a client of its own, where its chain is read and its
+   pictures are taken. With Bullet's contact, the joints' torques go to Bullet in one
+   call and Bullet integrates the hand, which carries no joint limits nor motors.
 
 A non-finite or exploding state resets the simulation to its initial pose
 (:attr:`HandSimulation.last_reset_reason` says why).
@@ -72,11 +77,6 @@ class SimConfig:
     # "compiled": the contact model as machine code (contact_compiled, numba); "numpy":
     # the same computation vectorised in numpy, kept as its reference.
     contact_backend: str = "compiled"
-    # Let the joints' implicit integration hold gravity's and the contacts' torques over
-    # the step, so that the equilibria under load are the bond graph's own. Without it
-    # (False) the implicit scaling weakens the tendon against gravity and contact by
-    # 1 + 4 h D / J (about 7 at an index MCP, 200 at its DIP): kept only to compare.
-    balance_external: bool = True
     # [m] a table under the hand catches a dropped object (Bullet's contact; the hand
     # ignores it)
     table_height: float = -0.08
@@ -99,35 +99,48 @@ class HandSimulation:
         # Bullet's multibody without joint limits (the model's end stops hold the joints)
         # and, under the paper's contact model, without collision shapes: Bullet's limit
         # constraints cost most of its step.
+        self.bullet_contact = config.contact_model == "bullet"
         self.urdf = write_urdf(self.model, urdf_dir or self._tmp.name, limits=False,
-                               collision=config.contact_model == "bullet")
+                               collision=self.bullet_contact)
+        # The world Bullet steps; and the client that holds the hand's multibody: the same
+        # under Bullet's contact, else one of its own that is never stepped.
         self.client = pybullet.connect(pybullet.DIRECT)
+        self.hand_client = self.client if self.bullet_contact \
+            else pybullet.connect(pybullet.DIRECT)
         self.obj_spec = obj
         self._build()
 
     # ------------------------------------------------------------------ set-up
     def _build(self) -> None:
-        pb, c, cfg = self.pb, self.client, self.cfg
+        pb, c, hc, cfg = self.pb, self.client, self.hand_client, self.cfg
         self._state = None
-        scene.start_world(pb, c, self.dt, cfg.gravity)
-        self.body = scene.load_hand(pb, c, self.urdf, self.model)
+        for client in {c, hc}:
+            scene.start_world(pb, client, self.dt, cfg.gravity)
+        self.body = scene.load_hand(pb, hc, self.urdf, self.model)
         self.hand = self.body.body
         self.joint_names, self.joint_ids = self.body.joint_names, self.body.joint_ids
         self.link_index = self.body.link_index
         self.segments = list(self.model.segments.values())
         self.driven = list(self.model.preshape_joints())
-        self.dynamics = JointDynamics(pb, c, self.hand, self.joint_ids, cfg.gravity)
+        self.dynamics = JointDynamics(pb, hc, self.hand, self.joint_ids, cfg.gravity)
+        self._initial_joints = np.array(
+            [s[0] for s in pb.getJointStates(self.hand, self.joint_ids, physicsClientId=hc)])
+        self.q, self.qd = self._initial_joints.copy(), np.zeros(len(self.joint_ids))
         self._build_actuation()
-        self.object = self.table = None
+        self.object = self.table = self._pictured_object = None
         if self.obj_spec is not None:
-            self.object = scene.make_object(pb, c, self.body, self.obj_spec,
-                                            cfg.contact.friction, cfg.contact_model == "bullet")
-            self.table = scene.make_table(pb, c, self.body, cfg.table_height)
+            in_world = self.body if self.bullet_contact else None
+            self.object = scene.make_object(pb, c, in_world, self.obj_spec,
+                                            cfg.contact.friction, self.bullet_contact)
+            self.table = scene.make_table(pb, c, in_world, cfg.table_height)
+            if not self.bullet_contact:     # the object and table in the hand's pictures
+                self._pictured_object = scene.make_object(pb, hc, self.body, self.obj_spec,
+                                                          cfg.contact.friction, False)
+                scene.make_table(pb, hc, self.body, cfg.table_height)
         self._build_contact_model()
         self.applied = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
         self._hand_contact_torque = np.zeros(len(self.joint_ids))
-        self._no_torque = np.zeros(len(self.joint_ids))
         self._steps = 0
         self.time = 0.0
         self.resets = 0
@@ -162,8 +175,7 @@ class HandSimulation:
             pair_i=np.array([a for a, _ in pairs], dtype=np.int64),
             pair_j=np.array([b for _, b in pairs], dtype=np.int64),
             joint_ids=self.joint_ids, axis_local=self.dynamics.axis_local,
-            params=self.cfg.contact, dt=self.dt, balance_external=self.cfg.balance_external,
-            **obj)
+            params=self.cfg.contact, dt=self.dt, balance_external=True, **obj)
         self.contact_scene = cs
         self._seg_links = np.array(cs.seg_links, dtype=np.int64)
         self._wrench, self._no_centre = np.zeros(6), np.zeros(3)
@@ -195,37 +207,71 @@ class HandSimulation:
 
     # ------------------------------------------------------------------ state
     def _read_state(self):
-        """(Bullet's joint states, positions, velocities, the object's state) now, read
-        from Bullet once after each step (and after a reset)."""
+        """(the joints' positions, velocities, the object's state) now, read from Bullet
+        once after each step (and after a reset): the joints' from the hand's multibody
+        only where Bullet integrates it."""
         if self._state is None:
             pb, c = self.pb, self.client
-            st = pb.getJointStates(self.hand, self.joint_ids, physicsClientId=c)
+            if self.bullet_contact:
+                st = pb.getJointStates(self.hand, self.joint_ids, physicsClientId=c)
+                self.q, self.qd = np.array([s[0] for s in st]), np.array([s[1] for s in st])
             obj = None
             if self.object is not None:
                 obj = (*pb.getBasePositionAndOrientation(self.object, physicsClientId=c),
                        *pb.getBaseVelocity(self.object, physicsClientId=c))
-            self._state = (st, np.array([s[0] for s in st]), np.array([s[1] for s in st]),
-                           obj)
+            self._state = (self.q, self.qd, obj)
         return self._state
-
-    def _read_joints(self):
-        return self._read_state()[:3]
 
     def joint_states(self):
         """(position [rad], velocity [rad/s], effort [N m]) of every joint: the effort of a
         flexion joint is its bond-graph torque, of a driven joint its servo's torque."""
-        _, pos, vel = self._read_joints()
+        pos, vel, _ = self._read_state()
         return pos, vel, self.applied.copy()
+
+    def set_joint_positions(self, positions: dict) -> None:
+        """Put joints (name -> angle [rad]) where given, at rest (for a picture, or a
+        test's initial pose)."""
+        unknown = [j for j in positions if j not in self.body.joint_index]
+        if unknown:
+            raise ValueError(f"unknown joint(s) {unknown}; joints: {', '.join(self.joint_names)}")
+        pos, vel, _ = self._read_state()
+        q, qd = pos.copy(), vel.copy()
+        for name, angle in positions.items():
+            k = self.joint_names.index(name)
+            q[k], qd[k] = float(angle), 0.0
+            if self.bullet_contact:
+                self.pb.resetJointState(self.hand, self.joint_ids[k], q[k],
+                                        physicsClientId=self.client)
+        self.q, self.qd, self._state = q, qd, None
+
+    def set_object_pose(self, position, orientation=(0.0, 0.0, 0.0, 1.0)) -> None:
+        """Put the object at ``position`` [m] and ``orientation`` (x, y, z, w), at rest."""
+        self.pb.resetBasePositionAndOrientation(self.object, list(position), list(orientation),
+                                                physicsClientId=self.client)
+        self._state = None
+
+    def picture_client(self) -> int:
+        """The Bullet client whose scene shows the simulation's state now (the hand's
+        multibody and the object posed as the model has them), for a camera."""
+        if not self.bullet_contact:
+            pos, vel, obj = self._read_state()
+            self.pb.resetJointStatesMultiDof(self.hand, self.joint_ids,
+                                             [[float(x)] for x in pos],
+                                             physicsClientId=self.hand_client)
+            if obj is not None:
+                self.pb.resetBasePositionAndOrientation(self._pictured_object, obj[0], obj[1],
+                                                        physicsClientId=self.hand_client)
+        return self.hand_client
 
     def link_states(self) -> np.ndarray:
         """Every link's state now (:data:`~emg_hand_sim.simulator.kinematics.LINK_ROW`)."""
-        _, pos, vel = self._read_joints()
+        pos, vel, _ = self._read_state()
         return self.dynamics.update(pos, vel)
 
     def object_state(self):
         """The object's position, orientation, velocity, angular velocity; None without
         one."""
-        return self._read_state()[3]
+        return self._read_state()[2]
 
     def object_pose(self):
         """The object's position [m] and orientation (x, y, z, w); (None, None) without one."""
@@ -238,7 +284,9 @@ class HandSimulation:
         """Back to the initial pose, every command cleared."""
         self.pb.restoreState(self._initial_state, physicsClientId=self.client)
         self._state = None
-        scene.release_motors(self.pb, self.client, self.body)
+        self.q, self.qd = self._initial_joints.copy(), np.zeros(len(self.joint_ids))
+        if self.bullet_contact:
+            scene.release_motors(self.pb, self.client, self.body)
         self.tracked.forget()
         self.actuator_torque = {d: 0.0 for d in DIGITS}
         self.actuation.reset()
@@ -248,7 +296,7 @@ class HandSimulation:
     def step(self) -> bool:
         """One physics step; False if the state had to be reset."""
         pb, c = self.pb, self.client
-        _, pos, vel = self._read_joints()
+        pos, vel, _ = self._read_state()
         links = self.dynamics.update(pos, vel)
         if self._steps % INERTIA_UPDATE_STEPS == 0:
             self.dynamics.update_apparent_inertia()
@@ -260,15 +308,18 @@ class HandSimulation:
             self._apply_contacts(links)
         else:
             self._read_bullet_contacts()
-        external = self.dynamics.gravity_torque + self._contact_torque \
-            if self.cfg.balance_external else self._no_torque
+        d = self.dynamics
+        external = d.gravity_torque + self._contact_torque - d.velocity_torque
         torques, effort = np.zeros(len(self.joint_ids)), np.zeros(len(self.joint_ids))
-        self.actuation.torques(self.actuator_torque, pos, vel, self.dynamics.mass_matrix,
-                               external, torques, effort)
-        pb.setJointMotorControlArray(self.hand, self.joint_ids, pb.TORQUE_CONTROL,
-                                     forces=(torques + self._hand_contact_torque).tolist(),
-                                     physicsClientId=c)
+        dw = self.actuation.torques(self.actuator_torque, pos, vel, d.mass_matrix, external,
+                                    torques, effort)
         self.applied = effort
+        if self.bullet_contact:
+            pb.setJointMotorControlArray(self.hand, self.joint_ids, pb.TORQUE_CONTROL,
+                                         forces=torques.tolist(), physicsClientId=c)
+        else:
+            self.qd = vel + dw
+            self.q = pos + self.dt * self.qd
         pb.stepSimulation(physicsClientId=c)
         self._state = None
         self.time += self.dt
@@ -281,7 +332,7 @@ class HandSimulation:
 
     def _exploded(self) -> str | None:
         """Why the state after a step cannot go on (non-finite, too fast), or None."""
-        _, pos, vel, obj = self._read_state()
+        pos, vel, obj = self._read_state()
         if not np.isfinite(pos).all() or not np.isfinite(vel).all():
             return "non-finite joint state"
         if not (np.abs(vel) < self.cfg.max_speed).all():
@@ -364,10 +415,11 @@ class HandSimulation:
 
     def close(self) -> None:
         """Disconnect from Bullet and remove the written URDF."""
-        try:
-            self.pb.disconnect(physicsClientId=self.client)
-        except Exception:      # already disconnected
-            pass
+        for client in {self.client, self.hand_client}:
+            try:
+                self.pb.disconnect(physicsClientId=client)
+            except Exception:      # already disconnected
+                pass
         self._tmp.cleanup()
 
 

@@ -23,7 +23,7 @@ def render(sim, path, width: int = 640, height: int = 480, target=(0.1, 0.0, 0.0
            distance: float = 0.35, yaw: float = 50.0, pitch: float = -35.0) -> Path:
     """An offscreen PNG of a simulation's current state from PyBullet's CPU renderer
     (TinyRenderer: no display, no GPU)."""
-    pb, c = sim.pb, sim.client
+    pb, c = sim.pb, sim.picture_client()
     view = pb.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0, 2,
                                                 physicsClientId=c)
     proj = pb.computeProjectionMatrixFOV(45, width / height, 0.01, 5.0, physicsClientId=c)
@@ -48,16 +48,10 @@ def render_state(out, joints: dict, object_position=None, object_orientation=Non
         spec = ObjectSpec(position=tuple(object_position))
     sim = HandSimulation(SimConfig(), spec)
     try:
-        unknown = [j for j in joints if j not in sim.body.joint_index]
-        if unknown:
-            raise ValueError(f"unknown joint(s) {unknown}; joints: {', '.join(sim.joint_names)}")
-        for name, q in joints.items():
-            sim.pb.resetJointState(sim.hand, sim.body.joint_index[name], float(q),
-                                   physicsClientId=sim.client)
+        sim.set_joint_positions(joints)
         if object_position is not None and sim.object is not None:
             orn = object_orientation if object_orientation is not None else (0, 0, 0, 1)
-            sim.pb.resetBasePositionAndOrientation(sim.object, list(object_position), list(orn),
-                                                   physicsClientId=sim.client)
+            sim.set_object_pose(object_position, orn)
         return render(sim, out, width, height, **{**CAMERA, **camera})
     finally:
         sim.close()
