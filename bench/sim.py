@@ -2,10 +2,12 @@
 against bare Bullet stepping of the same multibody, in one run (one core).
 
 10 simulated seconds: 1 s at rest with the box on the palm, then the four fingers
-close on it (0.03 N m each) and hold it against the palm. The references step with Bullet
-alone (no bond graphs, no custom contact, no state read-back): the multibody as the model
-loads it (no joint limits, no collision shapes, the same object and table), and the hand's
-URDF with its joint limits and collision shapes, as Bullet would simulate it by itself.
+close on it (0.03 N m each) and hold it against the palm. The model integrates the hand
+itself; Bullet steps only the object and the table. The references step with Bullet
+alone (no bond graphs, no custom contact, no state read-back): the hand's multibody as
+the model loads it (no joint limits, no collision shapes) with the same object and table,
+and the hand's URDF with its joint limits and collision shapes, as Bullet would simulate
+it by itself.
 The same scenario also runs on the contact model's numpy reference path
 (``contact_backend="numpy"``), to show what the compiled kernel
 (emg_hand_sim.simulator.contact_kernel) saves.
@@ -38,11 +40,12 @@ def run_scenario(sim, n: int) -> float:
 
 
 def breakdown(n: int) -> dict:
-    """The same run with the step's parts timed [s in total]: Bullet's own step, reading
-    the link states, the contact model (finding contacts and applying their forces), the
-    joints' apparent inertia and gravity (every 5 steps), and the rest (the joints'
-    implicit step with the bond graphs, stops and servos, reading joints, state checks).
-    Timing adds a little to each part."""
+    """The same run with the step's parts timed [s in total]: Bullet's step (the object
+    and the table), the link states with the mass matrix and the gravity's and
+    velocities' torques, the contact model (finding contacts and applying their forces),
+    the joints' apparent inertia (every 5 steps), and the rest (the joints' implicit step
+    with the bond graphs, stops and servos, the integration, reading the object's state,
+    the checks). Timing adds a little to each part."""
     sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
     spent = {"Bullet step": 0.0, "link states": 0.0, "contact model": 0.0,
              "apparent inertia": 0.0}
@@ -114,9 +117,11 @@ def main() -> None:
                                          contact_backend="numpy"))
     t_numpy = run_scenario(sim_numpy, n)
     sim_numpy.close()
-    # Bare Bullet: the same bodies, only stepSimulation.
+    # Bare Bullet: the hand's multibody as the model loads it, with the same object and
+    # table (the client the model keeps it in, never stepped by the model), only
+    # stepSimulation.
     sim2 = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
-    t_bare = bare_steps(sim2.pb, sim2.client, n)
+    t_bare = bare_steps(sim2.pb, sim2.hand_client, n)
     sim.close()
     sim2.close()
     t_limits = bare_urdf_with_limits(n)
