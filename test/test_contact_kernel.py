@@ -1,8 +1,8 @@
 """The compiled contact model (emg_hand_sim.simulator.contact_kernel) against its numpy reference
 (contact.py's functions, themselves checked against brute-force searches in
 test_contact.py, and the simulator's ``contact_backend="numpy"`` path): the same
-primitives on random bodies, and the same contacts, forces and joint torques on the
-same simulator states, with the object a box or a sphere and between digits."""
+primitives on random bodies, and the same contacts and forces on the same simulator
+states, with the object a box or a sphere and between digits."""
 from collections import Counter
 
 import numpy as np
@@ -68,13 +68,12 @@ def _compare_along(sim, steps, every=10):
     for k in range(steps):
         if k % every == 0:
             args = (sim.link_states(), sim.object_state(), sim.dynamics.apparent_inertia)
-            (ij_c, vec_c, s_c), tq_c = sim.contact_backend(*args, sim.tracked.copy())
-            (ij_n, vec_n, s_n), tq_n = reference(*args, sim.tracked.copy())
+            ij_c, vec_c, s_c = sim.contact_backend(*args, sim.tracked.copy())
+            ij_n, vec_n, s_n = reference(*args, sim.tracked.copy())
             np.testing.assert_array_equal(ij_c, ij_n)
             np.testing.assert_allclose(vec_c, vec_n, rtol=1e-7, atol=1e-11)
             np.testing.assert_allclose(s_c[:, 0], s_n[:, 0], atol=1e-12)     # Δ [m]
             np.testing.assert_allclose(s_c[:, 1], s_n[:, 1], rtol=1e-7, atol=1e-10)
-            np.testing.assert_allclose(tq_c, tq_n, rtol=1e-7, atol=1e-12)
             kinds.update("object" if j < 0 else "digits" for _, j in ij_c.tolist())
         assert sim.step()
     return kinds

@@ -108,3 +108,63 @@ def test_velocity_torques_are_bullets(sim, seed):
     reference = moving - at_rest
     assert np.abs(reference).max() > 1e-6          # the velocities do act
     assert np.abs(C[order] - reference).max() < 1e-9 * np.abs(reference).max()
+
+
+def test_one_call_gives_what_the_parts_give_and_the_apparent_inertia(sim):
+    """Kinematics.update (one compiled call) against the three kernels called one by one;
+    the apparent inertia J_i = 1 / (M^-1)_ii against numpy's inverse."""
+    from emg_hand_sim.simulator.dynamics import apparent_inertia
+    kin = Kinematics(chain_of(sim.pb, sim.hand_client, sim.hand, sim.joint_ids), GRAVITY)
+    parts = Kinematics(kin.chain, GRAVITY)
+    q, qd = random_state(sim, np.random.default_rng(30))
+    rows = kin.update(q, qd).copy()
+    assert np.array_equal(rows, parts.link_rows(q, qd))
+    M, G = parts.mass_matrix_and_gravity()
+    assert np.array_equal(kin.M, M) and np.array_equal(kin.G, G)
+    assert np.array_equal(kin.C, parts.velocity_torque(qd))
+    J = np.zeros(len(q))
+    apparent_inertia(kin.M, J)
+    assert np.allclose(J, 1.0 / np.diag(np.linalg.inv(M)), rtol=1e-12)
+    assert np.all(J > 0) and np.all(J <= np.diag(M) * (1 + 1e-12))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_contact_wrenches_are_the_jacobians_transpose(sim, seed):
+    """Contact rows as the joints' torques: J^T F with Bullet's point Jacobians
+    (calculateJacobian), -F on segment a at its point, F on segment b at its; a row
+    against the object as the object's force and moment about its centre. The forces and
+    points are random: only the kinematics matters here."""
+    kin = Kinematics(chain_of(sim.pb, sim.hand_client, sim.hand, sim.joint_ids), GRAVITY)
+    rng = np.random.default_rng(40 + seed)
+    q, qd = random_state(sim, rng)
+    kin.update(q, qd)
+    seg_links = np.array(sim.contact_scene.seg_links, dtype=np.int64)
+    a, b, c = rng.choice(len(seg_links), 3, replace=False)
+    ij = np.array([[a, b], [c, -1]], dtype=np.int64)
+    vec = rng.normal(0.0, 0.05, (2, 4, 3))        # points on a and b, normal, force on b
+    centre = rng.normal(0.0, 0.05, 3)
+    torque, wrench = np.zeros(len(q)), np.zeros(6)
+    kin.contact_wrenches(seg_links, ij, vec, centre, torque, wrench)
+    order = np.argsort(sim.joint_ids)
+    qb, zero = [float(x) for x in q[order]], [0.0] * len(q)
+
+    def jt_f(segment, point, force):
+        link = int(seg_links[segment])
+        # Bullet takes the point in the link's (URDF) frame and gives a fixed base's
+        # Jacobian in the base's frame.
+        state = sim.pb.getLinkState(sim.hand, link, physicsClientId=sim.hand_client)
+        R = np.array(sim.pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        local = (R.T @ (point - np.array(state[4]))).tolist()
+        lin, _ = sim.pb.calculateJacobian(sim.hand, link, local, qb, zero, zero,
+                                          physicsClientId=sim.hand_client)
+        out = np.zeros(len(q))
+        out[order] = (kin.chain.base_rot @ np.array(lin)).T @ force
+        return out
+
+    expected = (jt_f(a, vec[0, 0], -vec[0, 3]) + jt_f(b, vec[0, 1], vec[0, 3])
+                + jt_f(c, vec[1, 0], -vec[1, 3]))
+    assert np.abs(expected).max() > 1e-4
+    # Bullet's link frames carry errors of a few 1e-9 m (see the link states' test).
+    assert np.abs(torque - expected).max() < 1e-6 * np.abs(expected).max()
+    assert np.allclose(wrench[:3], vec[1, 3], atol=1e-15)
+    assert np.allclose(wrench[3:], np.cross(vec[1, 1] - centre, vec[1, 3]), atol=1e-15)

@@ -22,7 +22,6 @@ class CompiledContacts:
             for m, (jk, piv) in enumerate(ch):
                 self.chain[s, m] = (jk, piv)
         self.seg_links = np.array(scene.seg_links, dtype=np.int64)
-        self.joint_ids = np.array(scene.joint_ids, dtype=np.int64)
         self.prm = self._parameters(scene)
         self.obj = self._object(scene)
         self.search = np.ascontiguousarray(SEARCH_DIRECTIONS)
@@ -36,9 +35,9 @@ class CompiledContacts:
         prm, solver = scene.params, EllipsoidPair()   # the solver's defaults
         out = np.zeros(ck.PRM_SIZE)
         out[[ck.PRM_STIFFNESS, ck.PRM_DAMPING, ck.PRM_FRICTION, ck.PRM_SLIP, ck.PRM_H,
-             ck.PRM_BALANCE, ck.PRM_TOL, ck.PRM_MAX_ITER]] = (
+             ck.PRM_TOL, ck.PRM_MAX_ITER]] = (
             prm.stiffness, prm.damping, prm.friction, prm.slip_velocity, scene.dt,
-            float(scene.balance_external), solver.tol, solver.max_iter)
+            solver.tol, solver.max_iter)
         return out
 
     @staticmethod
@@ -54,16 +53,14 @@ class CompiledContacts:
         return out
 
     def __call__(self, links, obj_state, inertia, tracked: TrackedNormals):
-        """The step's contact rows and the contacts' joint torques."""
+        """The step's contact rows."""
         s, o = self.scene, self.obj
         if obj_state is not None:
             opos, oquat, ov, ow = obj_state
             o[ck.OBJ_POS:ck.OBJ_ANG + 3] = tuple(opos) + tuple(oquat) + tuple(ov) + tuple(ow)
-        torque = np.zeros(len(s.joint_ids))
         n = ck.find_contacts(links, self.seg_links, s.seg_radii, s.seg_bound, o,
                              tracked.obj_u, tracked.obj_has, s.pair_i, s.pair_j,
                              s.pair_bound, tracked.pair_active, tracked.pair_u,
-                             tracked.pair_has, inertia, self.chain, self.joint_ids,
-                             s.axis_local, self.prm, self.search, self.ij, self.vec, self.s,
-                             torque)
-        return (self.ij[:n].copy(), self.vec[:n].copy(), self.s[:n].copy()), torque
+                             tracked.pair_has, inertia, self.chain, self.prm, self.search,
+                             self.ij, self.vec, self.s)
+        return self.ij[:n].copy(), self.vec[:n].copy(), self.s[:n].copy()

@@ -13,8 +13,9 @@ What it computes, per step, from every link's state (one ``getLinkStates`` row e
   says they are more than 2 mm apart, solved and tracked otherwise;
 - for every contact with Δ < 0: the viscoelastic force (:func:`contact.viscoelastic_force`)
   with the normal spring-damper integrated implicitly over the pair's effective mass and
-  the friction limited to what stops the slip within the step, and the contact's torque
-  on every joint between each body and the palm.
+  the friction limited to what stops the slip within the step (its torques on the joints
+  and its wrench on the object are the compiled kinematics', from these rows:
+  :func:`emg_hand_sim.simulator.kinematics.contact_wrenches`).
 
 The tests hold it to the numpy path on the same states, and its primitives to
 brute-force searches.
@@ -31,9 +32,9 @@ OBJ_PRESENT, OBJ_SHAPE, OBJ_POS, OBJ_QUAT, OBJ_VEL, OBJ_ANG, OBJ_HALF, OBJ_REACH
     OBJ_MASS, OBJ_INERTIA_MIN = 0, 1, 2, 5, 9, 12, 15, 18, 19, 20
 OBJ_SIZE = 21
 SHAPE_BOX, SHAPE_SPHERE = 0.0, 1.0
-(PRM_STIFFNESS, PRM_DAMPING, PRM_FRICTION, PRM_SLIP, PRM_H, PRM_BALANCE, PRM_TOL,
- PRM_MAX_ITER) = range(8)
-PRM_SIZE = 8
+(PRM_STIFFNESS, PRM_DAMPING, PRM_FRICTION, PRM_SLIP, PRM_H, PRM_TOL,
+ PRM_MAX_ITER) = range(7)
+PRM_SIZE = 7
 PAIR_REACH = 0.002      # [m] pairs whose lower bound of Δ is at least this are skipped
 LEVER_SQ_FLOOR = 1e-8   # [m^2] added to a contact's squared lever about a joint
 MOBILITY_FLOOR = 1e-9   # [1/kg] least mobility in the friction limit
@@ -277,26 +278,6 @@ def _mobility(links, seg_links, chain, J, s, p):
 
 
 @njit(cache=True)
-def _add_joint_torques(links, joint_ids, axis_local, Rl, chain, s, p, f, sign, torque):
-    """torque[k] += axis_k . ((p - origin_k) x sign f) over the joints between segment s
-    and the palm."""
-    for k in range(chain.shape[1]):
-        jk = chain[s, k, 0]
-        if jk < 0:
-            break
-        lj = joint_ids[jk]
-        R = Rl[lj]
-        ax = np.empty(3)
-        for a in range(3):
-            ax[a] = R[a, 0] * axis_local[jk, 0] + R[a, 1] * axis_local[jk, 1] \
-                + R[a, 2] * axis_local[jk, 2]
-        r0, r1, r2 = p[0] - links[lj, 14], p[1] - links[lj, 15], p[2] - links[lj, 16]
-        f0, f1, f2 = sign * f[0], sign * f[1], sign * f[2]
-        torque[jk] += ax[0] * (r1 * f2 - r2 * f1) + ax[1] * (r2 * f0 - r0 * f2) \
-            + ax[2] * (r0 * f1 - r1 * f0)
-
-
-@njit(cache=True)
 def _relative_velocity(links, seg_links, obj, i, j, pa, pb, v):
     """The velocity of b's material point pb relative to a's point pa (j = -1: the
     object), into v."""
@@ -360,8 +341,8 @@ def _contact_force(v, n, delta, inv_m, prm, f):
 
 
 @njit(cache=True)
-def _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj, prm,
-           i, j, pa, pb, n, delta, count, out_ij, out_vec, out_s, torque):
+def _force(links, seg_links, chain, J, obj, prm, i, j, pa, pb, n, delta, count, out_ij,
+           out_vec, out_s):
     """The force of the contact (i, j; j = -1 the object) into row ``count`` of the
     outputs; returns the new count (unchanged if the contact pushes with no force)."""
     v, f = np.empty(3), np.empty(3)
@@ -378,44 +359,37 @@ def _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj, prm,
     out_vec[count, 3, :] = f
     out_s[count, 0] = delta
     out_s[count, 1] = fn
-    if prm[PRM_BALANCE] != 0:
-        _add_joint_torques(links, joint_ids, axis_local, Rl, chain, i, pa, f, -1.0, torque)
-        if j >= 0:
-            _add_joint_torques(links, joint_ids, axis_local, Rl, chain, j, pb, f, 1.0, torque)
     return count + 1
 
 
 @njit(cache=True)
 def find_contacts(links, seg_links, seg_radii, seg_bound, obj, obj_u, obj_has,
                   pair_i, pair_j, pair_bound, pair_active, pair_u, pair_has,
-                  J, chain, joint_ids, axis_local, prm, search,
-                  out_ij, out_vec, out_s, torque):
+                  J, chain, prm, search, out_ij, out_vec, out_s):
     """One step's contacts and their forces. Inputs: every link's state row ``links``
     (L, 27); per segment its link, radii and largest radius; the packed object ``obj``
     (OBJ_*); the tracked normals (``obj_u``/``obj_has`` per segment against a sphere,
     ``pair_u``/``pair_has`` per digit pair, with ``pair_active``: updated in place); the
     joints' apparent inertias ``J``; per segment the joints between it and the palm
     (``chain`` (S, D, 2): joint, and the segment on that joint's axis; -1 pads); the
-    joints' Bullet links and local axes; the packed parameters ``prm`` (PRM_*); the
+    packed parameters ``prm`` (PRM_*); the
     search directions of the first pair solution.
 
     Outputs, one row per contact with a force, the count returned: ``out_ij`` segment
     and other body (-1 the object); ``out_vec`` the point on a, on b, the normal from a
     to b and the force on b [N] (-force on a); ``out_s`` Δ [m] and the normal force
-    [N]; ``torque`` the contacts' torques on the joints [N m] (zero unless balanced)."""
+    [N]."""
     Rl = np.empty((links.shape[0], 3, 3))
     for li in range(links.shape[0]):
         quat_to_matrix(links[li, 3:7], Rl[li])
     centres, Ms = _segment_ellipsoids(links, seg_links, seg_radii, Rl)
-    torque[:] = 0.0
     count = 0
     if obj[OBJ_PRESENT] != 0:
         count = _object_contacts(links, seg_links, seg_bound, obj, obj_u, obj_has, J, chain,
-                                 joint_ids, axis_local, prm, search, Rl, centres, Ms,
-                                 out_ij, out_vec, out_s, torque, count)
+                                 prm, search, centres, Ms, out_ij, out_vec, out_s, count)
     return _digit_contacts(links, seg_links, obj, pair_i, pair_j, pair_bound, pair_active,
-                           pair_u, pair_has, J, chain, joint_ids, axis_local, prm, search, Rl,
-                           centres, Ms, out_ij, out_vec, out_s, torque, count)
+                           pair_u, pair_has, J, chain, prm, search, centres, Ms, out_ij,
+                           out_vec, out_s, count)
 
 
 @njit(cache=True)
@@ -435,9 +409,8 @@ def _segment_ellipsoids(links, seg_links, seg_radii, Rl):
 
 
 @njit(cache=True)
-def _object_contacts(links, seg_links, seg_bound, obj, obj_u, obj_has, J, chain, joint_ids,
-                     axis_local, prm, search, Rl, centres, Ms, out_ij, out_vec, out_s,
-                     torque, count):
+def _object_contacts(links, seg_links, seg_bound, obj, obj_u, obj_has, J, chain, prm,
+                     search, centres, Ms, out_ij, out_vec, out_s, count):
     """Every segment within reach against the object (a box's faces, or a tracked
     sphere), their forces from row ``count``; returns the new count."""
     pa, pb, n = np.empty(3), np.empty(3), np.empty(3)
@@ -461,15 +434,15 @@ def _object_contacts(links, seg_links, seg_bound, obj, obj_u, obj_has, J, chain,
             obj_has[s] = True
             n[:] = obj_u[s]
         if delta < 0:
-            count = _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj, prm,
-                           s, -1, pa, pb, n, delta, count, out_ij, out_vec, out_s, torque)
+            count = _force(links, seg_links, chain, J, obj, prm, s, -1, pa, pb, n, delta,
+                           count, out_ij, out_vec, out_s)
     return count
 
 
 @njit(cache=True)
 def _digit_contacts(links, seg_links, obj, pair_i, pair_j, pair_bound, pair_active, pair_u,
-                    pair_has, J, chain, joint_ids, axis_local, prm, search, Rl, centres, Ms,
-                    out_ij, out_vec, out_s, torque, count):
+                    pair_has, J, chain, prm, search, centres, Ms, out_ij, out_vec, out_s,
+                    count):
     """Self contact between digits, skipped while the lower bound of Δ along the line of
     centres (|d| - sqrt(u M_i u) - sqrt(u M_j u)) is at least PAIR_REACH; forces from row
     ``count``; returns the new count."""
@@ -493,6 +466,6 @@ def _digit_contacts(links, seg_links, obj, pair_i, pair_j, pair_bound, pair_acti
         pair_has[q] = True
         if delta < 0:
             n[:] = pair_u[q]
-            count = _force(links, seg_links, chain, J, joint_ids, axis_local, Rl, obj, prm,
-                           i, j, pa, pb, n, delta, count, out_ij, out_vec, out_s, torque)
+            count = _force(links, seg_links, chain, J, obj, prm, i, j, pa, pb, n, delta,
+                           count, out_ij, out_vec, out_s)
     return count

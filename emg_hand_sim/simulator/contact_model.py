@@ -4,13 +4,14 @@ Both back-ends (:mod:`~emg_hand_sim.simulator.contact_numpy`, the reference, and
 :mod:`~emg_hand_sim.simulator.contact_compiled`, the default) take a :class:`ContactScene`
 and share one signature::
 
-    rows, torque = backend(links, obj_state, apparent_inertia, tracked)
+    rows = backend(links, obj_state, apparent_inertia, tracked)
 
 ``links``: every link's state (:data:`~emg_hand_sim.simulator.kinematics.LINK_ROW`);
 ``obj_state``: the object's position, orientation (x, y, z, w), velocity and angular
 velocity, or None; ``tracked``: the :class:`TrackedNormals`, moved on by the call.
-``rows`` are the step's contacts (:func:`no_contacts` gives the layout), ``torque`` the
-contacts' torques on the joints [N m].
+``rows`` are the step's contacts (:func:`no_contacts` gives the layout); their torques
+on the joints and their wrench on the object are the compiled kinematics'
+(:func:`emg_hand_sim.simulator.kinematics.contact_wrenches`).
 """
 from __future__ import annotations
 
@@ -54,11 +55,8 @@ class ContactScene:
     seg_chain: list            # per segment: (joint position, pivot segment) to the palm
     pair_i: np.ndarray         # self-contact pairs: segment i ...
     pair_j: np.ndarray         # ... against segment j
-    joint_ids: list            # Bullet index of every movable joint
-    axis_local: np.ndarray     # (K, 3) joint axes in their child links' frames
     params: ContactParameters
     dt: float                  # [s]
-    balance_external: bool
     obj_shape: str = ""        # "" (no object), "box" or "sphere"
     obj_half: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [m] or (radius,)
     obj_mass: float = 0.0      # [kg]

@@ -15,7 +15,6 @@ from emg_hand_sim.simulator.contact import (Box, Ellipsoid, EllipsoidPair, ellip
                                             viscoelastic_force)
 from emg_hand_sim.simulator.contact_kernel import LEVER_SQ_FLOOR, MOBILITY_FLOOR, PAIR_REACH
 from emg_hand_sim.simulator.contact_model import ContactScene, TrackedNormals, no_contacts
-from emg_hand_sim.simulator.dynamics import joint_axes
 from emg_hand_sim.simulator.geometry import (add3, cross3, dot3, quats_to_matrices, sub3)
 
 
@@ -36,7 +35,7 @@ class NumpyContacts:
         self.r2 = scene.seg_radii ** 2
 
     def __call__(self, links, obj_state, inertia, tracked: TrackedNormals):
-        """The step's contact rows and the contacts' joint torques."""
+        """The step's contact rows."""
         s = self.scene
         R_links = quats_to_matrices(links[:, 3:7])      # every link's rotation
         R = R_links[s.seg_links]
@@ -48,8 +47,8 @@ class NumpyContacts:
         if len(s.pair_i):
             found += self.digit_contacts(centres, R, M, tracked)
         if not found:
-            return no_contacts(), np.zeros(len(s.joint_ids))
-        return self.forces(found, links, obj_state, inertia, R_links)
+            return no_contacts()
+        return self.forces(found, links, obj_state, inertia)
 
     def object_contacts(self, centres, R, M, obj_state, tracked) -> list:
         """Every segment within reach against the object: analytic against a box's faces,
@@ -121,21 +120,13 @@ class NumpyContacts:
         return sum((dot3(sub3(point, frame[piv]), sub3(point, frame[piv])) + LEVER_SQ_FLOOR)
                    / inertia[jk] for jk, piv in self.scene.seg_chain[seg])
 
-    def forces(self, found, links, obj_state, inertia, R_links):
-        """The viscoelastic force of each contact and the contacts' torques on the
-        joints."""
+    def forces(self, found, links, obj_state, inertia):
+        """The viscoelastic force of each contact, as contact rows."""
         s = self.scene
         seg = links[s.seg_links]
         frame, com = seg[:, 14:17].tolist(), seg[:, 0:3].tolist()
         lin, ang = seg[:, 21:24].tolist(), seg[:, 24:27].tolist()
         J = inertia.tolist()
-        torque = [0.0] * len(s.joint_ids)
-        # The contacts' torques on the joints, for the joints' implicit integration: only
-        # if some contact is on a segment that a joint moves (not the palm's alone).
-        balance = s.balance_external and any(
-            s.seg_chain[i] or (j >= 0 and s.seg_chain[j]) for i, j, *_ in found)
-        axes = tuple(x.tolist() for x in joint_axes(links, s.joint_ids, s.axis_local,
-                                                    R_links)) if balance else None
         rows = []
         for i, j, pa, pb, n, delta in found:
             va = add3(lin[i], cross3(ang[i], sub3(pa, com[i])))
@@ -155,10 +146,8 @@ class NumpyContacts:
             f, fn = self.contact_force(delta, n, sub3(vb, va), inv_m)
             if f is None:
                 continue
-            if axes is not None:
-                self.add_joint_torques(torque, axes, i, j, pa, pb, f)
             rows.append((i, j, pa, pb, n, f, delta, fn))
-        return _rows(rows), np.array(torque)
+        return _rows(rows)
 
     def contact_force(self, delta, n, v_rel, inv_m):
         """The force on b (None when the contact pulls) and its normal part [N].
@@ -183,18 +172,6 @@ class NumpyContacts:
         f = (fn * n[0] + ft_scale * ft[0], fn * n[1] + ft_scale * ft[1],
              fn * n[2] + ft_scale * ft[2])                   # on b; -f on segment a
         return f, fn
-
-    def add_joint_torques(self, torque, axes, i, j, pa, pb, f) -> None:
-        """The contact's torques on the joints between each segment and the palm:
-        axis . ((point - joint origin) x force); -f acts on segment a, f on b."""
-        origin, axis = axes
-        chains = self.scene.seg_chain
-        minus_f = (-f[0], -f[1], -f[2])
-        for jk, _ in chains[i]:
-            torque[jk] += dot3(axis[jk], cross3(sub3(pa, origin[jk]), minus_f))
-        if j >= 0:
-            for jk, _ in chains[j]:
-                torque[jk] += dot3(axis[jk], cross3(sub3(pb, origin[jk]), f))
 
 
 def _rows(rows):

@@ -1,27 +1,19 @@
 """The multibody's state and the joints' dynamic quantities the step needs.
 
-Every link's state and the joints' mass matrix and gravity torques come from the
-compiled kinematics of the chain (:mod:`emg_hand_sim.simulator.kinematics`), not from a
-Bullet call per link; each joint's world axis; the apparent inertia of each joint (the
-I element its 1-junction sees, with the other joints free), for the contact model.
+Every link's state and the joints' mass matrix, gravity's and the velocities' torques
+come from the compiled kinematics of the chain (:mod:`emg_hand_sim.simulator.kinematics`),
+not from a Bullet call per link; the apparent inertia of each joint (the I element its
+1-junction sees, with the other joints free), for the contact model; the check of a
+joint state that cannot go on.
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from emg_hand_sim.simulator.geometry import quats_to_matrices
 from emg_hand_sim.simulator.kinematics import Kinematics, chain_of
 
-__all__ = ["JointDynamics", "joint_axes"]
-
-
-def joint_axes(links, joint_ids, axis_local, R_links=None) -> tuple[np.ndarray, np.ndarray]:
-    """World origin (K, 3) and axis (K, 3) of every joint from the link states: joint k's
-    frame is the URDF frame of Bullet's link joint_ids[k], its child link; the rotation
-    matrices of all links, ``R_links``, are computed here if not given."""
-    rows = links[joint_ids]
-    R = quats_to_matrices(rows[:, 3:7]) if R_links is None else R_links[joint_ids]
-    return rows[:, 14:17], np.einsum("kij,kj->ki", R, axis_local)
+__all__ = ["JointDynamics", "apparent_inertia", "runaway_joint"]
 
 
 class JointDynamics:
@@ -32,8 +24,6 @@ class JointDynamics:
     def __init__(self, pb, client: int, body: int, joint_ids: list, gravity: float):
         self.joint_ids = joint_ids
         self.links = list(range(pb.getNumJoints(body, physicsClientId=client)))
-        self.axis_local = np.array([pb.getJointInfo(body, i, physicsClientId=client)[13]
-                                    for i in joint_ids], dtype=float)
         self.kinematics = Kinematics(chain_of(pb, client, body, joint_ids), gravity)
         self.mass_matrix = np.eye(len(joint_ids))
         self.apparent_inertia = np.ones(len(joint_ids))
@@ -43,12 +33,34 @@ class JointDynamics:
     def update(self, pos, vel) -> np.ndarray:
         """Every link's state (:meth:`~emg_hand_sim.simulator.kinematics.Kinematics.
         link_rows`), M, G and C at joint positions ``pos`` and velocities ``vel``."""
-        rows = self.kinematics.link_rows(pos, vel)
-        self.mass_matrix, self.gravity_torque = self.kinematics.mass_matrix_and_gravity()
-        self.velocity_torque = self.kinematics.velocity_torque(vel)
+        k = self.kinematics
+        rows = k.update(pos, vel)
+        self.mass_matrix, self.gravity_torque, self.velocity_torque = k.M, k.G, k.C
         return rows
 
     def update_apparent_inertia(self) -> None:
         """J_i = 1 / (M^-1)_ii, the inertia each joint 'feels' with the others free, at
         the pose of the last :meth:`update`."""
-        self.apparent_inertia = 1.0 / np.diag(np.linalg.inv(self.mass_matrix))
+        apparent_inertia(self.mass_matrix, self.apparent_inertia)
+
+
+@numba.njit(cache=True)
+def apparent_inertia(mass_matrix, out):
+    """Write J_i = 1 / (M^-1)_ii into ``out``."""
+    inverse = np.linalg.inv(mass_matrix)
+    for i in range(out.size):
+        out[i] = 1.0 / inverse[i, i]
+
+
+@numba.njit(cache=True)
+def runaway_joint(pos, vel, max_speed) -> int:
+    """The first joint whose state cannot go on: -2 for a non-finite position or
+    velocity, else the position of the first joint at ``max_speed`` [rad/s] or faster,
+    -1 for none."""
+    for k in range(pos.size):
+        if not (np.isfinite(pos[k]) and np.isfinite(vel[k])):
+            return -2
+    for k in range(vel.size):
+        if not abs(vel[k]) < max_speed:
+            return k
+    return -1

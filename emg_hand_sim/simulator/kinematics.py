@@ -330,6 +330,18 @@ def _world_inertia_times(R, principal, x, out):
 
 
 @numba.njit(cache=True)
+def state_kernel(parent, dof, joint_pos, joint_rot, axis, mass, com, inertia, base_pos,
+                 base_rot, gravity, q, qd, R, origin, w, v, rows, M, G, C):
+    """At joint positions ``q`` and velocities ``qd``: the link rows, M and G, and C
+    (:func:`link_rows_kernel`, :func:`mass_matrix_kernel`,
+    :func:`velocity_torque_kernel`) in one call."""
+    link_rows_kernel(parent, dof, joint_pos, joint_rot, axis, com, base_pos, base_rot, q, qd,
+                     R, origin, w, v, rows)
+    mass_matrix_kernel(parent, dof, axis, mass, com, inertia, gravity, R, origin, M, G)
+    velocity_torque_kernel(parent, dof, axis, mass, com, inertia, R, origin, w, qd, C)
+
+
+@numba.njit(cache=True)
 def add_generalised_force(parent, dof, axis, R, origin, link, point, force, out):
     """Add to ``out`` (by joint position) the joints' torques of a ``force`` [N] on
     ``link`` at world ``point``: z_k . ((point - o_k) x force) for each revolute joint k
@@ -389,6 +401,15 @@ class Kinematics:
         self.M = np.zeros((n_dof, n_dof))
         self.G = np.zeros(n_dof)
         self.C = np.zeros(n_dof)
+
+    def update(self, q, qd) -> np.ndarray:
+        """The link rows (returned), :attr:`M`, :attr:`G` and :attr:`C` at joint positions
+        ``q`` and velocities ``qd`` (float arrays), in one compiled call."""
+        c = self.chain
+        state_kernel(c.parent, c.dof, c.joint_pos, c.joint_rot, c.axis, c.mass, c.com,
+                     c.inertia, c.base_pos, c.base_rot, self.gravity, q, qd, self.R,
+                     self.origin, self.w, self.v, self.rows, self.M, self.G, self.C)
+        return self.rows
 
     def link_rows(self, q, qd) -> np.ndarray:
         """Every link's state as ``getLinkStates`` gives it (with velocities), by link."""

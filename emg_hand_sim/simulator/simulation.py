@@ -45,7 +45,7 @@ from emg_hand_sim.simulator.contact import ContactParameters
 from emg_hand_sim.simulator.contact_model import (ContactRecord, ContactScene, TrackedNormals,
                                                   no_contacts, segment_chains,
                                                   self_contact_pairs)
-from emg_hand_sim.simulator.dynamics import JointDynamics
+from emg_hand_sim.simulator.dynamics import JointDynamics, runaway_joint
 from emg_hand_sim.simulator.geometry import dot3
 from emg_hand_sim.simulator.scene import ObjectSpec
 
@@ -140,7 +140,7 @@ class HandSimulation:
         self._build_contact_model()
         self.applied = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
-        self._hand_contact_torque = np.zeros(len(self.joint_ids))
+        self._torque = np.zeros(len(self.joint_ids))
         self._steps = 0
         self.time = 0.0
         self.resets = 0
@@ -174,8 +174,7 @@ class HandSimulation:
             seg_chain=segment_chains(self.model, self.segments, self.joint_names),
             pair_i=np.array([a for a, _ in pairs], dtype=np.int64),
             pair_j=np.array([b for _, b in pairs], dtype=np.int64),
-            joint_ids=self.joint_ids, axis_local=self.dynamics.axis_local,
-            params=self.cfg.contact, dt=self.dt, balance_external=True, **obj)
+            params=self.cfg.contact, dt=self.dt, **obj)
         self.contact_scene = cs
         self._seg_links = np.array(cs.seg_links, dtype=np.int64)
         self._wrench, self._no_centre = np.zeros(6), np.zeros(3)
@@ -184,10 +183,28 @@ class HandSimulation:
         self.contact_backend = None
         if self.cfg.contact_model == "ellipsoid":
             self.contact_backend = make_backend(self.cfg.contact_backend, cs)
-        if self.cfg.contact_model == "ellipsoid" and self.cfg.contact_backend == "compiled":
-            # Compile (or load from numba's cache) now rather than in the first step.
-            self.contact_backend(self.link_states(), self.object_state(),
-                                 self.dynamics.apparent_inertia, self.tracked.copy())
+        self._load_kernels()
+
+    def _load_kernels(self) -> None:
+        """Compile (or load from numba's cache) every kernel a step calls, now rather than
+        in the first step: compiling the joints' step alone takes about 30 s here, which a
+        node would spend deaf in its first step. Changes no state."""
+        pos, vel, _ = self._read_state()
+        links = self.dynamics.update(pos, vel)
+        self.dynamics.update_apparent_inertia()
+        n = len(self.joint_ids)
+        self.actuation.torques(self.actuator_torque, pos, vel, self.dynamics.mass_matrix,
+                               np.zeros(n), np.zeros(n), np.zeros(n))
+        runaway_joint(pos, vel, self.cfg.max_speed)
+        rows = no_contacts()
+        self.dynamics.kinematics.contact_wrenches(self._seg_links, rows[0], rows[1],
+                                                  self._no_centre, np.zeros(n), np.zeros(6))
+        if self.bullet_contact:
+            self.dynamics.kinematics.add_force(-1, self._no_centre, self._no_centre,
+                                               np.zeros(n))
+        if self.contact_backend is not None:
+            self.contact_backend(links, self.object_state(), self.dynamics.apparent_inertia,
+                                 self.tracked.copy())
 
     # ------------------------------------------------------------------ commands
     def set_actuator_torque(self, digit: str, torque: float) -> None:
@@ -301,22 +318,19 @@ class HandSimulation:
         if self._steps % INERTIA_UPDATE_STEPS == 0:
             self.dynamics.update_apparent_inertia()
         self._steps += 1
-        # The paper's contact first: its forces on the phalanges enter the joints' balance
-        # and, as the joints' torques, what the joints are sent.
-        self._hand_contact_torque[:] = 0.0
+        # The contacts first: their torques on the joints enter the joints' balance.
+        self._contact_torque[:] = 0.0
         if self.contact_backend is not None:
             self._apply_contacts(links)
         else:
             self._read_bullet_contacts()
         d = self.dynamics
         external = d.gravity_torque + self._contact_torque - d.velocity_torque
-        torques, effort = np.zeros(len(self.joint_ids)), np.zeros(len(self.joint_ids))
         dw = self.actuation.torques(self.actuator_torque, pos, vel, d.mass_matrix, external,
-                                    torques, effort)
-        self.applied = effort
+                                    self._torque, self.applied)
         if self.bullet_contact:
             pb.setJointMotorControlArray(self.hand, self.joint_ids, pb.TORQUE_CONTROL,
-                                         forces=torques.tolist(), physicsClientId=c)
+                                         forces=self._torque.tolist(), physicsClientId=c)
         else:
             self.qd = vel + dw
             self.q = pos + self.dt * self.qd
@@ -333,10 +347,10 @@ class HandSimulation:
     def _exploded(self) -> str | None:
         """Why the state after a step cannot go on (non-finite, too fast), or None."""
         pos, vel, obj = self._read_state()
-        if not np.isfinite(pos).all() or not np.isfinite(vel).all():
+        k = runaway_joint(pos, vel, self.cfg.max_speed)
+        if k == -2:
             return "non-finite joint state"
-        if not (np.abs(vel) < self.cfg.max_speed).all():
-            k = int(np.argmax(np.abs(vel)))
+        if k >= 0:
             return f"{self.joint_names[k]} at {vel[k]:.0f} rad/s"
         if obj is not None:
             v, w = obj[2], obj[3]
@@ -351,18 +365,16 @@ class HandSimulation:
         contact's force on the hand goes to the joints as their torques (J^T F); on the
         object, all of them as one force at its centre and one torque."""
         obj_state = self.object_state()
-        rows, _ = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
-                                       self.tracked)
-        # The joints' balance holds the torques the hand is sent: on every joint between
-        # a segment and the forearm, the wrist's included.
+        rows = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
+                                    self.tracked)
         self._contact_rows, self._contacts = rows, None
-        self._contact_torque = self._hand_contact_torque
         ij, vec, _ = rows
         if not len(ij):
             return
         centre = self._no_centre if obj_state is None else np.asarray(obj_state[0], float)
+        # On every joint between a segment and the forearm, the wrist's included.
         self.dynamics.kinematics.contact_wrenches(self._seg_links, ij, vec, centre,
-                                                  self._hand_contact_torque, self._wrench)
+                                                  self._contact_torque, self._wrench)
         if obj_state is not None and self._wrench.any():
             w = self._wrench.tolist()
             self.pb.applyExternalForce(self.object, -1, w[:3], obj_state[0],
@@ -387,7 +399,6 @@ class HandSimulation:
         """Bullet's contacts of the last step, and their joint torques (for the joints'
         balance)."""
         self._contacts = []
-        self._contact_torque = np.zeros(len(self.joint_ids))
         if self.object is None:
             return
         link_names = {v: k for k, v in self.link_index.items()}
