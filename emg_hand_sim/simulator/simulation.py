@@ -141,6 +141,7 @@ class HandSimulation:
         self.applied = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
         self._torque = np.zeros(len(self.joint_ids))
+        self._object_load = None
         self._steps = 0
         self.time = 0.0
         self.resets = 0
@@ -267,6 +268,11 @@ class HandSimulation:
                                                 physicsClientId=self.client)
         self._state = None
 
+    def set_object_load(self, force) -> None:
+        """A constant force [N] (world frame) on the object's centre from the next step on,
+        a load from outside the hand (a pull); None: none."""
+        self._object_load = None if force is None else [float(x) for x in force]
+
     def picture_client(self) -> int:
         """The Bullet client whose scene shows the simulation's state now (the hand's
         multibody and the object posed as the model has them), for a camera."""
@@ -334,6 +340,9 @@ class HandSimulation:
         else:
             self.qd = vel + dw
             self.q = pos + self.dt * self.qd
+        if self._object_load is not None and self.object is not None:
+            pb.applyExternalForce(self.object, -1, self._object_load, self.object_state()[0],
+                                  pb.WORLD_FRAME, physicsClientId=c)
         pb.stepSimulation(physicsClientId=c)
         self._state = None
         self.time += self.dt

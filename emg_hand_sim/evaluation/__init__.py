@@ -1,0 +1,1 @@
+"""Grasp trials and their metrics: the simulator as an instrument (pure Python)."""

@@ -1,0 +1,74 @@
+"""Grasp trials in process (emg_hand_sim.evaluation): the closed loop of the nodes' own
+modules grips through the default disturbance and its metrics say so; a trial is the
+same for the same seed; an object the hand never gripped, or one pulled out of it, fails
+though it may rest on the palm."""
+import math
+
+import numpy as np
+import pytest
+
+from emg_hand_sim.evaluation.metrics import trial_metrics
+from emg_hand_sim.evaluation.trial import TrialSpec, pose_offset, run_trial
+from emg_hand_sim.system.grip import grip_force_needed
+from grasp_controller.controller import ControllerParams
+
+
+@pytest.fixture(scope="module")
+def lateral():
+    rec = run_trial(TrialSpec(grasp="lateral"))
+    return rec, trial_metrics(rec)
+
+
+def test_a_lateral_trial_grips_through_the_wrist_turn(lateral):
+    rec, m = lateral
+    assert m.success
+    # The cues' sequence of states, each once.
+    states = [s for k, s in enumerate(rec.state) if k == 0 or rec.state[k - 1] != s]
+    assert states[0] == "NEUTRAL" and states[-1] == "NEUTRAL"
+    assert states.index("CLOSING") < states.index("HOLD") < states.index("OPENING")
+    assert m.unintended_transitions == 0 and m.wrong_selections == 0
+    assert 0.2 < m.time_to_hold < 1.5
+    spec = rec.spec
+    assert m.hold_force >= grip_force_needed(spec.obj.mass, spec.sim.contact.friction)
+    assert m.peak_force >= m.hold_force
+    # The wrist turned to the end of its range (80 degrees) with the object held in place.
+    assert m.wrist_turn > math.radians(75)
+    assert m.slip < 0.01
+    assert m.accuracy > 0.85
+    assert m.actuator_work > 0.0
+
+
+def test_the_same_seed_gives_the_same_trial_another_seed_another_pose():
+    spec = TrialSpec(grasp="tripod", pose_offset=0.004, seed=3)
+    a, b = run_trial(spec), run_trial(spec)
+    assert a.state == b.state and a.decisions == b.decisions
+    ma, mb = trial_metrics(a).as_dict(), trial_metrics(b).as_dict()
+    assert all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
+               for x, y in zip(ma.values(), mb.values()))
+    other = TrialSpec(grasp="tripod", pose_offset=0.004, seed=4)
+    assert np.abs(pose_offset(other) - pose_offset(spec)).max() > 1e-4
+    assert np.abs(pose_offset(spec)).max() <= 0.004
+    assert trial_metrics(run_trial(other)).hold_force != ma["hold_force"]
+
+
+def test_an_object_never_gripped_fails_though_it_rests_on_the_palm():
+    # A threshold above every contraction: the hand never closes.
+    rec = run_trial(TrialSpec(controller=ControllerParams(threshold=0.99)))
+    m = trial_metrics(rec)
+    assert "CLOSING" not in rec.state
+    assert not m.success and math.isnan(m.time_to_hold)
+    assert m.peak_force > 0.0            # the object lay on the hand
+
+
+def test_an_object_pulled_out_of_the_hand_fails():
+    rec = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 5.0)))
+    m = trial_metrics(rec)
+    assert not m.success and m.slip > 0.05
+    assert m.unintended_transitions >= 1   # the hand lost the object: Hold left uncued
+    held = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 0.3)))
+    assert trial_metrics(held).success
+
+
+def test_an_unknown_disturbance_is_refused():
+    with pytest.raises(ValueError, match="disturbance 'shake'"):
+        TrialSpec(disturbance="shake")
