@@ -3,7 +3,7 @@
 BOOT := tools/bootstrap.sh
 OUT ?= out/demo
 
-.PHONY: demo test faults bench build clean
+.PHONY: demo test faults bench eval build clean
 
 demo:
 	$(BOOT) python -m emg_hand_sim.system.demo --out $(OUT)
@@ -20,6 +20,12 @@ faults:
 
 bench:
 	$(BOOT) bash bench/run_all.sh
+
+# The default grasp suite on a local Ray instance (inside a network namespace with only
+# loopback up: Ray's processes talk over the machine's address otherwise).
+EVAL_OUT ?= out/eval
+eval:
+	$(BOOT) tools/netns.sh python -m emg_hand_sim.evaluation.cli config/eval_grasps.yaml --out $(EVAL_OUT)
 
 build:
 	$(BOOT) true

@@ -8,9 +8,13 @@ import numpy as np
 import pytest
 
 from emg_hand_sim.evaluation.metrics import trial_metrics
-from emg_hand_sim.evaluation.trial import TrialSpec, pose_offset, run_trial
+from emg_hand_sim.evaluation.trial import TrialSpec, TrialTiming, pose_offset, run_trial
 from emg_hand_sim.system.grip import grip_force_needed
 from grasp_controller.controller import ControllerParams
+
+
+# A shorter task where the full one is not the point (6.5 s of simulated time, not 10).
+SHORT = TrialTiming(hold=0.5, disturbance=1.5, settle=0.5, open=0.5, end=0.3)
 
 
 @pytest.fixture(scope="module")
@@ -39,33 +43,36 @@ def test_a_lateral_trial_grips_through_the_wrist_turn(lateral):
 
 
 def test_the_same_seed_gives_the_same_trial_another_seed_another_pose():
-    spec = TrialSpec(grasp="tripod", pose_offset=0.004, seed=3)
+    spec = TrialSpec(grasp="tripod", pose_offset=0.004, seed=3, timing=SHORT)
     a, b = run_trial(spec), run_trial(spec)
     assert a.state == b.state and a.decisions == b.decisions
     ma, mb = trial_metrics(a).as_dict(), trial_metrics(b).as_dict()
     assert all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
                for x, y in zip(ma.values(), mb.values()))
-    other = TrialSpec(grasp="tripod", pose_offset=0.004, seed=4)
+    other = TrialSpec(grasp="tripod", pose_offset=0.004, seed=4, timing=SHORT)
     assert np.abs(pose_offset(other) - pose_offset(spec)).max() > 1e-4
     assert np.abs(pose_offset(spec)).max() <= 0.004
     assert trial_metrics(run_trial(other)).hold_force != ma["hold_force"]
 
 
-def test_an_object_never_gripped_fails_though_it_rests_on_the_palm():
-    # A threshold above every contraction: the hand never closes.
-    rec = run_trial(TrialSpec(controller=ControllerParams(threshold=0.99)))
+def test_an_object_never_gripped_fails_though_it_rests_on_the_hand():
+    # A threshold above every contraction: the hand never closes; the power grasp's
+    # preshape leaves the box lying on the palm and the fingers' roots.
+    rec = run_trial(TrialSpec(grasp="power", controller=ControllerParams(threshold=0.99),
+                              disturbance="none", timing=SHORT))
     m = trial_metrics(rec)
     assert "CLOSING" not in rec.state
     assert not m.success and math.isnan(m.time_to_hold)
-    assert m.peak_force > 0.0            # the object lay on the hand
+    lying = {a for a, b, f in rec.contacts[-1] if b == "object" and f > 0}
+    assert "index_metacarpal" in lying    # on the hand, pressing on it with its weight
 
 
 def test_an_object_pulled_out_of_the_hand_fails():
-    rec = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 5.0)))
+    rec = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 5.0), timing=SHORT))
     m = trial_metrics(rec)
     assert not m.success and m.slip > 0.05
     assert m.unintended_transitions >= 1   # the hand lost the object: Hold left uncued
-    held = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 0.3)))
+    held = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 0.3), timing=SHORT))
     assert trial_metrics(held).success
 
 

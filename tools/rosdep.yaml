@@ -32,3 +32,33 @@ python3-mcap-pip:
   ubuntu:
     pip:
       packages: [mcap]
+python3-ray-pip:
+  debian:
+    pip:
+      packages: [ray]
+  fedora:
+    pip:
+      packages: [ray]
+  ubuntu:
+    pip:
+      packages: [ray]
+python3-pyarrow-pip:
+  debian:
+    pip:
+      packages: [pyarrow]
+  fedora:
+    pip:
+      packages: [pyarrow]
+  ubuntu:
+    pip:
+      packages: [pyarrow]
+python3-tqdm-pip:
+  debian:
+    pip:
+      packages: [tqdm]
+  fedora:
+    pip:
+      packages: [tqdm]
+  ubuntu:
+    pip:
+      packages: [tqdm]

@@ -1,0 +1,67 @@
+"""Grasp trials per minute: a fixed suite of 40 trials (every grasp of the default suite
+on a box or a bar, short phases), serially in this process and on a local Ray instance
+of 2 workers, in one run, with the same results trial by trial.
+
+Ray runs inside a network namespace with only loopback up (tools/netns.sh): its
+processes talk over the machine's address otherwise.
+
+Last line: ``eval_trials_per_min: X`` (the Ray run, this machine).
+"""
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from emg_hand_sim.evaluation.runner import rows_equal, run_rows  # noqa: E402
+from emg_hand_sim.evaluation.suite import base_spec, combinations  # noqa: E402
+
+WORKERS = 2
+SUITE = {
+    "name": "bench", "seed": 0,
+    "timing": {"rest": 0.5, "preshape": 0.8, "hold": 0.5, "disturbance": 1.5,
+               "settle": 0.5, "open": 0.5, "end": 0.3},
+    "factors": {"grasp": ["lateral", "tripod", "pinch", "point", "power"],
+                "subject_seed": [1, 2], "pose_offset": 0.003},
+    "repetitions": 4,
+    "objects_for": {"lateral": ["box"], "tripod": ["box"], "pinch": ["box"],
+                    "point": ["box"], "power": ["bar"]},
+    "objects": {"box": {"shape": "box", "size": [0.02, 0.025, 0.015],
+                        "position": [0.065, 0.0, 0.028]},
+                "bar": {"shape": "box", "size": [0.012, 0.045, 0.012],
+                        "position": [0.075, 0.0, 0.024]}},
+}
+
+
+def timed(rows, workers: int):
+    """(results, wall seconds) of the rows on ``workers`` (0: serial)."""
+    t0 = time.perf_counter()
+    out = run_rows(rows, SUITE["objects"], base_spec(SUITE), workers, lambda r: None)
+    return out, time.perf_counter() - t0
+
+
+def main() -> int:
+    if os.environ.get("MYO_HAND_NETNS") != "1" and subprocess.run(
+            ["unshare", "-n", "true"], capture_output=True).returncode == 0:
+        # Into a namespace of our own, where Ray's sockets stay on loopback.
+        return subprocess.run([str(ROOT / "tools" / "netns.sh"), sys.executable,
+                               __file__]).returncode
+    rows = combinations(SUITE)
+    serial, t_serial = timed(rows, 0)
+    parallel, t_ray = timed(rows, WORKERS)
+    n = len(rows)
+    print(f"{n} trials ({sum(r['success'] for r in serial)} successes): serially "
+          f"{t_serial:.0f} s ({60 * n / t_serial:.1f} trials/min), on Ray with {WORKERS} "
+          f"workers {t_ray:.0f} s ({60 * n / t_ray:.1f} trials/min)")
+    same = rows_equal(parallel, serial)
+    print(f"the same results trial by trial: {same}")
+    print(f"parallel speed-up over the serial run: {t_serial / t_ray:.2f}x")
+    print(f"eval_trials_per_min: {60 * n / t_ray:.1f}")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,107 @@
+"""``hand-eval``: run a suite of grasp trials and write their table.
+
+    hand-eval SUITE.yaml [--workers N] [--address ADDR] [--out DIR] [--limit K]
+
+Every trial of the suite (``config/eval_*.yaml``, :mod:`emg_hand_sim.evaluation.suite`)
+runs on Ray, on N workers of a local instance (default 2), or on the cluster at
+``--address``; ``--workers 0`` runs them one after another in this process, without Ray,
+with the same results. Writes ``DIR/trials.parquet`` and ``DIR/trials.csv`` (a row per
+trial: every factor and every metric) and prints a summary: the success rate and the
+median metrics per grasp and object. A suite file that cannot be run is one line and
+exit 2.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from emg_hand_sim.evaluation.runner import run_rows
+from emg_hand_sim.evaluation.suite import (SuiteError, base_spec, combinations, load_suite,
+                                           trial_spec)
+
+SUMMARY_METRICS = ("time_to_hold", "hold_force", "slip", "accuracy")
+
+
+def write_table(rows: list, out: Path) -> tuple[Path, Path]:
+    """The trials' rows as Parquet and CSV in ``out``."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+    out.mkdir(parents=True, exist_ok=True)
+    table = pa.Table.from_pylist(rows)
+    parquet, csv = out / "trials.parquet", out / "trials.csv"
+    pq.write_table(table, parquet)
+    pacsv.write_csv(table, csv)
+    return parquet, csv
+
+
+def summary(rows: list, by=("grasp", "object")) -> str:
+    """Success rate and median metrics per combination of the ``by`` factors present."""
+    keys = [k for k in by if rows and k in rows[0]]
+    groups = defaultdict(list)
+    for r in rows:
+        groups[tuple(r[k] for k in keys)].append(r)
+    head = " ".join(f"{k:<12}" for k in keys) + f" {'trials':>6} {'success':>8} " + \
+        " ".join(f"{m:>13}" for m in SUMMARY_METRICS)
+    lines = [head]
+    for key in sorted(groups, key=str):
+        g = groups[key]
+        medians = [np.nanmedian([r[m] for r in g]) if any(
+            not math.isnan(r[m]) for r in g) else math.nan for m in SUMMARY_METRICS]
+        lines.append(" ".join(f"{str(v):<12}" for v in key) + f" {len(g):>6} "
+                     f"{np.mean([r['success'] for r in g]):>8.0%} "
+                     + " ".join(f"{v:>13.4g}" for v in medians))
+    return "\n".join(lines)
+
+
+def _progress(total: int):
+    """A progress bar (trials done, successes, rate, time left) and its update."""
+    from tqdm import tqdm
+    bar = tqdm(total=total, unit="trial", file=sys.stderr, dynamic_ncols=True)
+    done = {"success": 0}
+
+    def update(result: dict) -> None:
+        done["success"] += bool(result["success"])
+        bar.set_postfix(success=done["success"])
+        bar.update(1)
+    return bar, update
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="hand-eval", description=__doc__.split("\n\n")[0])
+    ap.add_argument("suite", help="suite file (config/eval_*.yaml)")
+    ap.add_argument("--workers", type=int, default=2,
+                    help="Ray workers of a local instance (0: serial, no Ray)")
+    ap.add_argument("--address", default=None, help="an existing Ray cluster's address")
+    ap.add_argument("--out", default="out/eval", help="where the table goes")
+    ap.add_argument("--limit", type=int, default=0, help="run only the first K trials")
+    args = ap.parse_args(argv)
+    if args.workers < 0:
+        print("hand-eval: --workers must be >= 0", file=sys.stderr)
+        return 2
+    try:
+        suite = load_suite(args.suite)
+        base = base_spec(suite)
+        rows = combinations(suite)[:args.limit or None]
+        for row in rows:          # every trial's values checked before any runs
+            trial_spec(row, suite.get("objects", {}), base)
+    except (SuiteError, ValueError, TypeError) as exc:
+        print(f"hand-eval: {exc}", file=sys.stderr)
+        return 2
+    bar, update = _progress(len(rows))
+    with bar:
+        results = run_rows(rows, suite.get("objects", {}), base, args.workers, update,
+                           args.address)
+    parquet, csv = write_table(results, Path(args.out))
+    print(f"suite '{suite['name']}': {len(results)} trials -> {parquet}, {csv}")
+    print(summary(results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,161 @@
+"""A suite of trials from a suite file (``config/eval_*.yaml``; pure Python).
+
+A suite names its factors, each a list of values or a range, and how to combine them::
+
+    name: grasps
+    design: grid            # every combination; or random: `trials` draws
+    trials: 40              # (random only)
+    repetitions: 1          # each combination this many times, with its own seed
+    seed: 0                 # the base seed
+    factors:
+      grasp: [lateral, tripod]
+      object: [small_box, sphere]
+      level: {range: [0.4, 0.8], steps: 3}     # steps for a grid; drawn for random
+    objects:                # the objects the suite names
+      small_box: {shape: box, size: [0.02, 0.025, 0.015], mass: 0.05}
+    objects_for:            # instead of an `object` factor: the objects each grasp suits
+      lateral: [small_box]
+    timing: {hold: 1.0}     # the task's phases [s] other than the defaults (TrialTiming)
+
+Every factor is one of :data:`FACTORS`; the trial's seed is the base seed plus its
+number, so that each trial reproduces on its own.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from emg_hand_sim.evaluation.trial import DISTURBANCES, TrialSpec, TrialTiming
+from emg_hand_sim.simulator.scene import ObjectSpec
+
+#: factor -> what it sets: the trial's field, or (the config, its field)
+FACTORS = {
+    "grasp": "grasp", "object": "obj", "mass": ("obj", "mass"),
+    "pose_offset": "pose_offset", "level": "level",
+    "disturbance": "disturbance", "pull": "pull", "model_file": "model_file",
+    "subject_seed": ("forearm", "subject_seed"), "session_seed": ("forearm", "session_seed"),
+    "electrode_shift_deg": ("forearm", "electrode_shift_deg"),
+    "amplifier_noise": ("forearm", "amplifier_noise"),
+    "hand_length": ("sim", "hand_length"), "hand_breadth": ("sim", "hand_breadth"),
+    "max_torque": ("controller", "max_torque"),
+    "closing_speed": ("controller", "closing_speed"),
+    "slip_gain": ("controller", "slip_gain"),
+}
+DESIGNS = ("grid", "random")
+
+
+class SuiteError(ValueError):
+    """A suite file that cannot be run; the message names the field."""
+
+
+def load_suite(path) -> dict:
+    """A suite file's contents, checked (:class:`SuiteError` names what is wrong)."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        what = getattr(exc, "problem", None) or " ".join(str(exc).split())
+        raise SuiteError(f"{path}: cannot be read as YAML{where} ({what})") from exc
+    if not isinstance(data, dict) or not isinstance(data.get("factors"), dict):
+        raise SuiteError(f"{path}: needs a mapping 'factors'")
+    unknown = sorted(set(data["factors"]) - set(FACTORS))
+    if unknown:
+        raise SuiteError(f"{path}: unknown factor(s) {unknown}; factors: {sorted(FACTORS)}")
+    if data.get("design", "grid") not in DESIGNS:
+        raise SuiteError(f"{path}: design '{data.get('design')}': one of {DESIGNS}")
+    for key in ("trials", "repetitions", "seed"):
+        value = data.get(key, 1)
+        if not isinstance(value, int) or value < (0 if key == "seed" else 1):
+            raise SuiteError(f"{path}: '{key}' = {value!r} must be an integer >= "
+                             f"{0 if key == 'seed' else 1}")
+    objects = data.get("objects", {})
+    named = list(data["factors"].get("object", []))
+    for grasp, names in data.get("objects_for", {}).items():
+        named += names
+    for name in named:
+        if name not in objects:
+            raise SuiteError(f"{path}: object '{name}' is not among 'objects'")
+    timing = data.get("timing", {})
+    unknown = sorted(set(timing) - {f for f in TrialTiming.__dataclass_fields__})
+    if not isinstance(timing, dict) or unknown:
+        raise SuiteError(f"{path}: 'timing' names unknown phase(s) {unknown}; phases: "
+                         f"{list(TrialTiming.__dataclass_fields__)}")
+    data.setdefault("name", path.stem)
+    return data
+
+
+def base_spec(suite: dict) -> TrialSpec:
+    """The trial every row of the suite starts from: the defaults, the suite's timing."""
+    return TrialSpec(timing=TrialTiming(**{k: float(v) for k, v in
+                                           suite.get("timing", {}).items()}))
+
+
+def _values(name: str, spec, rng, n: int):
+    """A factor's values: its list, a range's ``steps`` points (grid), or ``n`` draws."""
+    if isinstance(spec, dict) and "range" in spec:
+        lo, hi = spec["range"]
+        if rng is not None:
+            return list(rng.uniform(lo, hi, n))
+        return list(np.linspace(lo, hi, int(spec.get("steps", 3))))
+    values = spec if isinstance(spec, list) else [spec]
+    if not values:
+        raise SuiteError(f"factor '{name}' has no value")
+    if rng is not None:
+        return [values[i] for i in rng.integers(0, len(values), n)]
+    return values
+
+
+def combinations(suite: dict) -> list[dict]:
+    """Every trial's factor values (with ``trial`` its number and ``seed`` its seed)."""
+    factors = suite["factors"]
+    names = list(factors)
+    if suite.get("design", "grid") == "grid":
+        rows = [dict(zip(names, combo)) for combo in itertools.product(
+            *(_values(k, factors[k], None, 0) for k in names))]
+        suits = suite.get("objects_for")
+        if suits:
+            rows = [{**r, "object": o} for r in rows for o in suits.get(r.get("grasp"), [])]
+    else:
+        n = suite.get("trials", 1)
+        rng = np.random.default_rng([suite.get("seed", 0), 7])
+        columns = {k: _values(k, factors[k], rng, n) for k in names}
+        rows = [{k: columns[k][i] for k in names} for i in range(n)]
+    out = []
+    for row in rows:
+        for _ in range(suite.get("repetitions", 1)):
+            out.append({**row, "trial": len(out), "seed": suite.get("seed", 0) + len(out)})
+    return out
+
+
+def trial_spec(row: dict, objects: dict, base: TrialSpec = TrialSpec()) -> TrialSpec:
+    """The trial of one row of factor values."""
+    spec = replace(base, seed=int(row["seed"]))
+    # The object first: a factor of its own (its mass) then applies to it.
+    for name, value in sorted(row.items(), key=lambda item: item[0] != "object"):
+        if name in ("trial", "seed"):
+            continue
+        target = FACTORS[name]
+        if name == "object":
+            o = objects[value]
+            value = ObjectSpec(o.get("shape", "box"), tuple(o["size"]),
+                               float(o.get("mass", ObjectSpec().mass)),
+                               tuple(o.get("position", ObjectSpec().position)))
+        elif name == "pull":
+            value = tuple(float(x) for x in value)
+        elif isinstance(value, (float, np.floating)):
+            value = float(value)
+        if isinstance(target, tuple):
+            config = getattr(spec, target[0])
+            spec = replace(spec, **{target[0]: replace(config, **{target[1]: value})})
+        else:
+            spec = replace(spec, **{target: value})
+    if spec.disturbance not in DISTURBANCES or not math.isfinite(spec.level):
+        raise SuiteError(f"trial {row['trial']}: bad disturbance or level")
+    return spec

@@ -1,0 +1,116 @@
+"""Suites of grasp trials (hand-eval): suite files expanded into trials, bad ones refused
+in one line; the serial run and the run on a local Ray instance give the same results
+trial by trial, with every socket of the Ray run on loopback; the table written."""
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+import yaml
+
+from emg_hand_sim.evaluation import cli
+from emg_hand_sim.evaluation.runner import rows_equal, run_rows
+from emg_hand_sim.evaluation.suite import (SuiteError, base_spec, combinations, load_suite,
+                                           trial_spec)
+from harness import ROOT
+
+SHORT = {"rest": 0.5, "preshape": 0.8, "hold": 0.5, "disturbance": 1.5, "settle": 0.5,
+         "open": 0.5, "end": 0.3}
+
+
+def write(tmp_path, suite) -> str:
+    path = tmp_path / "suite.yaml"
+    path.write_text(yaml.safe_dump(suite))
+    return str(path)
+
+
+def test_the_default_suite_crosses_each_grasp_with_the_objects_it_suits():
+    suite = load_suite(ROOT / "config" / "eval_grasps.yaml")
+    rows = combinations(suite)
+    pairs = {(r["grasp"], r["object"]) for r in rows}
+    assert len(rows) == len(pairs) * 2 * 3           # two masses, three users
+    assert pairs == {(g, o) for g, objs in suite["objects_for"].items() for o in objs}
+    assert [r["seed"] for r in rows] == list(range(len(rows)))
+    spec = trial_spec(rows[1], suite["objects"], base_spec(suite))
+    assert spec.obj.mass == rows[1]["mass"] and spec.forearm.subject_seed == 2
+
+
+def test_a_random_design_draws_its_trials_and_repetitions_get_their_own_seeds(tmp_path):
+    suite = load_suite(write(tmp_path, {
+        "design": "random", "trials": 5, "repetitions": 2, "seed": 10,
+        "factors": {"level": {"range": [0.4, 0.8]}, "grasp": ["lateral", "tripod"]}}))
+    rows = combinations(suite)
+    assert len(rows) == 10 and [r["seed"] for r in rows] == list(range(10, 20))
+    assert all(0.4 <= r["level"] <= 0.8 for r in rows)
+    assert rows[0]["level"] == rows[1]["level"] != rows[2]["level"]
+
+
+@pytest.mark.parametrize("suite, says", [
+    ({"factors": {"elbow": [1]}}, "unknown factor"),
+    ({"factors": {"grasp": ["lateral"]}, "design": "sobol"}, "design 'sobol'"),
+    ({"factors": {"object": ["mug"]}}, "object 'mug'"),
+    ({"factors": {"grasp": ["lateral"]}, "trials": 0}, "'trials'"),
+    ({"factors": {"grasp": ["lateral"]}, "timing": {"lunch": 1.0}}, "unknown phase"),
+])
+def test_a_bad_suite_is_refused_naming_what(tmp_path, suite, says):
+    with pytest.raises(SuiteError, match=says):
+        load_suite(write(tmp_path, suite))
+
+
+def test_the_command_says_a_bad_suite_in_one_line_and_exits_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("factors: [not, a, mapping\n")
+    r = subprocess.run([sys.executable, "-m", "emg_hand_sim.evaluation.cli", str(bad)],
+                       capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "hand-eval:" in r.stderr
+    level = write(tmp_path, {"factors": {"level": ["high"]}})
+    assert cli.main([level, "--workers", "0"]) == 2
+
+
+def sockets_of_ray() -> list:
+    """Every TCP/UDP socket of a Ray process now (ss -tunap): (local, peer)."""
+    out = subprocess.run(["ss", "-tunap"], capture_output=True, text=True).stdout
+    rows = []
+    for line in out.splitlines()[1:]:
+        parts = line.split()
+        if len(parts) >= 6 and ("ray" in line or "raylet" in line or "gcs_server" in line):
+            rows.append((parts[4], parts[5]))
+    return rows
+
+
+def on_loopback(address: str) -> bool:
+    host = address.rsplit(":", 1)[0].strip("[]")
+    return host in ("127.0.0.1", "::1", "::ffff:127.0.0.1", "0.0.0.0", "::", "*")
+
+
+def test_serial_and_ray_agree_trial_by_trial_and_ray_stays_on_loopback(tmp_path):
+    suite = load_suite(write(tmp_path, {
+        "seed": 5, "timing": SHORT,
+        "factors": {"grasp": ["lateral", "tripod"], "pose_offset": 0.003}}))
+    rows, base = combinations(suite), base_spec(suite)
+    serial = run_rows(rows, {}, base, 0, lambda r: None)
+    seen, stop = [], threading.Event()
+
+    def watch():
+        while not stop.is_set():
+            seen.extend(sockets_of_ray())
+            time.sleep(0.2)
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        parallel = run_rows(rows, {}, base, 2, lambda r: None)
+    finally:
+        stop.set()
+        watcher.join()
+    assert rows_equal(parallel, serial)
+    assert not rows_equal(parallel, serial[::-1])
+    assert seen, "no socket of Ray's processes seen"
+    beyond = [s for s in seen if not (on_loopback(s[0]) and on_loopback(s[1]))]
+    assert not beyond, beyond[:5]
+    parquet, csv = cli.write_table(parallel, tmp_path / "out")
+    import pyarrow.parquet as pq
+    table = pq.read_table(parquet)
+    assert table.num_rows == len(rows) and "success" in table.column_names
+    assert csv.read_text().count("\n") == len(rows) + 1
