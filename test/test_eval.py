@@ -6,10 +6,12 @@ import sys
 import threading
 import time
 
+import numpy as np
 import pytest
 import yaml
 
 from emg_hand_sim.evaluation import cli
+from emg_hand_sim.evaluation.plots import plot_metric, plot_success, success_grid
 from emg_hand_sim.evaluation.runner import rows_equal, run_rows
 from emg_hand_sim.evaluation.suite import (SuiteError, base_spec, combinations, load_suite,
                                            trial_spec)
@@ -67,6 +69,9 @@ def test_the_command_says_a_bad_suite_in_one_line_and_exits_2(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1 and "hand-eval:" in r.stderr
     level = write(tmp_path, {"factors": {"level": ["high"]}})
     assert cli.main([level, "--workers", "0"]) == 2
+    good = write(tmp_path, {"factors": {"grasp": ["lateral"]}})
+    assert cli.main([good, "--workers", "0", "--heatmap", "grasp,elbow"]) == 2
+    assert cli.main([good, "--workers", "0", "--metric", "beauty"]) == 2
 
 
 def sockets_of_ray() -> list:
@@ -114,3 +119,17 @@ def test_serial_and_ray_agree_trial_by_trial_and_ray_stays_on_loopback(tmp_path)
     table = pq.read_table(parquet)
     assert table.num_rows == len(rows) and "success" in table.column_names
     assert csv.read_text().count("\n") == len(rows) + 1
+    import matplotlib.image as mpimg
+    for png in (plot_success(parallel, "grasp", "pose_offset", tmp_path / "s.png"),
+                plot_metric(parallel, "hold_force", tmp_path / "m.png")):
+        assert mpimg.imread(png)[..., :3].std() > 0.05      # not a blank picture
+
+
+def test_the_heat_maps_cells_are_the_success_rates_of_their_trials():
+    rows = [{"grasp": g, "mass": m, "success": s} for g, m, s in (
+        ("lateral", 0.03, True), ("lateral", 0.03, False), ("lateral", 0.08, True),
+        ("tripod", 0.03, False))]
+    xs, ys, grid = success_grid(rows, "grasp", "mass")
+    assert xs == ["lateral", "tripod"] and ys == [0.03, 0.08]
+    assert grid[0, 0] == 0.5 and grid[1, 0] == 1.0 and grid[0, 1] == 0.0
+    assert np.isnan(grid[1, 1])                      # no tripod trial at 0.08 kg

@@ -1,13 +1,16 @@
 """``hand-eval``: run a suite of grasp trials and write their table.
 
     hand-eval SUITE.yaml [--workers N] [--address ADDR] [--out DIR] [--limit K]
+              [--heatmap X,Y] [--metric M]
 
 Every trial of the suite (``config/eval_*.yaml``, :mod:`emg_hand_sim.evaluation.suite`)
 runs on Ray, on N workers of a local instance (default 2), or on the cluster at
 ``--address``; ``--workers 0`` runs them one after another in this process, without Ray,
 with the same results. Writes ``DIR/trials.parquet`` and ``DIR/trials.csv`` (a row per
-trial: every factor and every metric) and prints a summary: the success rate and the
-median metrics per grasp and object. A suite file that cannot be run is one line and
+trial: every factor and every metric), ``DIR/success.png`` (the success rate over two
+factors, default grasp and object) and ``DIR/<metric>.png`` (a metric's distribution per
+grasp, default the hold force), and prints a summary: the success rate and the median
+metrics per grasp and object. A suite file that cannot be run is one line and
 exit 2.
 """
 from __future__ import annotations
@@ -20,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from emg_hand_sim.evaluation.metrics import TrialMetrics
+from emg_hand_sim.evaluation.plots import plot_metric, plot_success
 from emg_hand_sim.evaluation.runner import run_rows
 from emg_hand_sim.evaluation.suite import (SuiteError, base_spec, combinations, load_suite,
                                            trial_spec)
@@ -59,6 +64,28 @@ def summary(rows: list, by=("grasp", "object")) -> str:
     return "\n".join(lines)
 
 
+def _heat_factors(rows: list, asked: str) -> list:
+    """The heat map's two factors: those asked for, else grasp and object, else the
+    suite's first two (one twice when it has one)."""
+    if asked:
+        return asked.split(",")
+    factors = [k for k in rows[0] if k not in ("trial", "seed")] if rows else []
+    if "grasp" in factors and "object" in factors:
+        return ["grasp", "object"]
+    return (factors * 2)[:2] if factors else ["trial", "seed"]
+
+
+def _check_plots(rows: list, heat: list, metric: str) -> None:
+    """The plots' factors and metric exist (else :class:`SuiteError`)."""
+    names = set(rows[0]) if rows else set()
+    if len(heat) != 2 or not set(heat) <= names:
+        raise SuiteError(f"--heatmap {','.join(heat)}: two of the suite's factors "
+                         f"({', '.join(sorted(names))})")
+    if metric not in TrialMetrics.__dataclass_fields__:
+        raise SuiteError(f"--metric {metric}: one of "
+                         f"{', '.join(TrialMetrics.__dataclass_fields__)}")
+
+
 def _progress(total: int):
     """A progress bar (trials done, successes, rate, time left) and its update."""
     from tqdm import tqdm
@@ -80,6 +107,11 @@ def main(argv=None) -> int:
     ap.add_argument("--address", default=None, help="an existing Ray cluster's address")
     ap.add_argument("--out", default="out/eval", help="where the table goes")
     ap.add_argument("--limit", type=int, default=0, help="run only the first K trials")
+    ap.add_argument("--heatmap", default="",
+                    help="the two factors of the success rate's heat map (default: grasp "
+                         "and object, else the suite's first two factors)")
+    ap.add_argument("--metric", default="hold_force",
+                    help="the metric whose distribution per grasp is drawn")
     args = ap.parse_args(argv)
     if args.workers < 0:
         print("hand-eval: --workers must be >= 0", file=sys.stderr)
@@ -88,8 +120,12 @@ def main(argv=None) -> int:
         suite = load_suite(args.suite)
         base = base_spec(suite)
         rows = combinations(suite)[:args.limit or None]
+        if not rows:
+            raise SuiteError(f"{args.suite}: the suite has no trial")
         for row in rows:          # every trial's values checked before any runs
             trial_spec(row, suite.get("objects", {}), base)
+        heat = _heat_factors(rows, args.heatmap)
+        _check_plots(rows, heat, args.metric)
     except (SuiteError, ValueError, TypeError) as exc:
         print(f"hand-eval: {exc}", file=sys.stderr)
         return 2
@@ -97,8 +133,13 @@ def main(argv=None) -> int:
     with bar:
         results = run_rows(rows, suite.get("objects", {}), base, args.workers, update,
                            args.address)
-    parquet, csv = write_table(results, Path(args.out))
-    print(f"suite '{suite['name']}': {len(results)} trials -> {parquet}, {csv}")
+    out = Path(args.out)
+    parquet, csv = write_table(results, out)
+    plot_success(results, heat[0], heat[1], out / "success.png")
+    plot_metric(results, args.metric, out / f"{args.metric}.png",
+                by="grasp" if "grasp" in results[0] else heat[0])
+    print(f"suite '{suite['name']}': {len(results)} trials -> {parquet}, {csv}, "
+          f"{out / 'success.png'}, {out / (args.metric + '.png')}")
     print(summary(results))
     return 0
 

@@ -189,7 +189,8 @@ class HandSimulation:
     def _load_kernels(self) -> None:
         """Compile (or load from numba's cache) every kernel a step calls, now rather than
         in the first step: compiling the joints' step alone takes about 30 s here, which a
-        node would spend deaf in its first step. Changes no state."""
+        node would spend deaf in its first step. Changes nothing the first step does not
+        compute again."""
         pos, vel, _ = self._read_state()
         links = self.dynamics.update(pos, vel)
         self.dynamics.update_apparent_inertia()
