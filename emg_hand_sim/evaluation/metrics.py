@@ -63,7 +63,7 @@ def trial_metrics(rec: TrialRecord, model: HandModel | None = None) -> TrialMetr
     h0, h1 = phase["hold"]
     in_hold = (t >= h0) & (t < h1)
     d0, d1 = phase["disturbance"]
-    wrist = np.asarray(rec.wrist)
+    turned = np.asarray(rec.wrist)[(t >= d0) & (t < d1)]
     return TrialMetrics(
         success=success, time_to_hold=float(held[0] - close) if held else float("nan"),
         hold_force=float(force[in_hold].mean()) if in_hold.any() else 0.0,
@@ -71,7 +71,7 @@ def trial_metrics(rec: TrialRecord, model: HandModel | None = None) -> TrialMetr
         slip=_slip(rec, t, close, s1), unintended_transitions=_unintended(rec, phase),
         wrong_selections=_wrong_selections(rec), accuracy=_accuracy(rec),
         actuator_work=rec.actuator_work,
-        wrist_turn=float(np.ptp(wrist[(t >= d0) & (t < d1)])) if np.any(t >= d0) else 0.0)
+        wrist_turn=float(np.ptp(turned)) if turned.size else 0.0)
 
 
 def _slip(rec: TrialRecord, t, close: float, end: float) -> float:
