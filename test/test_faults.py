@@ -25,7 +25,10 @@ SCENARIO = {"name": "fault", "loop": False, "steps": [
     {"intent": "select_lateral", "level": 0.6, "duration": 0.6},
     {"intent": "rest", "level": 0.0, "duration": 1.0},
     {"intent": "hand_close", "level": 0.6, "duration": 0.6},
-    {"intent": "rest", "level": 0.0, "duration": 12.0},
+    # Holding this long: a node killed in Hold, restarted, must be linked again before
+    # the open cue (a restarted emg_features once took 10 s to start and 3 s more to get
+    # raw EMG on a loaded machine, and missed a cue 12 s into Hold).
+    {"intent": "rest", "level": 0.0, "duration": 20.0},
     {"intent": "hand_open", "level": 0.6, "duration": 0.8},
     {"intent": "rest", "level": 0.0, "duration": 1.5}]}
 
