@@ -26,8 +26,8 @@ SCENARIO = {"name": "fault", "loop": False, "steps": [
     {"intent": "rest", "level": 0.0, "duration": 1.0},
     {"intent": "hand_close", "level": 0.6, "duration": 0.6},
     # Holding this long: a node killed in Hold, restarted, must be linked again before
-    # the open cue (a restarted emg_features once took 10 s to start and 3 s more to get
-    # raw EMG on a loaded machine, and missed a cue 12 s into Hold).
+    # the open cue (on a loaded machine a restarted emg_features once started 10.6 s
+    # after the kill, and the cue, 12 s into Hold, had come 8.6 s after it).
     {"intent": "rest", "level": 0.0, "duration": 20.0},
     {"intent": "hand_open", "level": 0.6, "duration": 0.8},
     {"intent": "rest", "level": 0.0, "duration": 1.5}]}
