@@ -28,8 +28,10 @@ Per update (the node calls it at a fixed rate):
 * Wrist: velocity commands, sensing vector x ``max_wrist_speed``, 0 at a joint limit in
   the direction of motion.
 * Safety: without a sensing vector for ``input_timeout``, the controller starts no new
-  motion and keeps its current grip: no transition but to keep holding, torques frozen
-  (no squeeze, no slip increase), wrist stopped; it resumes when input returns.
+  motion and keeps its current grip: no transition but to keep holding (a Closing that
+  makes contact goes to Hold; no loss is decided, it is timed afresh when input returns),
+  torques frozen (no squeeze, no slip increase), wrist stopped; it resumes when input
+  returns.
 * Safety: without a joint state from the hand for ``state_timeout`` (or before the first),
   the controller acts on no feedback it does not have: the closing digits' torques are
   held where they are (a digit whose Closing began meanwhile stays at 0, so the hand
@@ -110,12 +112,13 @@ class Command:
 
 class GraspController:
     def __init__(self, grasps: dict, params: ControllerParams = ControllerParams(),
-                 hand: HandModel | None = None):
+                 hand: HandModel | None = None, bond_graphs: dict | None = None):
         self.grasps = grasps
         self.params = params
         self.hand = hand or HandModel()
-        # The digits' bond graphs (those of the simulated hand): their springs' pull.
-        self.bond_graph = hand_bond_graphs(self.hand)
+        # The digits' bond graphs (by default those of the simulated hand's default
+        # design): their springs' pull.
+        self.bond_graph = bond_graphs or hand_bond_graphs(self.hand)
         self.clock_restarts = 0       # times the clock went back (its source restarted)
         self._clock = ClockSteps()
         self._restart(GraspStateMachine())
@@ -236,7 +239,8 @@ class GraspController:
     def _contact_events(self, inp: Inputs, touching: list) -> bool:
         """Feed CONTACT (Closing) or LOST (Hold, Squeeze) when the closing digits say so;
         whether the state changed. Without the hand's state nothing is decided: stall and
-        touch times start afresh, and the loss is timed from when the hand is heard."""
+        touch times start afresh, and the loss is timed from when the hand is heard; nor
+        is a loss decided without input."""
         t, g = inp.t, self.grasp
         if self.state_stale:
             self._stalled_since, self._touch_since = {}, {}
@@ -245,7 +249,9 @@ class GraspController:
         if self.sm.state == State.CLOSING and g:
             return self._closing_made_contact(inp, touching) and self.sm.feed(Input.CONTACT, t)
         if self.sm.state in (State.HOLD, State.SQUEEZE):
-            if any(d in touching for d in (g.closing if g else ())):
+            # Without input the grip is kept: a loss, which would start a Closing from no
+            # torque, is timed afresh once input returns.
+            if self.timed_out or any(d in touching for d in (g.closing if g else ())):
                 self._contact_seen = t
             elif t - self._contact_seen > self.params.loss_time:
                 return self.sm.feed(Input.LOST, t)

@@ -165,6 +165,29 @@ def test_loss_of_input_keeps_the_grip_and_starts_nothing():
     assert not cmd.timed_out and cmd.state == State.SQUEEZE
 
 
+def test_without_input_a_lost_contact_does_not_drop_the_grip():
+    c = GraspController(GRASPS)
+    c.update(inputs(0.0, 0.0, "lateral"))
+    c.update(inputs(0.01, 0.5))
+    for k in range(2, 31):
+        cmd = c.update(inputs(k * 0.01, 0.0, force={"thumb": 1.0}))
+    assert cmd.state == State.HOLD
+    held = cmd.actuator_torque["thumb"]
+    # No sensing vector after 0.3 s and, from 1.0 s, the thumb touches nothing: a loss
+    # would start a Closing from no torque; the grip is kept instead.
+    for k in range(31, 200):
+        cmd = c.update(inputs(k * 0.01, 0.0, sensing_time=0.3,
+                              force={"thumb": 1.0} if k < 100 else {}))
+        assert cmd.state == State.HOLD and cmd.actuator_torque["thumb"] == held
+    # Input returns at 2.0 s: the loss is timed from then (loss_time), and decided.
+    for k in range(200, 260):
+        t = k * 0.01
+        cmd = c.update(inputs(t, 0.0))
+        if t - 1.99 < c.params.loss_time - 1e-9:
+            assert cmd.state == State.HOLD, t
+    assert cmd.state == State.CLOSING
+
+
 def test_no_closing_and_no_decisions_without_the_hands_state():
     c = GraspController(GRASPS)
     # Never heard the hand: the close signal starts Closing, but the thumb gets no torque
@@ -268,9 +291,10 @@ def test_invariants_of_the_controller(seq):
             assert prev_state in (State.NEUTRAL, State.EXTEND, State.OPENING)
         if drop_input:
             assert cmd.timed_out
+            # No transition but to keep holding: Closing that makes contact holds; the grip
+            # is never dropped for a loss (it would start a Closing from no torque).
             assert cmd.state == prev_state \
-                or (prev_state == State.CLOSING and cmd.state == State.HOLD) \
-                or (prev_state in (State.HOLD, State.SQUEEZE) and cmd.state == State.CLOSING)
+                or (prev_state == State.CLOSING and cmd.state == State.HOLD)
 
 
 def _hold(c):

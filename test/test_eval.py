@@ -38,6 +38,37 @@ def test_the_default_suite_crosses_each_grasp_with_the_objects_it_suits():
     assert spec.obj.mass == rows[1]["mass"] and spec.forearm.subject_seed == 2
 
 
+def test_the_design_suite_sweeps_the_tendons_into_the_hand_and_its_controller():
+    from emg_hand_sim.evaluation.trial import TrialLoop
+    from emg_hand_sim.hand.bond_graph import hand_bond_graphs
+    suite = load_suite(ROOT / "config" / "eval_design.yaml")
+    rows = combinations(suite)
+    assert len(rows) == 2 * 3 * 3 * 2
+    row = next(r for r in rows if r["moment_arm_scale"] == 1.25 and r["stiffness_scale"] == 2.0)
+    spec = trial_spec(row, suite["objects"], base_spec(suite))
+    loop = TrialLoop(spec)
+    try:
+        default = hand_bond_graphs(loop.sim.model)
+        for d, bg in loop.sim.digits.items():
+            np.testing.assert_allclose(bg.r, 1.25 * default[d].r, rtol=1e-12)
+            np.testing.assert_allclose(bg.k, 2.0 * default[d].k, rtol=1e-12)
+            np.testing.assert_allclose(bg.b, default[d].b, rtol=1e-12)
+            # Twice the springs on 1.25 times the arms: 1.6 times the torque to hold a posture.
+            posture = np.array(bg.lower) + 0.5
+            assert bg.holding_torque(posture) == pytest.approx(
+                1.6 * default[d].holding_torque(posture), rel=1e-12)
+        # The controller holds the springs of the hand it drives, not the default hand's.
+        assert loop.controller.bond_graph is loop.sim.digits
+    finally:
+        loop.sim.close()
+
+
+def test_a_design_factor_out_of_its_range_is_refused_naming_it(tmp_path):
+    suite = load_suite(write(tmp_path, {"factors": {"stiffness_scale": [0.0]}}))
+    with pytest.raises(SuiteError, match="factor 'stiffness_scale'.*in \\[0.1, 10\\]"):
+        trial_spec(combinations(suite)[0], {}, base_spec(suite))
+
+
 def test_a_random_design_draws_its_trials_and_repetitions_get_their_own_seeds(tmp_path):
     suite = load_suite(write(tmp_path, {
         "design": "random", "trials": 5, "repetitions": 2, "seed": 10,

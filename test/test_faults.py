@@ -8,29 +8,45 @@ import signal
 import time
 
 import pytest
-import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.common.stamps import header_sec as stamp_sec
-from emg_hand_sim.system.demo import start_node, start_pipeline, start_source
+from emg_hand_sim.system.demo import SIM_NICE, SIM_TIME, start_node, start_pipeline
 from grasp_controller.controller import ControllerParams
-from harness import Collector, spin_until
+from harness import Collector, spin_until, wait_linked
 
 pytestmark = pytest.mark.faults
 
-# Select the lateral grasp, close it, hold for long enough to kill and restart a node,
-# then open: the cue the restarted graph must obey.
-SCENARIO = {"name": "fault", "loop": False, "steps": [
-    {"intent": "rest", "level": 0.0, "duration": 1.0},
-    {"intent": "select_lateral", "level": 0.6, "duration": 0.6},
-    {"intent": "rest", "level": 0.0, "duration": 1.0},
-    {"intent": "hand_close", "level": 0.6, "duration": 0.6},
-    # Holding this long: a node killed in Hold, restarted, must be linked again before
-    # the open cue (on a loaded machine a restarted emg_features once started 10.6 s
-    # after the kill, and the cue, 12 s into Hold, had come 8.6 s after it).
-    {"intent": "rest", "level": 0.0, "duration": 20.0},
-    {"intent": "hand_open", "level": 0.6, "duration": 0.8},
-    {"intent": "rest", "level": 0.0, "duration": 1.5}]}
+# The user's cues, sent by the test to the EMG source (intent_source: topic): select the
+# tripod grasp and close it (the tripod: the lateral grasp's Hold on the box at times loses
+# its contact by itself, a failure of that grasp, docs/evaluation.md, not of a fault); the
+# open cue comes once the graph has recovered from the fault (a restarted node takes from
+# 1 to over 10 s to start on a loaded machine: a cue at a fixed time may come while the
+# node is still down, and is then rightly ignored).
+CLOSE_CUES = [("rest", 0.0, 1.0), ("select_tripod", 0.6, 0.6), ("rest", 0.0, 1.0),
+              ("hand_close", 0.6, 0.6), ("rest", 0.0, 0.0)]
+OPEN_CUES = [("hand_open", 0.6, 0.8), ("rest", 0.0, 0.0)]
+
+
+class User:
+    """The user of the prosthesis, as the test plays them: intent commands to the EMG
+    source, each held for its duration (wall-clock seconds) while the test's node spins."""
+
+    def __init__(self, ros_node):
+        from emg_hand_sim.common import qos
+        from myo_hand.msg import UserIntent
+        self.node, self.msg_type = ros_node, UserIntent
+        self.pub = ros_node.create_publisher(UserIntent, "/emg/intent_command",
+                                             qos.INTENT_COMMAND)
+
+    def cue(self, steps, source, procs) -> None:
+        """Express each (intent, level, duration [s]) of ``steps`` in turn, once the EMG
+        source ``source`` (its process) takes this user's commands."""
+        wait_linked(self.node, source, {"/emg/intent_command": 1}, procs=procs)
+        for intent, level, duration in steps:
+            self.pub.publish(self.msg_type(intent=intent, level=level))
+            t_end = time.monotonic() + duration
+            spin_until(self.node, lambda: time.monotonic() > t_end, duration + 1, intent, procs)
 
 
 #: [s] An open cue after a restart is obeyed within this of its stamp (simulated time).
@@ -49,22 +65,53 @@ def thumb(msg) -> float:
 
 @pytest.fixture
 def held_graph(graph, ros_node, tmp_path):
-    """The graph with the lateral grasp in Hold; the test's view of its commands and
+    """The graph with the tripod grasp in Hold; the test's view of its commands and
     states (each with its arrival time)."""
     from myo_hand.msg import ActuatorCommand, ControllerState
     qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
     cmds = Collector(ros_node, ActuatorCommand, "/hand/actuator_command", qos)
     states = Collector(ros_node, ControllerState, "/grasp_controller/state", qos)
-    scenario = tmp_path / "fault.yaml"
-    scenario.write_text(yaml.safe_dump(SCENARIO))
-    start_pipeline(graph, tmp_path / "bag", priority=0, sim_nice=0)
-    start_source(graph, 0, str(scenario), None)
+    # The simulator at a lower CPU priority, as in the main job: on two cores the graph,
+    # the recorder and this test take all the CPU, and the pipeline then lags simulated
+    # time by up to 2 s; a simulator that yields slows simulated time instead.
+    start_pipeline(graph, tmp_path / "bag", priority=0, sim_nice=SIM_NICE)
+    src = start_node(graph, "emg_source", "-p", "intent_source:=topic", *SIM_TIME)
+    # The user begins once the controller has sensing vectors from the source's EMG.
+    t_source = time.monotonic()
+    spin_until(ros_node, lambda: any(not m.input_timed_out for m, t in
+                                     zip(states.msgs, states.times) if t > t_source), 40,
+               "sensing vectors at the controller", graph.procs,
+               detail=lambda: transitions(states))
+    user = User(ros_node)
+    user.cue(CLOSE_CUES, src, graph.procs)
     # Settled: the close cue's Squeeze (if it came) is over and the object at rest.
     spin_until(ros_node, lambda: any(m.state_name == "Hold" and m.time_in_state >= HOLD_SETTLED
                                      for m in states.msgs), 40,
-               "the lateral grasp's settled Hold", graph.procs,
-               detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
-    return cmds, states
+               "the tripod grasp's settled Hold", graph.procs,
+               detail=lambda: transitions(states))
+    return cmds, states, user
+
+
+def wait_recovered(ros_node, states, since: float, state: str, procs) -> None:
+    """Wait until two successive controller states received after ``since`` (monotonic
+    time) say the controller is in ``state`` with its input and the hand's state."""
+    def recovered():
+        recent = [m for m, t in zip(states.msgs, states.times) if t > since][-2:]
+        return len(recent) == 2 and all(m.state_name == state and not m.input_timed_out
+                                        and not m.hand_state_stale for m in recent)
+    spin_until(ros_node, recovered, 60, f"the controller in {state} with its input and the "
+               f"hand's state", procs, detail=lambda: transitions(states))
+
+
+def transitions(states) -> str:
+    """The controller's states as the test received them, each change once (for a
+    failure's message)."""
+    said = []
+    for m in states.msgs:
+        now = (m.state_name, m.input_timed_out, m.hand_state_stale)
+        if not said or said[-1][1:] != now:
+            said.append((round(stamp_sec(m.header), 2), *now))
+    return "states (stamp, name, input timed out, hand's state stale): " + str(said[-12:])
 
 
 def proc_of(graph, name):
@@ -74,7 +121,7 @@ def proc_of(graph, name):
 @pytest.mark.slow
 def test_hand_sim_killed_and_restarted_during_hold_never_raises_the_torque(
         graph, ros_node, held_graph, request):
-    cmds, states = held_graph
+    cmds, states, user = held_graph
     request.node.user_properties.append(("tried", "SIGKILL hand_sim in Hold, restart"))
     t_hold = time.monotonic()
     spin_until(ros_node, lambda: time.monotonic() > t_hold + 0.5, 2, "0.5 s of Hold")
@@ -84,7 +131,7 @@ def test_hand_sim_killed_and_restarted_during_hold_never_raises_the_torque(
     sim.wait_exit(10)
     t_kill = time.monotonic()
     spin_until(ros_node, lambda: time.monotonic() > t_kill + 2.0, 3, "2 s without the hand")
-    start_node(graph, "hand_sim", log_name="hand_sim_restarted.log")
+    start_node(graph, "hand_sim", nice=SIM_NICE, log_name="hand_sim_restarted.log")
     t_restart = time.monotonic()
     running = [p for p in graph.procs if p is not sim]      # every process must stay up
     ctl = proc_of(graph, "grasp_controller")
@@ -98,10 +145,11 @@ def test_hand_sim_killed_and_restarted_during_hold_never_raises_the_torque(
     spin_until(ros_node, lambda: len(after()) > 20, 20, "commands after the restart", running)
     assert max(thumb(m) for m in after()) <= held + 1e-9
     # The graph resumes and obeys the open cue: from Neutral an open signal is Extend.
+    wait_recovered(ros_node, states, t_restart, "Neutral", running)
+    user.cue(OPEN_CUES, proc_of(graph, "emg_source"), running)
     spin_until(ros_node, lambda: any(m.state_name == "Extend" for m, t in
                                      zip(states.msgs, states.times) if t > t_restart), 60,
-               "the open cue after the restart", running,
-               detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
+               "the open cue after the restart", running, detail=lambda: transitions(states))
     assert max(thumb(m) for m in after()) <= held + 1e-9
     assert not any(m.state_name in ("Closing", "Squeeze") for m, t in
                    zip(states.msgs, states.times) if t > t_restart)
@@ -144,8 +192,8 @@ def object_at(poses, since):
 def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
         graph, ros_node, held_graph, request, node):
     from geometry_msgs.msg import PoseStamped
-    from myo_hand.msg import UserIntent
-    cmds, states = held_graph
+    from myo_hand.msg import ControllerState, UserIntent
+    cmds, states, user = held_graph
     poses = Collector(ros_node, PoseStamped, "/object/pose")
     cues = Collector(ros_node, UserIntent, "/emg/intent",
                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
@@ -160,12 +208,12 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     n_before = len(cmds.msgs)          # what the victim sent before it died is in by now
     # The grip the controller last commanded (a slip may have raised it up to its death).
     held = max(thumb(m) for m in cmds.msgs[n_before - 20:n_before])
-    args = ["-p", "use_sim_time:=true"] if node in ("grasp_controller", "emg_source") else []
+    args = SIM_TIME if node == "grasp_controller" else []
     if node == "emg_source":
-        args += ["-p", "intent_source:=topic"]      # at rest: the user does nothing new
+        args = ["-p", "intent_source:=topic", *SIM_TIME]
     start_node(graph, node, *args, log_name=f"{node}_restarted.log")
-    running = [p for p in graph.procs if p is not victim]
-    alive = [p for p in running if p.name != "emg_source"]
+    t_restart = time.monotonic()
+    alive = [p for p in graph.procs if p is not victim]
     if node == "grasp_controller":     # the new controller must command, not the hand alone
         ctl = proc_of(graph, node)
         spin_until(ros_node, lambda: "the hand confirms the resumed Hold" in ctl.output(), 30,
@@ -182,18 +230,22 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     path = object_at(poses, t_hold)
     drift = max(abs(a - b) for p in path for a, b in zip(p, path[0]))
     assert drift < 0.002, drift
-    if node == "emg_source":
-        return                         # restarted at rest: it sends no open cue
     # The graph obeys the open cue as it did before the fault.
+    wait_recovered(ros_node, states, t_restart, "Hold", alive)
+    user.cue(OPEN_CUES, proc_of(graph, "emg_source"), alive)
 
     def opening():
-        return [m for m in states.msgs if m.state_name == "Opening"]
+        # The open signal's transition: Hold to Opening or, should a loss of contact have
+        # started a Closing again just before the cue, Closing to Neutral.
+        return [m for m, t in zip(states.msgs, states.times) if t > t_restart and (
+            m.state_name == "Opening" or (m.state_name == "Neutral"
+                                          and m.previous_state == ControllerState.CLOSING))]
 
     def open_cues():
         return [stamp_sec(m.header) for m in cues.msgs if m.intent == "hand_open"]
 
-    spin_until(ros_node, lambda: opening() and open_cues(), 60, "Opening on the open cue",
-               alive, detail=lambda: f"states {[m.state_name for m in states.msgs][-5:]}")
+    spin_until(ros_node, lambda: opening() and open_cues(), 30, "Opening on the open cue",
+               alive, detail=lambda: transitions(states))
     t_cue = min(open_cues())
     t_open = stamp_sec(opening()[0].header)
     assert t_cue < t_open < t_cue + OPEN_CUE_BOUND, (t_cue, t_open)

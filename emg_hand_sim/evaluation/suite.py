@@ -42,11 +42,22 @@ FACTORS = {
     "electrode_shift_deg": ("forearm", "electrode_shift_deg"),
     "amplifier_noise": ("forearm", "amplifier_noise"),
     "hand_length": ("sim", "hand_length"), "hand_breadth": ("sim", "hand_breadth"),
+    "moment_arm_scale": ("sim", "tendon", "moment_arm"),
+    "stiffness_scale": ("sim", "tendon", "stiffness"),
+    "friction_scale": ("sim", "tendon", "friction"),
     "max_torque": ("controller", "max_torque"),
     "closing_speed": ("controller", "closing_speed"),
     "slip_gain": ("controller", "slip_gain"),
 }
 DESIGNS = ("grid", "random")
+
+
+def _set(config, path: tuple, value):
+    """A copy of the (frozen) dataclass ``config`` with the field at ``path`` (its names,
+    outermost first) set to ``value``."""
+    head, *rest = path
+    inner = _set(getattr(config, head), tuple(rest), value) if rest else value
+    return replace(config, **{head: inner})
 
 
 class SuiteError(ValueError):
@@ -151,11 +162,10 @@ def trial_spec(row: dict, objects: dict, base: TrialSpec = TrialSpec()) -> Trial
             value = tuple(float(x) for x in value)
         elif isinstance(value, (float, np.floating)):
             value = float(value)
-        if isinstance(target, tuple):
-            config = getattr(spec, target[0])
-            spec = replace(spec, **{target[0]: replace(config, **{target[1]: value})})
-        else:
-            spec = replace(spec, **{target: value})
+        try:
+            spec = _set(spec, target if isinstance(target, tuple) else (target,), value)
+        except (TypeError, ValueError) as exc:
+            raise SuiteError(f"trial {row['trial']}: factor '{name}': {exc}") from None
     if spec.disturbance not in DISTURBANCES or not math.isfinite(spec.level):
         raise SuiteError(f"trial {row['trial']}: bad disturbance or level")
     return spec

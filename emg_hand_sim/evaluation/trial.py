@@ -164,7 +164,8 @@ class TrialLoop:
             cls["grasp_confirm"])
         grasps = load_grasps(config_path("", "grasps.yaml"), self.sim.model,
                              spec.controller.max_torque)
-        self.controller = GraspController(grasps, spec.controller, hand=self.sim.model)
+        self.controller = GraspController(grasps, spec.controller, hand=self.sim.model,
+                                          bond_graphs=self.sim.digits)
         self.record = TrialRecord(spec)
         self.events = []            # (due time, order, kind, payload)
         self.order = 0

@@ -143,12 +143,30 @@ class DigitBondGraph:
         return [self.joints[i] for i in np.argsort(start, kind="stable")]
 
 
-def default_digit(digit: str, joints, lower) -> DigitBondGraph:
+@dataclass(frozen=True)
+class TendonDesign:
+    """A hand design's underactuation, as factors on the default bond graph of every
+    digit (1: the defaults of :func:`default_digit`)."""
+
+    moment_arm: float = 1.0    # [1] on every joint's tendon moment arm r_i
+    stiffness: float = 1.0     # [1] on every joint's stiffness k_i
+    friction: float = 1.0      # [1] on every joint's friction b_i
+
+    def __post_init__(self):
+        for name in ("moment_arm", "stiffness", "friction"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0.1 <= value <= 10.0):
+                raise ValueError(f"tendon design '{name}' = {value!r}: a factor in [0.1, 10]")
+
+
+def default_digit(digit: str, joints, lower, design: TendonDesign = TendonDesign()
+                  ) -> DigitBondGraph:
     """Default parameters: moment arms decreasing distally, stiffness increasing
     distally, each spring pre-loaded 0.2 rad beyond its joint's extension stop ``lower``,
-    so that the proximal joint leads (the order of a human digit closing).
-    Stiffness of the order of the passive joint stiffness of the fingers (0.03-0.3 N m/rad,
-    e.g. Kamper et al. 2002; Esteki & Mansour 1996) and of prosthetic finger springs."""
+    so that the proximal joint leads (the order of a human digit closing); each scaled
+    by ``design``. Stiffness of the order of the passive joint stiffness of the fingers
+    (0.03-0.3 N m/rad, e.g. Kamper et al. 2002; Esteki & Mansour 1996) and of prosthetic
+    finger springs."""
     n = len(joints)
     if digit == "thumb":
         r = np.array([0.012, 0.009, 0.007])[:n]
@@ -162,16 +180,18 @@ def default_digit(digit: str, joints, lower) -> DigitBondGraph:
     # closing speed (about 10 rad/s at the maximum torque), as a real finger's does.
     b = (np.array([0.012, 0.008, 0.005]) if digit == "thumb"
          else np.array([0.010, 0.006, 0.004]))[:n]
-    return DigitBondGraph(tuple(joints), r, k, theta0, b, 0.01, tuple(float(x) for x in lower))
+    return DigitBondGraph(tuple(joints), design.moment_arm * r, design.stiffness * k, theta0,
+                          design.friction * b, 0.01, tuple(float(x) for x in lower))
 
 
-def hand_bond_graphs(model) -> dict[str, DigitBondGraph]:
-    """The default bond graph of every digit of a hand model (``HandModel``): its flexion
-    joints, proximal to distal, with their extension stops."""
+def hand_bond_graphs(model, design: TendonDesign = TendonDesign()
+                     ) -> dict[str, DigitBondGraph]:
+    """The bond graph of every digit of a hand model (``HandModel``) under ``design``: its
+    flexion joints, proximal to distal, with their extension stops."""
     out = {}
     for d in DIGITS:
         joints = model.flexion_joints(d)
-        out[d] = default_digit(d, joints, [model.joint(j).lower for j in joints])
+        out[d] = default_digit(d, joints, [model.joint(j).lower for j in joints], design)
     return out
 
 

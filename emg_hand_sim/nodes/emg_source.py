@@ -15,7 +15,8 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 
 from emg_hand_sim.common import qos
-from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics, warner
+from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, \
+    parse_wait_topics, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.clock import ClockSteps
@@ -90,9 +91,8 @@ class EmgSource(Node):
         self.warn = warner(self)
         self.pub = self.create_publisher(EmgRaw, "emg/raw", qos.STREAM)
         self.intent_pub = self.create_publisher(UserIntent, "emg/intent", qos.CUES)
-        self.cmd_sub = self.create_subscription(UserIntent, "emg/intent_command",
-                                                self.on_intent_command,
-                                                qos.INTENT_COMMAND)
+        self.cmd_sub = linked_subscription(self, UserIntent, "emg/intent_command",
+                                           self.on_intent_command, qos.INTENT_COMMAND)
         self.sequence = 0
         self.t0 = None            # clock time of sample 0
         self.clock = ClockSteps()

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from emg_hand_sim.hand.bond_graph import hand_bond_graphs
+from emg_hand_sim.hand.bond_graph import TendonDesign, hand_bond_graphs
 from emg_hand_sim.hand.model import DEFAULT_BREADTH, DEFAULT_LENGTH, DIGITS, HandModel
 from emg_hand_sim.hand.urdf import write_urdf
 from emg_hand_sim.simulator import scene
@@ -73,6 +73,7 @@ class SimConfig:
     max_speed: float = 95.0
     hand_length: float = DEFAULT_LENGTH     # [m]
     hand_breadth: float = DEFAULT_BREADTH   # [m]
+    tendon: TendonDesign = field(default_factory=TendonDesign)   # the digits' bond graphs
     self_contact: bool = True
     # "compiled": the contact model as machine code (contact_compiled, numba); "numpy":
     # the same computation vectorised in numpy, kept as its reference.
@@ -150,7 +151,7 @@ class HandSimulation:
 
     def _build_actuation(self) -> None:
         position = self.body.position_of()
-        self.digits = hand_bond_graphs(self.model)
+        self.digits = hand_bond_graphs(self.model, self.cfg.tendon)
         flex = {d: [position[self.body.joint_index[j]] for j in bg.joints]
                 for d, bg in self.digits.items()}
         ranges = [[self.model.joint(j).lower, self.model.joint(j).upper]

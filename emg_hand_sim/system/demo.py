@@ -24,6 +24,8 @@ from emg_hand_sim.system.scheduling import PIPELINE, PIPELINE_PRIORITY, pipeline
 NODES = ("hand_sim", "bag_recorder", "emg_features", "emg_classifier", "grasp_controller",
          "emg_source")
 SIM_TIME = ["-p", "use_sim_time:=true"]
+#: The simulator's nice value: below the pipeline's CPU priority (see start_pipeline).
+SIM_NICE = 10
 # The scenario starts once every link of the pipeline and the recorder listen (discovery
 # between processes started together takes seconds).
 SOURCE_WAITS = ["-p", "wait_for_subscribers:=2",
@@ -92,7 +94,7 @@ def wait_for_source(graph: Graph, src, timeout: float) -> None:
 
 
 def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
-              replay: str | None = None, sim_nice: int = 10,
+              replay: str | None = None, sim_nice: int = SIM_NICE,
               pipeline_priority: int = PIPELINE_PRIORITY) -> Path:
     """Start the whole graph on simulated time, run the scenario to its end, stop; return
     the bag path. Every node is a separate process from its installed executable. With
