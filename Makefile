@@ -2,6 +2,7 @@
 # package with colcon and runs with localhost-only DDS discovery (tools/bootstrap.sh).
 BOOT := tools/bootstrap.sh
 OUT ?= out/demo
+WARM := python -c "from emg_hand_sim.simulator.simulation import HandSimulation; HandSimulation().close()" > /dev/null
 
 .PHONY: demo test faults bench eval build clean
 
@@ -9,9 +10,12 @@ demo:
 	$(BOOT) python -m emg_hand_sim.system.demo --out $(OUT)
 
 # The reference environment (LibEMG) is set up before the tests enter their network
-# namespace (tools/netns.sh), which has no route to the package registries.
+# namespace (tools/netns.sh), which has no route to the package registries; meanwhile
+# numba compiles the source tree's simulator kernels, which the tests import (the build
+# compiled the installed copy's).
 test:
-	$(BOOT) sh -c 'tools/ref_env.sh > /dev/null && exec tools/netns.sh python -m pytest -m "not slow"'
+	$(BOOT) sh -c 'tools/ref_env.sh > /dev/null & ref=$$!; $(WARM) || exit 1; \
+	  wait $$ref || exit 1; exec tools/netns.sh python -m pytest -m "not slow"'
 
 # The fault suite: every fault injected for real (malformed input, bad files, kill -9 and
 # restarts of the graph's nodes); a table and, last, faults_survived: N/M.
