@@ -1,7 +1,7 @@
 """``hand-eval``: run a suite of grasp trials and write their table.
 
     hand-eval SUITE.yaml [--workers N] [--address ADDR] [--out DIR] [--limit K]
-              [--heatmap X,Y] [--metric M]
+              [--heatmap X,Y] [--metric M] [--graph N]
 
 Every trial of the suite (``config/eval_*.yaml``, :mod:`emg_hand_sim.evaluation.suite`)
 runs on Ray, on N workers of a local instance (default 2), or on the cluster at
@@ -10,8 +10,10 @@ with the same results. Writes ``DIR/trials.parquet`` and ``DIR/trials.csv`` (a r
 trial: every factor and every metric), ``DIR/success.png`` (the success rate over two
 factors, default grasp and object) and ``DIR/<metric>.png`` (a metric's distribution per
 grasp, default the hold force), and prints a summary: the success rate and the median
-metrics per grasp and object. A suite file that cannot be run is one line and
-exit 2.
+metrics per grasp and object. ``--graph N`` also runs the first N trials the node graph
+can run through it (:mod:`emg_hand_sim.evaluation.graph_trial`), writes
+``DIR/graph.csv`` and prints whether each agrees with the trial in one process. A suite
+file that cannot be run is one line and exit 2.
 """
 from __future__ import annotations
 
@@ -112,9 +114,11 @@ def main(argv=None) -> int:
                          "and object, else the suite's first two factors)")
     ap.add_argument("--metric", default="hold_force",
                     help="the metric whose distribution per grasp is drawn")
+    ap.add_argument("--graph", type=int, default=0,
+                    help="also run the first N trials through the node graph and compare")
     args = ap.parse_args(argv)
-    if args.workers < 0:
-        print("hand-eval: --workers must be >= 0", file=sys.stderr)
+    if args.workers < 0 or args.graph < 0:
+        print("hand-eval: --workers and --graph must be >= 0", file=sys.stderr)
         return 2
     try:
         suite = load_suite(args.suite)
@@ -141,7 +145,21 @@ def main(argv=None) -> int:
     print(f"suite '{suite['name']}': {len(results)} trials -> {parquet}, {csv}, "
           f"{out / 'success.png'}, {out / (args.metric + '.png')}")
     print(summary(results))
+    if args.graph:
+        _compare_with_graph(rows, suite.get("objects", {}), base, args.graph, out)
     return 0
+
+
+def _compare_with_graph(rows: list, objects: dict, base, n: int, out: Path) -> None:
+    """``--graph N``: the comparison's table, written and printed."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    from emg_hand_sim.evaluation.graph_trial import compare_rows, comparison_table
+    done = compare_rows(rows, objects, base, n, out / "graph")
+    if done:
+        pacsv.write_csv(pa.Table.from_pylist(done), out / "graph.csv")
+        print(f"the node graph ({out / 'graph.csv'}):")
+    print(comparison_table(done))
 
 
 if __name__ == "__main__":

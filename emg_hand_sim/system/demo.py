@@ -45,20 +45,24 @@ def start_node(graph: Graph, name: str, *ros_args, priority: int = 0, nice: int 
                        log_name=log_name or f"{name}.log")
 
 
-def start_pipeline(graph: Graph, bag: Path, priority: int, sim_nice: int) -> None:
-    """Start the simulator, the recorder and the pipeline; wait for their links."""
+def start_pipeline(graph: Graph, bag: Path, priority: int, sim_nice: int,
+                   node_args: dict | None = None) -> None:
+    """Start the simulator, the recorder and the pipeline (``node_args``: a node's extra
+    ROS arguments, by its name); wait for their links."""
+    extra = node_args or {}
     # The simulator first: it publishes /clock, the time base of every other node. It runs
     # at a lower CPU priority: on two cores it would otherwise take the time of the
     # pipeline under test (which on a prosthesis runs without it); when it falls behind,
     # simulated time slows down for every node alike.
-    start_node(graph, "hand_sim", nice=sim_nice)
+    start_node(graph, "hand_sim", *extra.get("hand_sim", ()), nice=sim_nice)
     start_node(graph, "bag_recorder", "-p", f"output:={bag}", *SIM_TIME, params_file=False)
     # Features and classifier answer messages only and stamp their output with the EMG's
     # own stamps: they need no clock (and so no /clock subscription to wake them 200 times
     # a second).
     start_node(graph, "emg_features", priority=priority)
-    start_node(graph, "emg_classifier", priority=priority)
-    start_node(graph, "grasp_controller", *SIM_TIME, priority=priority)
+    start_node(graph, "emg_classifier", *extra.get("emg_classifier", ()), priority=priority)
+    start_node(graph, "grasp_controller", *SIM_TIME, *extra.get("grasp_controller", ()),
+               priority=priority)
     # The scenario starts once every link between the nodes above is up as its subscriber
     # sees it: discovery between two processes sometimes waits for the next periodic
     # announcement (seen: hand_sim and the controller found each other 2.7 s after each
@@ -67,14 +71,16 @@ def start_pipeline(graph: Graph, bag: Path, priority: int, sim_nice: int) -> Non
                                  ("hand_sim", "grasp_controller", "emg_classifier")})
 
 
-def start_source(graph: Graph, priority: int, scenario: str | None, replay: str | None):
-    """Start the EMG source: the synthetic forearm on the scenario, or the replay of a
-    bag's raw EMG on the same contract (the rest of the graph is unchanged)."""
+def start_source(graph: Graph, priority: int, scenario: str | None, replay: str | None,
+                 extra=()):
+    """Start the EMG source: the synthetic forearm on the scenario (``extra``: more of
+    its ROS arguments), or the replay of a bag's raw EMG on the same contract (the rest
+    of the graph is unchanged)."""
     if replay:
         return start_node(graph, "emg_replay", "-p", f"source:={replay}", "-p",
                           "restamp:=true", *SOURCE_WAITS, *SIM_TIME, priority=priority,
                           params_file=False)
-    args = ["-p", "exit_when_done:=true", *SIM_TIME, *SOURCE_WAITS]
+    args = ["-p", "exit_when_done:=true", *SIM_TIME, *SOURCE_WAITS, *extra]
     args += ["-p", f"scenario_file:={scenario}"] if scenario else []
     return start_node(graph, "emg_source", *args, priority=priority)
 
@@ -95,12 +101,14 @@ def wait_for_source(graph: Graph, src, timeout: float) -> None:
 
 def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
               replay: str | None = None, sim_nice: int = SIM_NICE,
-              pipeline_priority: int = PIPELINE_PRIORITY) -> Path:
+              pipeline_priority: int = PIPELINE_PRIORITY, node_args: dict | None = None
+              ) -> Path:
     """Start the whole graph on simulated time, run the scenario to its end, stop; return
     the bag path. Every node is a separate process from its installed executable. With
     ``replay``, the raw EMG (and intent cues) of that bag come from ``emg_replay`` instead
     of the synthetic forearm. The nodes of ``PIPELINE`` run at SCHED_FIFO
-    ``pipeline_priority`` where that is permitted (said on stdout either way)."""
+    ``pipeline_priority`` where that is permitted (said on stdout either way).
+    ``node_args``: a node's extra ROS arguments, by its name."""
     bag = out / "bag"
     if bag.exists():
         shutil.rmtree(bag)
@@ -108,8 +116,9 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
     print(said, flush=True)
     graph = Graph(out / "logs")
     try:
-        start_pipeline(graph, bag, priority, sim_nice)
-        src = start_source(graph, priority, scenario, replay)
+        start_pipeline(graph, bag, priority, sim_nice, node_args)
+        src = start_source(graph, priority, scenario, replay,
+                           (node_args or {}).get("emg_source", ()))
         wait_for_source(graph, src, timeout)
         time.sleep(1.0)   # the last windows through the pipeline
     finally:

@@ -1,0 +1,51 @@
+"""A trial through the real node graph (``hand-eval --graph``) agrees with the same trial
+in one process: the same states, the same outcome, the hold force within the stated
+tolerance; trials the graph cannot run are left out, said."""
+from pathlib import Path
+
+import pytest
+
+from emg_hand_sim.evaluation import cli
+from emg_hand_sim.evaluation.graph_trial import (GraphTrialError, agreement, check_runnable,
+                                                 compare_rows, run_graph_trial)
+from emg_hand_sim.evaluation.metrics import trial_metrics
+from emg_hand_sim.evaluation.suite import base_spec
+from emg_hand_sim.evaluation.trial import TrialSpec, TrialTiming, run_trial
+from emg_hand_sim.hand.bond_graph import TendonDesign
+from emg_hand_sim.simulator.simulation import SimConfig
+from emg_hand_sim.system.grip import grip_force_needed
+from harness import ROOT
+
+# The tripod on the box, held and opened: a close cue shorter than the closing, so that
+# the Hold comes after it in both (no Squeeze that the graph's later Hold would miss).
+TIMING = TrialTiming(close=0.4, hold=1.0, disturbance=0.5, settle=0.5, open=0.6, end=0.5)
+
+
+@pytest.mark.graph
+def test_a_trial_through_the_graph_agrees_with_the_trial_in_one_process(tmp_path):
+    spec = TrialSpec(grasp="tripod", disturbance="none", timing=TIMING, seed=1)
+    trial = run_trial(spec)
+    graph = run_graph_trial(spec, tmp_path)
+    tm, gm = trial_metrics(trial), trial_metrics(graph)
+    ag = agreement(trial, tm, graph, gm)
+    assert ag.graph_states == ["NEUTRAL", "CLOSING", "HOLD", "OPENING", "NEUTRAL"], ag
+    assert ag.agrees, (ag, tm.hold_force, gm.hold_force)
+    needed = grip_force_needed(spec.obj.mass, spec.sim.contact.friction)
+    assert gm.success and gm.hold_force >= needed
+    assert 0.9 < gm.accuracy <= 1.0 and gm.slip < 0.01
+
+
+@pytest.mark.parametrize("spec, says", [
+    (TrialSpec(disturbance="pull"), "a pull"),
+    (TrialSpec(sim=SimConfig(tendon=TendonDesign(stiffness=2.0))), "hand design"),
+    (TrialSpec(obj=None), "object")])
+def test_a_trial_the_graph_cannot_run_is_refused_naming_why(spec, says):
+    with pytest.raises(GraphTrialError, match=says):
+        check_runnable(spec)
+
+
+def test_the_comparison_leaves_out_what_the_graph_cannot_run(tmp_path, capsys):
+    rows = [{"trial": 0, "seed": 0, "disturbance": "pull"}]
+    assert compare_rows(rows, {}, base_spec({"factors": {}}), 1, Path(tmp_path)) == []
+    assert "trial 0 left out: a pull" in capsys.readouterr().out
+    assert cli.main([str(ROOT / "config" / "eval_grasps.yaml"), "--graph", "-1"]) == 2
