@@ -149,3 +149,21 @@ def test_scenario_timing_and_validation(tmp_path):
     from pathlib import Path
     for path in (Path(__file__).parents[1] / "config").glob("scenario_*.yaml"):
         Scenario.load(path, known_intents=all_classes())
+
+
+def test_a_noise_seed_is_another_recording_of_the_same_session():
+    base = ForearmConfig()
+    a, b = SyntheticForearm(base), SyntheticForearm(base.with_(noise_seed=5))
+    same = SyntheticForearm(base.with_(noise_seed=0))
+    for arm in (a, b, same):
+        arm.set_intent("hand_close", 0.6)
+    xa, xb, x0 = a.generate(2000), b.generate(2000), same.generate(2000)
+    np.testing.assert_array_equal(xa, x0)              # 0: the session's own
+    assert np.array_equal(a.mixing, b.mixing)          # the same user, the same session
+    assert not np.allclose(xa, xb)                     # another realisation
+    # ... of the same contraction: on the two channels it dominates (the weaker ones
+    # carry mostly artefacts, which differ), the RMS agree within 2 s of randomness.
+    ra, rb = np.sqrt((xa ** 2).mean(0)), np.sqrt((xb ** 2).mean(0))
+    strong = np.argsort(ra)[-2:]
+    assert set(strong) == set(np.argsort(rb)[-2:])
+    np.testing.assert_allclose(rb[strong], ra[strong], rtol=0.25)

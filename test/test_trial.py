@@ -79,3 +79,17 @@ def test_an_object_pulled_out_of_the_hand_fails():
 def test_an_unknown_disturbance_is_refused():
     with pytest.raises(ValueError, match="disturbance 'shake'"):
         TrialSpec(disturbance="shake")
+
+
+def test_each_trial_seed_is_its_own_recording_of_the_users_emg():
+    from emg_hand_sim.evaluation.trial import TrialLoop
+    emg = []
+    for seed in (1, 1, 2):
+        loop = TrialLoop(TrialSpec(seed=seed, pose_offset=0.0))
+        try:
+            loop.forearm.set_intent("hand_close", 0.6)
+            emg.append(loop.forearm.generate(500))
+        finally:
+            loop.sim.close()
+    np.testing.assert_array_equal(emg[0], emg[1])
+    assert not np.allclose(emg[0], emg[2])     # the same pose, another recording

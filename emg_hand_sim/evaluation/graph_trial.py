@@ -73,6 +73,7 @@ def node_args(spec: TrialSpec, scenario: Path) -> dict:
                             friction=sim.contact.friction),
         "emg_source": _params(scenario_file=str(scenario), subject_seed=arm.subject_seed,
                               session_seed=arm.session_seed,
+                              noise_seed=arm.noise_seed or spec.seed,
                               electrode_shift_deg=float(arm.electrode_shift_deg),
                               amplifier_noise=float(arm.amplifier_noise)),
         "grasp_controller": _params(**{k: float(v) for k, v in controller.items()}),

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 import yaml
@@ -154,7 +154,11 @@ class TrialLoop:
             position = tuple(np.asarray(obj.position) + pose_offset(spec))
             obj = ObjectSpec(obj.shape, obj.size, obj.mass, position, obj.name)
         self.sim = HandSimulation(spec.sim, obj)
-        self.forearm = SyntheticForearm(spec.forearm)
+        # The trial's own realisation of the user's EMG within the session (its seed),
+        # unless the trial names one.
+        arm = spec.forearm
+        self.forearm = SyntheticForearm(arm if arm.noise_seed
+                                        else replace(arm, noise_seed=spec.seed))
         self.pipeline = FeaturePipeline(PipelineConfig(**_fields_of(
             PipelineConfig, node_parameters("emg_features"))))
         cls = node_parameters("emg_classifier")

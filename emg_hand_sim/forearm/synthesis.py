@@ -28,6 +28,8 @@ Session variability
     socket again), ``gain_spread`` draws a log-normal gain per channel (skin impedance);
     both come from ``session_seed``, while the muscles (the "subject") come from
     ``subject_seed``. A classifier can so be tested on a session it was not trained on.
+    ``noise_seed`` draws another realisation of the signal's random processes within the
+    session (another recording, or trial, of the same user on the same day).
 
 Output is in volts at the amplifier input. Generation is chunk-invariant: for the same
 seeds and intents, any split of the samples into chunks yields the same signal.
@@ -118,6 +120,9 @@ class ForearmConfig:
     gain_spread: float = 0.1               # [1] log-normal sigma of per-channel gain
     subject_seed: int = 1                  # the "subject": muscle placement details
     session_seed: int = 1                  # the session: noise, gains
+    # the realisation of the signal's random processes (sources, fluctuation, artefacts,
+    # noise) within the session, one per recording or trial; 0: the session's own
+    noise_seed: int = 0
 
     def __post_init__(self):
         checks = {
@@ -129,6 +134,7 @@ class ForearmConfig:
             "motion_artifact_rate": (0.0, 100.0), "motion_artifact_amplitude": (0.0, 0.1),
             "baseline_wander_amplitude": (0.0, 0.1), "amplifier_noise": (0.0, 0.1),
             "electrode_shift_deg": (-360.0, 360.0), "gain_spread": (0.0, 2.0),
+            "noise_seed": (0, 2**31 - 1),
         }
         for name, (lo, hi) in checks.items():
             v = getattr(self, name)
@@ -201,7 +207,8 @@ class SyntheticForearm:
         self._motion_gain = session.uniform(0.3, 1.0, n)
         self._line_phase = session.uniform(0, 2 * np.pi)
         # One random stream per use, so that any chunking draws the same numbers.
-        seq = np.random.SeedSequence([config.session_seed, config.subject_seed, 13])
+        seq = np.random.SeedSequence([config.session_seed, config.subject_seed, 13]
+                                     + ([config.noise_seed] if config.noise_seed else []))
         (self._src_rng, self._fluct_rng, self._wander_rng, self._hit_rng, self._sign_rng,
          self._pending_rng, self._amp_rng) = [np.random.default_rng(s) for s in seq.spawn(7)]
         self._activation = np.full(m, config.tonic_level)

@@ -62,6 +62,8 @@ PARAMS = [
           "log-normal sigma of per-channel gains (session)", low=0.0, high=2.0),
     Param("subject_seed", 1, "1", "seed of the synthetic subject", low=0, high=2**31 - 1),
     Param("session_seed", 1, "1", "seed of the session (noise, gains)", low=0, high=2**31 - 1),
+    Param("noise_seed", 0, "1", "seed of the signal's random processes within the session "
+          "(0: the session's own)", low=0, high=2**31 - 1),
     Param("frame_id", "emg_armband", "", "frame_id of the raw EMG"),
 ]
 
