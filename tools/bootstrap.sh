@@ -65,6 +65,9 @@ set +u
 # shellcheck disable=SC1091
 . "$ROOT/install/setup.bash"
 set -u
+# The package's commands by name (emg-train, hand-eval, hand-render, bag-recover, and the
+# nodes), as `ros2 run myo_hand <command>` runs them on a ROS install.
+export PATH="$ROOT/install/myo_hand/lib/myo_hand:$PATH"
 
 # The ROS wheels re-execute every Python once to set LD_LIBRARY_PATH; do it once here.
 export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
