@@ -98,15 +98,32 @@ def held_graph(graph, ros_node, tmp_path):
     return cmds, states, user
 
 
+#: [s] How far the sensing vectors may lag the controller's clock once the graph has
+#: recovered: a restarted EMG source starts behind the clock on a loaded machine (seen:
+#: 3.5 s) and catches up at about 0.4 s a second, and the controller takes what arrives.
+CAUGHT_UP = 0.3
+
+
 def wait_recovered(ros_node, states, since: float, state: str, procs) -> None:
     """Wait until two successive controller states received after ``since`` (monotonic
-    time) say the controller is in ``state`` with its input and the hand's state."""
+    time) say the controller is in ``state`` with its input and the hand's state, and
+    the sensing vectors have caught up with its clock."""
+    from myo_hand.msg import SensingVector
+    from emg_hand_sim.common import qos
+    sensing = Collector(ros_node, SensingVector, "/sensing_vector", qos.STREAM_IN)
+
     def recovered():
         recent = [m for m, t in zip(states.msgs, states.times) if t > since][-2:]
-        return len(recent) == 2 and all(m.state_name == state and not m.input_timed_out
-                                        and not m.hand_state_stale for m in recent)
+        return len(recent) == 2 and all(
+            m.state_name == state and not m.input_timed_out and not m.hand_state_stale
+            for m in recent) and len(sensing.msgs) > 5 and stamp_sec(
+            sensing.msgs[-1].header) > stamp_sec(recent[-1].header) - CAUGHT_UP
+
     spin_until(ros_node, recovered, 60, f"the controller in {state} with its input and the "
-               f"hand's state", procs, detail=lambda: transitions(states))
+               f"hand's state, the sensing vectors caught up", procs,
+               detail=lambda: transitions(states) + (
+                   f"; the last sensing vector at {stamp_sec(sensing.msgs[-1].header):.2f} s"
+                   if sensing.msgs else "; no sensing vector"))
 
 
 def transitions(states) -> str:
