@@ -21,4 +21,5 @@ emg_source:
     gain_spread: 0.1                  # [1]
     subject_seed: 1
     session_seed: 1
+    noise_seed: 0                     # 0: the session's own realisation of the signal
     frame_id: emg_armband
