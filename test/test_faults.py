@@ -301,8 +301,8 @@ def test_the_recorder_killed_during_hold_loses_nothing(
     os.killpg(victim.popen.pid, signal.SIGKILL)
     victim.wait_exit(10)
     t_kill = time.monotonic()
-    # Started again at once, to a new bag: the streams' publishers keep their last 200
-    # messages (5 s) for it.
+    # Started again at once, to a new bag: the streams' publishers keep their last 400
+    # messages (10 s) for it.
     again = start_node(graph, "bag_recorder", "-p", f"output:={tmp_path / 'bag.restarted'}",
                        "-p", "use_sim_time:=true", params_file=False,
                        log_name="bag_recorder_restarted.log")

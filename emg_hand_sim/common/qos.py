@@ -15,10 +15,12 @@ def _reliable(depth: int, latched: bool = False) -> QoSProfile:
                       else DurabilityPolicy.VOLATILE)
 
 
-#: The streams of the EMG pipeline, as their publishers offer them: deep enough for a few
-#: seconds of a late reader, and kept (transient local) for a reader that asks, so that
-#: the recorder, which subscribes once it sees a topic, has a stream from its first message.
-STREAM = _reliable(200, latched=True)
+#: The streams of the EMG pipeline, as their publishers offer them: deep enough for 10 s
+#: of a late reader at 40 Hz, and kept (transient local) for a reader that asks, so that
+#: the recorder, which subscribes once it sees a topic, has a stream from its first
+#: message, and a recorder restarted within 10 s misses nothing (one restarted on a
+#: loaded machine subscribed 5.4 s after its predecessor's death).
+STREAM = _reliable(400, latched=True)
 #: The same streams as the pipeline's nodes take them: only what comes after they
 #: subscribed (volatile), never a stale backlog of EMG to act on.
 STREAM_IN = _reliable(200)
