@@ -14,8 +14,8 @@ import yaml
 
 from emg_hand_sim.common.stamps import header_sec
 from emg_hand_sim.evaluation.metrics import TrialMetrics
-from emg_hand_sim.evaluation.trial import TrialRecord, TrialSpec, phases, pose_offset
-from emg_hand_sim.simulator.geometry import quats_to_matrices
+from emg_hand_sim.evaluation.trial import (TrialRecord, TrialSpec, palm_frame, phases,
+                                           pose_offset)
 from grasp_controller.state_machine import State
 
 #: [N] and [1]: the hand's grip in the graph agrees with the trial's within the larger of
@@ -158,9 +158,7 @@ def _in_palm(postures: list, spec: TrialSpec) -> list:
                 out.append(None)
                 continue
             sim.set_joint_positions({j: q for j, q in position.items() if j in names})
-            link = sim.link_states()[palm]
-            R = quats_to_matrices(link[None, 17:21])[0]
-            out.append(R.T @ (np.asarray(obj) - link[14:17]))
+            out.append(palm_frame(sim.link_states()[palm], obj))
         return out
     finally:
         sim.close()

@@ -122,6 +122,13 @@ def pose_offset(spec: TrialSpec) -> np.ndarray:
     return rng.uniform(-spec.pose_offset, spec.pose_offset, 3)
 
 
+def palm_frame(palm, position) -> np.ndarray:
+    """A world ``position`` [m] in the palm's frame, the palm's link row ``palm``
+    (:data:`~emg_hand_sim.simulator.kinematics.LINK_ROW`) giving its pose."""
+    R = quats_to_matrices(palm[None, 17:21])[0]
+    return R.T @ (np.asarray(position) - palm[14:17])
+
+
 def phases(spec: TrialSpec) -> list:
     """The task's phases: (name, intent, duration [s])."""
     t = spec.timing
@@ -281,9 +288,7 @@ class TrialLoop:
             rec.object_in_palm.append(None)
             return
         self.hand_state["speed"] = self.speed.update(sim.time, p)
-        palm = sim.link_states()[self.palm]
-        R = quats_to_matrices(palm[None, 17:21])[0]
-        rec.object_in_palm.append(R.T @ (p - palm[14:17]))
+        rec.object_in_palm.append(palm_frame(sim.link_states()[self.palm], p))
 
     def _control(self) -> None:
         """The controller on its latest inputs; its command reaches the hand a transport
