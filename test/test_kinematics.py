@@ -123,7 +123,7 @@ def test_one_call_gives_what_the_parts_give_and_the_apparent_inertia(sim):
     assert np.array_equal(kin.M, M) and np.array_equal(kin.G, G)
     assert np.array_equal(kin.C, parts.velocity_torque(qd))
     J = np.zeros(len(q))
-    apparent_inertia(kin.M, J)
+    apparent_inertia(kin.M, sim.dynamics.joint_parent, J)
     assert np.allclose(J, 1.0 / np.diag(np.linalg.inv(M)), rtol=1e-12)
     assert np.all(J > 0) and np.all(J <= np.diag(M) * (1 + 1e-12))
 

@@ -7,6 +7,7 @@ import numba
 import numpy as np
 
 from emg_hand_sim.hand.bond_graph import JOINT_STOP, one_junction_torque, stop_element
+from emg_hand_sim.simulator import tree_ldl
 
 #: [s] A position servo's velocity target is its position error over this (at most its
 #: speed): the error decays with this time constant (Bullet's position motor, gain 0.1 at
@@ -44,11 +45,13 @@ class JointActuation:
     w+ = w + dw itself, and Bullet's explicit step reproduces w+ when it is applied
     ``tau = E - D dw``. At rest (tau = -G) that is
     the bond graph's own equilibrium; coupled through M, a chain whose proximal joint
-    sits on its stop is held as firmly as a single joint.
+    sits on its stop is held as firmly as a single joint. The system keeps the sparsity
+    of the hand's tree (``parent``: each joint's nearest joint towards the base), and is
+    solved by its LTDL factorisation (:mod:`~emg_hand_sim.simulator.tree_ldl`).
     """
 
     def __init__(self, bond_graphs: dict, joint_positions: dict, dt: float, lower, upper,
-                 servos: dict, default_speed: float):
+                 servos: dict, default_speed: float, parent: np.ndarray):
         bgs = list(bond_graphs.values())
         self.digits = list(bond_graphs)
         self.joints = np.concatenate([joint_positions[d] for d in self.digits]).astype(int)
@@ -68,6 +71,7 @@ class JointActuation:
         self.servo_joints = rows[:, 0].astype(int)
         self.servo_range, self.servo_limit = rows[:, 1:3].copy(), rows[:, 3].copy()
         self.default_speed = default_speed
+        self.parent = parent     # the joints' tree (tree_ldl.joint_parents)
         self.reset()
 
     def reset(self) -> None:
@@ -100,14 +104,15 @@ class JointActuation:
                           self.damping, self.r_actuator, self.lower, self.upper, self.stop,
                           self.servo_joints, self.servo_mode, self.servo_target,
                           self.servo_speed, self.servo_range, self.servo_limit, self.dt,
-                          tau_a, pos, vel, mass_matrix, external, out, effort)
+                          tau_a, pos, vel, mass_matrix, self.parent, external, out, effort)
 
 
 @numba.njit(cache=True)
 def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
                s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, pos, vel,
-               mass_matrix, external, out, effort):
-    """:meth:`JointActuation.torques` as machine code (its arrays as arguments). The stops
+               mass_matrix, parent, external, out, effort):
+    """:meth:`JointActuation.torques` as machine code (its arrays as arguments; ``parent``
+    the joints' tree, :func:`~emg_hand_sim.simulator.tree_ldl.joint_parents`). The stops
     that act and the servos that saturate are found by an active set: a stop acts where
     the joint ends the step beyond its range, and only while it pushes (a stop never
     pulls a joint back in); a servo saturates where its torque would exceed its limit, and
@@ -133,14 +138,18 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
                             bound, k_stop, b_stop)
     saturated = np.zeros(ns)
     e, d, tau_s = np.empty(n), np.empty(n), np.zeros(ns)
-    dw = np.zeros(n)
+    dw, system, dw_servo = np.zeros(n), np.empty((n, n)), v_goal - vel[s_joints]
     for _ in range(nf + ns + 1):
         _elements(e_base, d_base, joints, acting, theta, omega, h, bound, k_stop, b_stop,
                   s_joints, saturated, s_limit, e, d)
-        dw = _solve(mass_matrix, h, e, d, external, s_joints, saturated, v_goal - vel[s_joints])
+        _solve(mass_matrix, parent, h, e, d, external, s_joints, saturated, dw_servo, system,
+               dw)
         for s in range(ns):       # what each servo's row of M needs: M dw / h = tau + G
             j = s_joints[s]
-            tau_s[s] = mass_matrix[j] @ dw / h - external[j]
+            row = 0.0
+            for a in range(n):
+                row += mass_matrix[j, a] * dw[a]
+            tau_s[s] = row / h - external[j]
         changed = _update_acting(theta, omega, dw[joints], h, lower, upper, stop, bound,
                                  k_stop, b_stop, acting)
         if not (_update_saturated(tau_s, s_limit, v_goal, vel[s_joints] + dw[s_joints],
@@ -158,20 +167,33 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
 
 
 @numba.njit(cache=True)
-def _solve(mass_matrix, h, e, d, external, s_joints, saturated, dw_servo):
-    """The step's velocity change dw: ``(M + h D) dw = h (E + G)``, with the row of every
-    servo that holds (not saturated) replaced by its constraint ``dw = dw_servo``."""
-    system = mass_matrix.copy()
-    rhs = h * (e + external)
-    for a in range(e.size):
+def _solve(mass_matrix, parent, h, e, d, external, s_joints, saturated, dw_servo, system,
+           dw):
+    """The step's velocity change into ``dw``: ``(M + h D) dw = h (E + G)``, with every
+    servo that holds (not saturated) held to its constraint ``dw = dw_servo``: its row and
+    column leave the system (its column times its known dw moves to the right-hand
+    side), which keeps the system symmetric and as sparse as the hand's tree, solved by
+    its LTDL factorisation (:mod:`~emg_hand_sim.simulator.tree_ldl`) in ``system``."""
+    n = e.size
+    for a in range(n):
+        dw[a] = h * (e[a] + external[a])
+        for b in range(a + 1):
+            system[a, b] = mass_matrix[a, b]
         system[a, a] += h * d[a]
     for s in range(s_joints.size):
         if saturated[s] == 0.0:
             j = s_joints[s]
-            system[j, :] = 0.0
+            for a in range(n):
+                dw[a] -= mass_matrix[a, j] * dw_servo[s]
+    for s in range(s_joints.size):
+        if saturated[s] == 0.0:
+            j = s_joints[s]
+            for a in range(n):
+                system[j, a] = system[a, j] = 0.0
             system[j, j] = 1.0
-            rhs[j] = dw_servo[s]
-    return np.linalg.solve(system, rhs)
+            dw[j] = dw_servo[s]
+    tree_ldl.factor(system, parent)
+    tree_ldl.solve_factored(system, parent, dw)
 
 
 @numba.njit(cache=True)

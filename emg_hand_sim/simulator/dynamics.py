@@ -12,6 +12,7 @@ import numba
 import numpy as np
 
 from emg_hand_sim.simulator.kinematics import Kinematics, chain_of
+from emg_hand_sim.simulator.tree_ldl import factor, inverse_diagonal, joint_parents
 
 __all__ = ["JointDynamics", "apparent_inertia", "runaway_joint"]
 
@@ -25,6 +26,8 @@ class JointDynamics:
         self.joint_ids = joint_ids
         self.links = list(range(pb.getNumJoints(body, physicsClientId=client)))
         self.kinematics = Kinematics(chain_of(pb, client, body, joint_ids), gravity)
+        chain = self.kinematics.chain
+        self.joint_parent = joint_parents(chain.parent, chain.dof)
         self.mass_matrix = np.eye(len(joint_ids))
         self.apparent_inertia = np.ones(len(joint_ids))
         self.gravity_torque = np.zeros(len(joint_ids))
@@ -41,15 +44,18 @@ class JointDynamics:
     def update_apparent_inertia(self) -> None:
         """J_i = 1 / (M^-1)_ii, the inertia each joint 'feels' with the others free, at
         the pose of the last :meth:`update`."""
-        apparent_inertia(self.mass_matrix, self.apparent_inertia)
+        apparent_inertia(self.mass_matrix, self.joint_parent, self.apparent_inertia)
 
 
 @numba.njit(cache=True)
-def apparent_inertia(mass_matrix, out):
-    """Write J_i = 1 / (M^-1)_ii into ``out``."""
-    inverse = np.linalg.inv(mass_matrix)
+def apparent_inertia(mass_matrix, parent, out):
+    """Write J_i = 1 / (M^-1)_ii into ``out``, M factored along the joints' tree
+    ``parent`` (:mod:`~emg_hand_sim.simulator.tree_ldl`)."""
+    factored = mass_matrix.copy()
+    factor(factored, parent)
+    inverse_diagonal(factored, parent, out, np.empty(out.size))
     for i in range(out.size):
-        out[i] = 1.0 / inverse[i, i]
+        out[i] = 1.0 / out[i]
 
 
 @numba.njit(cache=True)

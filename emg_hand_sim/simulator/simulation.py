@@ -161,7 +161,7 @@ class HandSimulation:
                       self.cfg.wrist_max_torque if j.startswith("wrist")
                       else self.cfg.preshape_max_torque) for j in self.driven}
         self.actuation = JointActuation(self.digits, flex, self.dt, *zip(*ranges), servos,
-                                        self.cfg.preshape_speed)
+                                        self.cfg.preshape_speed, self.dynamics.joint_parent)
         self.actuator_torque = {d: 0.0 for d in DIGITS}
 
     def _build_contact_model(self) -> None:
