@@ -41,14 +41,14 @@ def run_scenario(sim, n: int) -> float:
 
 def breakdown(n: int) -> dict:
     """The same run with the step's parts timed [s in total]: Bullet's step (the object
-    and the table), the link states with the mass matrix and the gravity's and
-    velocities' torques, the contact model (finding contacts and applying their forces),
-    the joints' apparent inertia (every 5 steps), and the rest (the joints' implicit step
-    with the bond graphs, stops and servos, the integration, reading the object's state,
-    the checks). Timing adds a little to each part."""
+    and the table), the model's one compiled call (the links' states, M, G and C, the
+    contacts and their forces, the joints' implicit step and their new state), the object's
+    state read from Bullet and the contacts' wrench sent to it, and the rest (the step's
+    Python: the object's state into the kernel's input, the contacts' rows, the checks).
+    Timing adds a little to each part."""
     sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
-    spent = {"Bullet step": 0.0, "link states": 0.0, "contact model": 0.0,
-             "apparent inertia": 0.0}
+    spent = {"Bullet step": 0.0, "model (compiled call)": 0.0,
+             "object state and wrench (Bullet calls)": 0.0}
 
     def timed(name, fn):
         def wrapper(*args, **kwargs):
@@ -59,16 +59,19 @@ def breakdown(n: int) -> dict:
                 spent[name] += time.perf_counter() - t0
         return wrapper
 
-    step_simulation = sim.pb.stepSimulation
-    sim.pb.stepSimulation = timed("Bullet step", step_simulation)   # in the module, for now
-    sim.dynamics.update = timed("link states", sim.dynamics.update)
-    sim._apply_contacts = timed("contact model", sim._apply_contacts)
-    sim.dynamics.update_apparent_inertia = timed(
-        "apparent inertia", sim.dynamics.update_apparent_inertia)
+    calls = "object state and wrench (Bullet calls)"
+    originals = {name: getattr(sim.pb, name) for name in
+                 ("stepSimulation", "getBasePositionAndOrientation", "getBaseVelocity",
+                  "applyExternalForce", "applyExternalTorque")}
+    sim.pb.stepSimulation = timed("Bullet step", originals["stepSimulation"])   # the module's
+    for name in list(originals)[1:]:
+        setattr(sim.pb, name, timed(calls, originals[name]))
+    sim._compiled_step = timed("model (compiled call)", sim._compiled_step)
     try:
         total = run_scenario(sim, n)
     finally:
-        sim.pb.stepSimulation = step_simulation
+        for name, fn in originals.items():
+            setattr(sim.pb, name, fn)
         sim.close()
     spent["rest"] = total - sum(spent.values())
     return spent

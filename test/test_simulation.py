@@ -99,6 +99,40 @@ def test_the_models_integration_of_the_hand_is_bullets():
         bullet.close()
 
 
+def test_the_one_call_step_is_the_kernels_called_one_by_one():
+    """The compiled one-call step (compiled_step) against the same kernels called one by
+    one from Python: four fingers and the thumb close on the box, with self contact, the
+    wrist turning; the joints, the object and the contacts agree step by step, also after
+    a reset."""
+    one, parts = HandSimulation(), HandSimulation()
+    parts._compiled_step = None
+    try:
+        assert one._compiled_step is not None
+        worst, contacts = 0.0, 0
+        for k in range(2000):
+            if k in (0, 1200):      # after a reset, the commands reach the one-call step
+                for s in (one, parts):
+                    s.reset()
+                    for d in ("index", "middle", "ring", "little", "thumb"):
+                        s.set_actuator_torque(d, 0.05 if k == 0 else 0.08)
+                    s.set_joint_target("thumb_cmc_abd", "position", 1.0, 2.0)
+                    s.set_joint_target("wrist_rotation", "velocity", 0.0, 0.5 if k == 0 else -0.5)
+            assert one.step() and parts.step()
+            (qa, wa, ea), (qb, wb, eb) = one.joint_states(), parts.joint_states()
+            (pa, _), (pb, _) = one.object_pose(), parts.object_pose()
+            worst = max(worst, np.abs(qa - qb).max(), 1e-3 * np.abs(wa - wb).max(),
+                        np.abs(pa - pb).max(), 1e-3 * np.abs(ea - eb).max())
+            ca = sorted((c.body_a, c.body_b, round(c.normal_force, 6)) for c in one.contacts)
+            cb = sorted((c.body_a, c.body_b, round(c.normal_force, 6)) for c in parts.contacts)
+            assert [c[:2] for c in ca] == [c[:2] for c in cb]
+            contacts = max(contacts, len(ca))
+        assert contacts >= 4                    # the fingers did grip the box
+        assert worst < 1e-9, worst
+    finally:
+        one.close()
+        parts.close()
+
+
 def test_free_digit_under_gravity_balances_tendon_spring_and_weight():
     """With gravity (balance_external, the default), a constant actuator torque settles where the
     bond graph's joint torques r F - k (theta - theta0) balance the digit's weight,

@@ -40,9 +40,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from emg_hand_sim.common.jit import kernel
 from emg_hand_sim.hand.model import DIGITS
 
 
@@ -65,7 +65,7 @@ class JointStop:
 JOINT_STOP = JointStop()
 
 
-@numba.njit(cache=True)
+@kernel
 def stop_element(theta, lower, upper, stiffness, damping, damping_depth):
     """A joint's penetration beyond its range [rad] (negative below ``lower``) and its
     stop's stiffness [N m/rad] and damping [N m s/rad] there (of a :class:`JointStop`'s
@@ -85,7 +85,7 @@ def stop_elements(theta, lower, upper, stop: JointStop = JOINT_STOP):
     return out[:, 0], out[:, 1], out[:, 2]
 
 
-@numba.njit(cache=True)
+@kernel
 def one_junction_torque(r, tendon_force, k, theta, theta0, b, omega):
     """The effort sum of a joint's 1-junction, the torque on the multibody [N m]:
     tau_i = r_i F - k_i (theta_i - theta0_i) - b_i w_i (elementwise over joints)."""

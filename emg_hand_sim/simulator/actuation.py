@@ -3,9 +3,9 @@ the flexion joints, and servos on the directly driven (preshape and wrist) joint
 integrated in one implicit step over every joint with the multibody's mass matrix."""
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from emg_hand_sim.common.jit import kernel
 from emg_hand_sim.hand.bond_graph import JOINT_STOP, one_junction_torque, stop_element
 from emg_hand_sim.simulator import tree_ldl
 
@@ -75,11 +75,16 @@ class JointActuation:
         self.reset()
 
     def reset(self) -> None:
-        """Every driven joint holds its initial (zero) angle."""
-        n = len(self.servo_names)
-        self.servo_mode = np.zeros(n, dtype=np.int64)         # index into SERVO_MODES
-        self.servo_target = np.zeros(n)                       # [rad] position target
-        self.servo_speed = np.full(n, self.default_speed)     # [rad/s]
+        """Every driven joint holds its initial (zero) angle (in place: the compiled step
+        holds these arrays)."""
+        if not hasattr(self, "servo_mode"):
+            n = len(self.servo_names)
+            self.servo_mode = np.zeros(n, dtype=np.int64)     # index into SERVO_MODES
+            self.servo_target = np.zeros(n)                   # [rad] position target
+            self.servo_speed = np.zeros(n)                    # [rad/s]
+        self.servo_mode[:] = 0
+        self.servo_target[:] = 0.0
+        self.servo_speed[:] = self.default_speed
 
     def set_target(self, joint: str, mode: str, position: float, velocity: float) -> None:
         """A position target [rad], reached at most at ``velocity`` [rad/s] (0: the default
@@ -107,7 +112,7 @@ class JointActuation:
                           tau_a, pos, vel, mass_matrix, self.parent, external, out, effort)
 
 
-@numba.njit(cache=True)
+@kernel
 def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
                s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, pos, vel,
                mass_matrix, parent, external, out, effort):
@@ -166,7 +171,7 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
     return dw
 
 
-@numba.njit(cache=True)
+@kernel
 def _solve(mass_matrix, parent, h, e, d, external, s_joints, saturated, dw_servo, system,
            dw):
     """The step's velocity change into ``dw``: ``(M + h D) dw = h (E + G)``, with every
@@ -196,7 +201,7 @@ def _solve(mass_matrix, parent, h, e, d, external, s_joints, saturated, dw_servo
     tree_ldl.solve_factored(system, parent, dw)
 
 
-@numba.njit(cache=True)
+@kernel
 def servo_velocity(mode, target, speed, lower, upper, q):
     """A driven joint's velocity target [rad/s] at angle ``q``: towards its position
     target (taken into its range) at most at ``speed`` (mode 0), or ``speed`` (mode 1),
@@ -209,7 +214,7 @@ def servo_velocity(mode, target, speed, lower, upper, q):
     return speed
 
 
-@numba.njit(cache=True)
+@kernel
 def _elements(e_base, d_base, joints, acting, theta, omega, h, bound, k_stop, b_stop,
               s_joints, saturated, s_limit, e, d):
     """Every joint's effort E and damping D into ``e`` and ``d``: the stops that act
@@ -226,7 +231,7 @@ def _elements(e_base, d_base, joints, acting, theta, omega, h, bound, k_stop, b_
             e[s_joints[s]], d[s_joints[s]] = saturated[s] * s_limit[s], 0.0
 
 
-@numba.njit(cache=True)
+@kernel
 def _engage(theta, lower, upper, stop, m, bound, k_stop, b_stop):
     """Whether a joint at ``theta`` is beyond its range; if so its stop's bound,
     stiffness and damping into row ``m``."""
@@ -237,7 +242,7 @@ def _engage(theta, lower, upper, stop, m, bound, k_stop, b_stop):
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def _update_acting(theta, omega, dw, h, lower, upper, stop, bound, k_stop, b_stop, acting):
     """After a solve: a stop that pulls is released, a joint that ends the step beyond its
     range gets its stop; whether anything changed."""
@@ -256,7 +261,7 @@ def _update_acting(theta, omega, dw, h, lower, upper, stop, bound, k_stop, b_sto
     return changed
 
 
-@numba.njit(cache=True)
+@kernel
 def _update_saturated(tau_s, s_limit, v_goal, w_end, saturated):
     """After a solve: a servo whose torque exceeds its limit saturates; a saturated one
     whose joint would pass its target velocity lets go; whether anything changed."""

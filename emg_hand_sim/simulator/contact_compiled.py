@@ -52,15 +52,24 @@ class CompiledContacts:
             out[ck.OBJ_INERTIA_MIN] = scene.obj_inertia_min
         return out
 
+    def set_object(self, obj_state) -> None:
+        """The object's state (position, orientation, velocity, angular velocity) into
+        the packed object."""
+        opos, oquat, ov, ow = obj_state
+        self.obj[ck.OBJ_POS:ck.OBJ_ANG + 3] = tuple(opos) + tuple(oquat) + tuple(ov) + tuple(ow)
+
+    def rows(self, n: int):
+        """Copies of the first ``n`` contact rows of the last call."""
+        return self.ij[:n].copy(), self.vec[:n].copy(), self.s[:n].copy()
+
     def __call__(self, links, obj_state, inertia, tracked: TrackedNormals):
         """The step's contact rows."""
-        s, o = self.scene, self.obj
+        s = self.scene
         if obj_state is not None:
-            opos, oquat, ov, ow = obj_state
-            o[ck.OBJ_POS:ck.OBJ_ANG + 3] = tuple(opos) + tuple(oquat) + tuple(ov) + tuple(ow)
-        n = ck.find_contacts(links, self.seg_links, s.seg_radii, s.seg_bound, o,
+            self.set_object(obj_state)
+        n = ck.find_contacts(links, self.seg_links, s.seg_radii, s.seg_bound, self.obj,
                              tracked.obj_u, tracked.obj_has, s.pair_i, s.pair_j,
                              s.pair_bound, tracked.pair_active, tracked.pair_u,
                              tracked.pair_has, inertia, self.chain, self.prm, self.search,
                              self.ij, self.vec, self.s)
-        return self.ij[:n].copy(), self.vec[:n].copy(), self.s[:n].copy()
+        return self.rows(n)

@@ -25,7 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from emg_hand_sim.common.jit import kernel
 
 # Layout of the packed inputs (see HandSimulation._kernel_inputs).
 OBJ_PRESENT, OBJ_SHAPE, OBJ_POS, OBJ_QUAT, OBJ_VEL, OBJ_ANG, OBJ_HALF, OBJ_REACH, \
@@ -40,7 +41,7 @@ LEVER_SQ_FLOOR = 1e-8   # [m^2] added to a contact's squared lever about a joint
 MOBILITY_FLOOR = 1e-9   # [1/kg] least mobility in the friction limit
 
 
-@njit(cache=True)
+@kernel
 def quat_to_matrix(q, R):
     """R (3x3) from the unit quaternion q (x, y, z, w), PyBullet's order."""
     x, y, z, w = q[0], q[1], q[2], q[3]
@@ -55,7 +56,7 @@ def quat_to_matrix(q, R):
     R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
 
 
-@njit(cache=True)
+@kernel
 def _ellipsoid_matrix(R, r2, M):
     """M = R diag(r2) R^T."""
     for a in range(3):
@@ -64,7 +65,7 @@ def _ellipsoid_matrix(R, r2, M):
                 + R[a, 2] * r2[2] * R[b, 2]
 
 
-@njit(cache=True)
+@kernel
 def _quad(M, u):
     """u^T M u."""
     s = 0.0
@@ -73,7 +74,7 @@ def _quad(M, u):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _support(c, M, u, sign, x):
     """h(sign u) of the ellipsoid (c, M); its surface point with outward normal sign u
     into x."""
@@ -88,13 +89,13 @@ def _support(c, M, u, sign, x):
     return sign * (u[0] * c[0] + u[1] * c[1] + u[2] * c[2]) + s
 
 
-@njit(cache=True)
+@kernel
 def _gap(ci, Mi, cj, Mj, u, xi, xj):
     """s(u) = -h_i(u) - h_j(-u), with the support points x_i(u), x_j(-u)."""
     return -_support(ci, Mi, u, 1.0, xi) - _support(cj, Mj, u, -1.0, xj)
 
 
-@njit(cache=True)
+@kernel
 def box_contact(c, M, bc, R, half, pa, pb, n):
     """The ellipsoid (c, M) against the box (centre bc, rotation R, half extents): Δ, with
     the point on the ellipsoid (pa), on the box (pb) and the normal from ellipsoid to box
@@ -117,14 +118,14 @@ def box_contact(c, M, bc, R, half, pa, pb, n):
     return best
 
 
-@njit(cache=True)
+@kernel
 def _cross(a, b, out):
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-@njit(cache=True)
+@kernel
 def _initial_normal(ci, Mi, cj, Mj, u, search, xi, xj):
     """The first solution's start, into u: the best of the line of centres and the search
     directions (on ties the first, as numpy's argmax)."""
@@ -141,7 +142,7 @@ def _initial_normal(ci, Mi, cj, Mj, u, search, xi, xj):
             u[:] = search[k]
 
 
-@njit(cache=True)
+@kernel
 def _tangent_basis(u, a, t1, t2):
     """An orthonormal basis (t1, t2) of the sphere's tangent plane at u (a: scratch)."""
     a[0], a[1], a[2] = (1.0, 0.0, 0.0) if abs(u[0]) < 0.9 else (0.0, 1.0, 0.0)
@@ -151,7 +152,7 @@ def _tangent_basis(u, a, t1, t2):
     _cross(u, t1, t2)
 
 
-@njit(cache=True)
+@kernel
 def _gap_hessian(Mi, Mj, u, H, Mv):
     """The Euclidean Hessian of the gap s(u), -(Hess h_i(u) + Hess h_j(-u)), into H
     (h the support functions; Mv: scratch)."""
@@ -169,7 +170,7 @@ def _gap_hessian(Mi, Mj, u, H, Mv):
                 H[r, c] -= M[r, c] / sq - Mv[r] * Mv[c] / q15
 
 
-@njit(cache=True)
+@kernel
 def _newton_step(H, g, u, t1, t2, tol):
     """The step (s1, s2) in the tangent basis from the Riemannian gradient and Hessian on
     the sphere, T^T (H - (u.g) I) T; a short gradient step where Newton's does not
@@ -197,7 +198,7 @@ def _newton_step(H, g, u, t1, t2, tol):
     return s1, s2, gn
 
 
-@njit(cache=True)
+@kernel
 def _line_search(ci, Mi, cj, Mj, u, s, s1, s2, t1, t2, un, xin, xjn):
     """Halve the step from u along (s1 t1 + s2 t2) until the gap does not fall below s
     (or the step is tiny); the new normal and points into un, xin, xjn; their gap."""
@@ -213,7 +214,7 @@ def _line_search(ci, Mi, cj, Mj, u, s, s1, s2, t1, t2, un, xin, xjn):
         alpha *= 0.5
 
 
-@njit(cache=True)
+@kernel
 def pair_solve(ci, Mi, cj, Mj, u, has_u, search, tol, max_iter, xi, xj):
     """Closest points of the ellipsoids (ci, Mi) and (cj, Mj), as
     :meth:`contact.EllipsoidPair.solve`: from the normal u if has_u, else from the best of
@@ -244,7 +245,7 @@ def pair_solve(ci, Mi, cj, Mj, u, has_u, search, tol, max_iter, xi, xj):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _bilinear(H, a, b):
     s = 0.0
     for r in range(3):
@@ -252,7 +253,7 @@ def _bilinear(H, a, b):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _velocity_at(links, li, p, out):
     """Velocity of link li's material point p: v + w x (p - com)."""
     r0, r1, r2 = p[0] - links[li, 0], p[1] - links[li, 1], p[2] - links[li, 2]
@@ -262,7 +263,7 @@ def _velocity_at(links, li, p, out):
     out[2] = links[li, 23] + w0 * r1 - w1 * r0
 
 
-@njit(cache=True)
+@kernel
 def _mobility(links, seg_links, chain, J, s, p):
     """Sum over the joints between segment s and the palm of lever^2 / J: the inverse of
     the effective mass at its point p."""
@@ -277,7 +278,7 @@ def _mobility(links, seg_links, chain, J, s, p):
     return inv_m
 
 
-@njit(cache=True)
+@kernel
 def _relative_velocity(links, seg_links, obj, i, j, pa, pb, v):
     """The velocity of b's material point pb relative to a's point pa (j = -1: the
     object), into v."""
@@ -295,7 +296,7 @@ def _relative_velocity(links, seg_links, obj, i, j, pa, pb, v):
         v[k] -= va[k]
 
 
-@njit(cache=True)
+@kernel
 def _pair_mobility(links, seg_links, chain, J, obj, i, j, pa, pb, n):
     """1 / m of the pair: both segments' mobilities, or the segment's and the object's
     (its translation and, conservatively, its rotation about its least principal
@@ -313,7 +314,7 @@ def _pair_mobility(links, seg_links, chain, J, obj, i, j, pa, pb, n):
     return inv_m
 
 
-@njit(cache=True)
+@kernel
 def _contact_force(v, n, delta, inv_m, prm, f):
     """The viscoelastic law (contact.viscoelastic_force) with the normal spring-damper
     integrated implicitly over the pair's effective mass and friction that at most stops
@@ -340,7 +341,7 @@ def _contact_force(v, n, delta, inv_m, prm, f):
     return fn
 
 
-@njit(cache=True)
+@kernel
 def _force(links, seg_links, chain, J, obj, prm, i, j, pa, pb, n, delta, count, out_ij,
            out_vec, out_s):
     """The force of the contact (i, j; j = -1 the object) into row ``count`` of the
@@ -362,7 +363,7 @@ def _force(links, seg_links, chain, J, obj, prm, i, j, pa, pb, n, delta, count, 
     return count + 1
 
 
-@njit(cache=True)
+@kernel
 def find_contacts(links, seg_links, seg_radii, seg_bound, obj, obj_u, obj_has,
                   pair_i, pair_j, pair_bound, pair_active, pair_u, pair_has,
                   J, chain, prm, search, out_ij, out_vec, out_s):
@@ -382,6 +383,17 @@ def find_contacts(links, seg_links, seg_radii, seg_bound, obj, obj_u, obj_has,
     Rl = np.empty((links.shape[0], 3, 3))
     for li in range(links.shape[0]):
         quat_to_matrix(links[li, 3:7], Rl[li])
+    return find_contacts_in_frames(links, Rl, seg_links, seg_radii, seg_bound, obj, obj_u,
+                                   obj_has, pair_i, pair_j, pair_bound, pair_active, pair_u,
+                                   pair_has, J, chain, prm, search, out_ij, out_vec, out_s)
+
+
+@kernel
+def find_contacts_in_frames(links, Rl, seg_links, seg_radii, seg_bound, obj, obj_u, obj_has,
+                            pair_i, pair_j, pair_bound, pair_active, pair_u, pair_has, J,
+                            chain, prm, search, out_ij, out_vec, out_s):
+    """:func:`find_contacts` with every link frame's rotation ``Rl`` (L, 3, 3) given (the
+    orientation columns of ``links`` are not read)."""
     centres, Ms = _segment_ellipsoids(links, seg_links, seg_radii, Rl)
     count = 0
     if obj[OBJ_PRESENT] != 0:
@@ -392,7 +404,7 @@ def find_contacts(links, seg_links, seg_radii, seg_bound, obj, obj_u, obj_has,
                            out_vec, out_s, count)
 
 
-@njit(cache=True)
+@kernel
 def _segment_ellipsoids(links, seg_links, seg_radii, Rl):
     """Every segment's ellipsoid: its centre (S, 3) and R diag(r^2) R^T (S, 3, 3)."""
     S = seg_links.shape[0]
@@ -408,7 +420,7 @@ def _segment_ellipsoids(links, seg_links, seg_radii, Rl):
     return centres, Ms
 
 
-@njit(cache=True)
+@kernel
 def _object_contacts(links, seg_links, seg_bound, obj, obj_u, obj_has, J, chain, prm,
                      search, centres, Ms, out_ij, out_vec, out_s, count):
     """Every segment within reach against the object (a box's faces, or a tracked
@@ -439,7 +451,7 @@ def _object_contacts(links, seg_links, seg_bound, obj, obj_u, obj_has, J, chain,
     return count
 
 
-@njit(cache=True)
+@kernel
 def _digit_contacts(links, seg_links, obj, pair_i, pair_j, pair_bound, pair_active, pair_u,
                     pair_has, J, chain, prm, search, centres, Ms, out_ij, out_vec, out_s,
                     count):

@@ -8,9 +8,9 @@ joint state that cannot go on.
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from emg_hand_sim.common.jit import kernel
 from emg_hand_sim.simulator.kinematics import Kinematics, chain_of
 from emg_hand_sim.simulator.tree_ldl import factor, inverse_diagonal, joint_parents
 
@@ -47,7 +47,7 @@ class JointDynamics:
         apparent_inertia(self.mass_matrix, self.joint_parent, self.apparent_inertia)
 
 
-@numba.njit(cache=True)
+@kernel
 def apparent_inertia(mass_matrix, parent, out):
     """Write J_i = 1 / (M^-1)_ii into ``out``, M factored along the joints' tree
     ``parent`` (:mod:`~emg_hand_sim.simulator.tree_ldl`)."""
@@ -58,7 +58,7 @@ def apparent_inertia(mass_matrix, parent, out):
         out[i] = 1.0 / out[i]
 
 
-@numba.njit(cache=True)
+@kernel
 def runaway_joint(pos, vel, max_speed) -> int:
     """The first joint whose state cannot go on: -2 for a non-finite position or
     velocity, else the position of the first joint at ``max_speed`` [rad/s] or faster,

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from emg_hand_sim.common.jit import inline_kernel, kernel
 from emg_hand_sim.simulator.contact_kernel import _cross
 
 #: Values per link in :meth:`Kinematics.link_rows`, as ``getLinkStates`` (with
@@ -90,7 +90,7 @@ def chain_of(pb, client: int, body: int, joint_ids) -> Chain:
         base_pos=np.array(pos) - base_rot @ base_com, base_rot=base_rot)
 
 
-@numba.njit(cache=True)
+@kernel
 def _rotation(axis, angle, out):
     """Rodrigues: the rotation by ``angle`` about the unit ``axis`` into ``out``."""
     c, s = np.cos(angle), np.sin(angle)
@@ -101,7 +101,7 @@ def _rotation(axis, angle, out):
     out[2, 0], out[2, 1], out[2, 2] = z * x * t - y * s, z * y * t + x * s, c + z * z * t
 
 
-@numba.njit(cache=True)
+@kernel
 def _quaternion(R, out):
     """The unit quaternion (x, y, z, w) of rotation ``R`` into ``out`` (Shepperd)."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
@@ -123,7 +123,7 @@ def _quaternion(R, out):
         out[1], out[2] = (R[1, 2] + R[2, 1]) / s, 0.25 * s
 
 
-@numba.njit(cache=True, inline="always")
+@inline_kernel
 def _matmul(A, B, out):
     """Write A B of 3x3 matrices into ``out`` (in loops: numba's @ calls BLAS, slow for
     3x3)."""
@@ -132,19 +132,19 @@ def _matmul(A, B, out):
             out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
-@numba.njit(cache=True, inline="always")
+@inline_kernel
 def _matvec(A, x, out):
     """Write A x of a 3x3 matrix and a 3-vector into ``out``."""
     for i in range(3):
         out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
 
 
-@numba.njit(cache=True, inline="always")
+@inline_kernel
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@numba.njit(cache=True)
+@kernel
 def frames(parent, dof, joint_pos, joint_rot, axis, base_pos, base_rot, q, qd,
            R, origin, w, v):
     """Every link's frame (``R``, ``origin``), angular velocity ``w`` and frame-origin
@@ -181,16 +181,19 @@ def frames(parent, dof, joint_pos, joint_rot, axis, base_pos, base_rot, q, qd,
                 w[link, i] += z[i] * qd[k]
 
 
-@numba.njit(cache=True)
+@kernel
 def link_rows_kernel(parent, dof, joint_pos, joint_rot, axis, com, base_pos, base_rot,
-                     q, qd, R, origin, w, v, rows):
-    """The rows of ``getLinkStates`` (:data:`LINK_ROW` each) into ``rows``."""
+                     q, qd, R, origin, w, v, rows, orientation=True):
+    """The rows of ``getLinkStates`` (:data:`LINK_ROW` each) into ``rows``; without
+    ``orientation`` their orientation columns are left as they were (the frames' rotations
+    are in ``R``)."""
     frames(parent, dof, joint_pos, joint_rot, axis, base_pos, base_rot, q, qd, R, origin,
            w, v)
     quat, arm, wc = np.empty(4), np.empty(3), np.empty(3)
     for link in range(parent.size):
         _matvec(R[link], com[link], arm)
-        _quaternion(R[link], quat)
+        if orientation:
+            _quaternion(R[link], quat)
         _cross(w[link], arm, wc)
         for i in range(3):
             rows[link, i] = origin[link, i] + arm[i]
@@ -205,49 +208,101 @@ def link_rows_kernel(parent, dof, joint_pos, joint_rot, axis, com, base_pos, bas
         rows[link, 13] = 1.0
 
 
-@numba.njit(cache=True)
+@kernel
+def _composites(parent, mass, com, inertia, R, origin, s0, s1, s2):
+    """Each link's subtree (the link and all it carries) as composite sums in the world
+    frame: mass ``s0``, first moment ``s1`` (sum of m c) and inertia about the world's
+    origin ``s2`` (sum of R I R^T + m (|c|^2 E - c c^T))."""
+    c = np.empty(3)
+    for link in range(parent.size):
+        m = mass[link]
+        for a in range(3):
+            c[a] = origin[link, a] + R[link, a, 0] * com[link, 0] \
+                + R[link, a, 1] * com[link, 1] + R[link, a, 2] * com[link, 2]
+        cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+        s0[link] = m
+        for a in range(3):
+            s1[link, a] = m * c[a]
+            for b in range(3):
+                s2[link, a, b] = R[link, a, 0] * inertia[link, 0] * R[link, b, 0] \
+                    + R[link, a, 1] * inertia[link, 1] * R[link, b, 1] \
+                    + R[link, a, 2] * inertia[link, 2] * R[link, b, 2] \
+                    - m * c[a] * c[b] + (m * cc if a == b else 0.0)
+    for link in range(parent.size - 1, -1, -1):     # a parent comes before its children
+        p = parent[link]
+        if p >= 0:
+            s0[p] += s0[link]
+            for a in range(3):
+                s1[p, a] += s1[link, a]
+                for b in range(3):
+                    s2[p, a, b] += s2[link, a, b]
+
+
+@kernel
+def _joint_axes(dof, axis, R, z):
+    """Every link's joint axis in the world frame into ``z`` (L, 3)."""
+    for link in range(dof.size):
+        for a in range(3):
+            z[link, a] = R[link, a, 0] * axis[link, 0] + R[link, a, 1] * axis[link, 1] \
+                + R[link, a, 2] * axis[link, 2]
+
+
+@kernel
 def mass_matrix_kernel(parent, dof, axis, mass, com, inertia, gravity, R, origin, M, G):
     """The joints' mass matrix ``M`` and generalised gravity force ``G`` at the frames
-    :func:`frames` computed last."""
-    M[:, :] = 0.0
-    G[:] = 0.0
+    :func:`frames` computed last, by composite rigid bodies: a unit rate of joint i (axis
+    z_i through its link's origin o_i) turns its subtree C (mass m, centre c, inertia I_o
+    about o_i), whose momentum is P = m z_i x (c - o_i) and angular momentum about o_j
+    H_j = I_o z_i + (o_i - o_j) x P; M_ji = z_j . H_j for every joint j on its way to
+    the base, and G_i = z_i . ((c - o_i) x m g)."""
     n_links = parent.size
-    zs = np.empty((n_links, 3))
+    M[:, :] = 0.0                     # joints of different digits do not couple
+    s0, s1, s2 = np.empty(n_links), np.empty((n_links, 3)), np.empty((n_links, 3, 3))
+    _composites(parent, mass, com, inertia, R, origin, s0, s1, s2)
+    z = np.empty((n_links, 3))
+    _joint_axes(dof, axis, R, z)
+    io, h, p, d = np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3)
     for link in range(n_links):
-        _matvec(R[link], axis[link], zs[link])
-    cols = np.empty(16, dtype=np.int64)       # the joints on a link's way to the base
-    jv, jw, Ijw = np.empty((16, 3)), np.empty((16, 3)), np.empty((16, 3))
-    c, arm, d = np.empty(3), np.empty(3), np.empty(3)
-    for link in range(n_links):
-        m = mass[link]
-        if m <= 0.0:
+        i = dof[link]
+        if i < 0:
             continue
-        _matvec(R[link], com[link], arm)
-        for i in range(3):
-            c[i] = origin[link, i] + arm[i]
-        n = 0
-        a = link
-        while a >= 0:
-            if dof[a] >= 0:
-                cols[n] = dof[a]
-                for i in range(3):
-                    jw[n, i] = zs[a, i]
-                    d[i] = c[i] - origin[a, i]
-                _cross(zs[a], d, jv[n])
-                # I_world jw = R diag(I) R^T jw
-                _matvec(R[link].T, jw[n], arm)
-                for i in range(3):
-                    arm[i] *= inertia[link, i]
-                _matvec(R[link], arm, Ijw[n])
-                n += 1
-            a = parent[a]
-        for i in range(n):
-            G[cols[i]] += m * _dot(jv[i], gravity)
-            for j in range(n):
-                M[cols[i], cols[j]] += m * _dot(jv[i], jv[j]) + _dot(jw[i], Ijw[j])
+        o, m = origin[link], s0[link]
+        for a in range(3):
+            d[a] = s1[link, a] - m * o[a]          # m (c - o_i)
+        s1o = s1[link, 0] * o[0] + s1[link, 1] * o[1] + s1[link, 2] * o[2]
+        oo = o[0] * o[0] + o[1] * o[1] + o[2] * o[2]
+        for a in range(3):                          # the inertia about o_i
+            for b in range(3):
+                io[a, b] = s2[link, a, b] + s1[link, a] * o[b] + o[a] * s1[link, b] \
+                    - m * o[a] * o[b] + ((m * oo - 2.0 * s1o) if a == b else 0.0)
+        _matvec(io, z[link], h)
+        _cross(z[link], d, p)
+        G[i] = z[link, 0] * (d[1] * gravity[2] - d[2] * gravity[1]) \
+            + z[link, 1] * (d[2] * gravity[0] - d[0] * gravity[2]) \
+            + z[link, 2] * (d[0] * gravity[1] - d[1] * gravity[0])
+        _mass_column(parent, dof, origin, z, link, i, h, p, M)
 
 
-@numba.njit(cache=True)
+@kernel
+def _mass_column(parent, dof, origin, z, link, i, h, p, M):
+    """Column i of M (and its row): z_j . (h + (o_i - o_j) x p) for joint i and every
+    joint j on its way to the base."""
+    b = link
+    while b >= 0:
+        j = dof[b]
+        if j >= 0:
+            e0 = origin[link, 0] - origin[b, 0]
+            e1 = origin[link, 1] - origin[b, 1]
+            e2 = origin[link, 2] - origin[b, 2]
+            value = z[b, 0] * (h[0] + e1 * p[2] - e2 * p[1]) \
+                + z[b, 1] * (h[1] + e2 * p[0] - e0 * p[2]) \
+                + z[b, 2] * (h[2] + e0 * p[1] - e1 * p[0])
+            M[i, j] = value
+            M[j, i] = value
+        b = parent[b]
+
+
+@kernel
 def _accelerations(parent, dof, R, origin, w, qd, z, alpha, acc):
     """Every link's angular acceleration ``alpha`` and frame-origin acceleration ``acc``
     at the velocities of :func:`frames` and no joint acceleration: a joint's axis z turns
@@ -277,22 +332,21 @@ def _accelerations(parent, dof, R, origin, w, qd, z, alpha, acc):
                 alpha[link, i] += t[i] * qd[k]
 
 
-@numba.njit(cache=True)
+@kernel
 def velocity_torque_kernel(parent, dof, axis, mass, com, inertia, R, origin, w, qd, C):
     """The joints' Coriolis and centrifugal torques ``C`` (M qdd + C = the joints'
     generalised forces) at the frames and velocities :func:`frames` computed last:
     the inverse dynamics of the chain at zero joint acceleration and no gravity. Each
-    link's force m a_c and moment I alpha + w x I w about its centre of mass act on every
-    joint on its way to the base through the centre-of-mass Jacobian."""
+    link's force f = m a_c and moment n = I alpha + w x I w about its centre of mass c
+    are summed over each link's subtree as the force F and the moment N about the world's
+    origin (c x f + n); joint i (axis z_i through o_i) carries z_i . (N - o_i x F)."""
     n_links = parent.size
     z = np.empty((n_links, 3))
-    for link in range(n_links):
-        _matvec(R[link], axis[link], z[link])
+    _joint_axes(dof, axis, R, z)
     alpha, acc = np.empty((n_links, 3)), np.empty((n_links, 3))
     _accelerations(parent, dof, R, origin, w, qd, z, alpha, acc)
-    C[:] = 0.0
-    r, t, u, force, moment, Iw, d = (np.empty(3), np.empty(3), np.empty(3), np.empty(3),
-                                     np.empty(3), np.empty(3), np.empty(3))
+    force, moment = np.zeros((n_links, 3)), np.zeros((n_links, 3))
+    r, t, u, Iw, c = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for link in range(n_links):
         m = mass[link]
         if m <= 0.0:
@@ -300,48 +354,52 @@ def velocity_torque_kernel(parent, dof, axis, mass, com, inertia, R, origin, w, 
         _matvec(R[link], com[link], r)
         _cross(alpha[link], r, t)
         _cross(w[link], r, u)
-        _cross(w[link], u, force)
-        for i in range(3):
-            force[i] = m * (acc[link, i] + t[i] + force[i])
-        _world_inertia_times(R[link], inertia[link], alpha[link], moment)
+        _cross(w[link], u, c)
+        for a in range(3):
+            force[link, a] = m * (acc[link, a] + t[a] + c[a])
+            c[a] = origin[link, a] + r[a]
+        _world_inertia_times(R[link], inertia[link], alpha[link], moment[link])
         _world_inertia_times(R[link], inertia[link], w[link], Iw)
         _cross(w[link], Iw, t)
-        for i in range(3):
-            moment[i] += t[i]
-        a = link
-        while a >= 0:
-            if dof[a] >= 0:
-                for i in range(3):
-                    d[i] = origin[link, i] + r[i] - origin[a, i]
-                _cross(d, force, t)
-                C[dof[a]] += _dot(z[a], t) + _dot(z[a], moment)
-            a = parent[a]
+        _cross(c, force[link], u)
+        for a in range(3):
+            moment[link, a] += t[a] + u[a]
+    C[:] = 0.0
+    for link in range(n_links - 1, -1, -1):        # a parent comes before its children
+        p = parent[link]
+        if dof[link] >= 0:
+            _cross(origin[link], force[link], t)
+            C[dof[link]] = _dot(z[link], moment[link]) - _dot(z[link], t)
+        if p >= 0:
+            for a in range(3):
+                force[p, a] += force[link, a]
+                moment[p, a] += moment[link, a]
 
 
-@numba.njit(cache=True, inline="always")
+@inline_kernel
 def _world_inertia_times(R, principal, x, out):
     """Write R diag(principal) R^T x into ``out``: a link's inertia in the world frame
     times ``x``."""
-    local = np.empty(3)
-    _matvec(R.T, x, local)
+    l0 = (R[0, 0] * x[0] + R[1, 0] * x[1] + R[2, 0] * x[2]) * principal[0]
+    l1 = (R[0, 1] * x[0] + R[1, 1] * x[1] + R[2, 1] * x[2]) * principal[1]
+    l2 = (R[0, 2] * x[0] + R[1, 2] * x[1] + R[2, 2] * x[2]) * principal[2]
     for i in range(3):
-        local[i] *= principal[i]
-    _matvec(R, local, out)
+        out[i] = R[i, 0] * l0 + R[i, 1] * l1 + R[i, 2] * l2
 
 
-@numba.njit(cache=True)
+@kernel
 def state_kernel(parent, dof, joint_pos, joint_rot, axis, mass, com, inertia, base_pos,
-                 base_rot, gravity, q, qd, R, origin, w, v, rows, M, G, C):
-    """At joint positions ``q`` and velocities ``qd``: the link rows, M and G, and C
-    (:func:`link_rows_kernel`, :func:`mass_matrix_kernel`,
-    :func:`velocity_torque_kernel`) in one call."""
+                 base_rot, gravity, q, qd, R, origin, w, v, rows, M, G, C, orientation=True):
+    """At joint positions ``q`` and velocities ``qd``: the link rows (``orientation``: as
+    :func:`link_rows_kernel`), M and G, and C (:func:`link_rows_kernel`,
+    :func:`mass_matrix_kernel`, :func:`velocity_torque_kernel`) in one call."""
     link_rows_kernel(parent, dof, joint_pos, joint_rot, axis, com, base_pos, base_rot, q, qd,
-                     R, origin, w, v, rows)
+                     R, origin, w, v, rows, orientation)
     mass_matrix_kernel(parent, dof, axis, mass, com, inertia, gravity, R, origin, M, G)
     velocity_torque_kernel(parent, dof, axis, mass, com, inertia, R, origin, w, qd, C)
 
 
-@numba.njit(cache=True)
+@kernel
 def add_generalised_force(parent, dof, axis, R, origin, link, point, force, out):
     """Add to ``out`` (by joint position) the joints' torques of a ``force`` [N] on
     ``link`` at world ``point``: z_k . ((point - o_k) x force) for each revolute joint k
@@ -358,7 +416,7 @@ def add_generalised_force(parent, dof, axis, R, origin, link, point, force, out)
         a = parent[a]
 
 
-@numba.njit(cache=True)
+@kernel
 def contact_wrenches(parent, dof, axis, R, origin, seg_links, ij, vec, centre, torque,
                      wrench):
     """The contact rows' (:func:`~emg_hand_sim.simulator.contact_model.no_contacts`)

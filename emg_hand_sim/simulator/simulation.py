@@ -41,6 +41,7 @@ from emg_hand_sim.hand.model import DEFAULT_BREADTH, DEFAULT_LENGTH, DIGITS, Han
 from emg_hand_sim.hand.urdf import write_urdf
 from emg_hand_sim.simulator import scene
 from emg_hand_sim.simulator.actuation import JointActuation
+from emg_hand_sim.simulator.compiled_step import CompiledStep
 from emg_hand_sim.simulator.contact import ContactParameters
 from emg_hand_sim.simulator.contact_model import (ContactRecord, ContactScene, TrackedNormals,
                                                   no_contacts, segment_chains,
@@ -127,6 +128,7 @@ class HandSimulation:
         self._initial_joints = np.array(
             [s[0] for s in pb.getJointStates(self.hand, self.joint_ids, physicsClientId=hc)])
         self.q, self.qd = self._initial_joints.copy(), np.zeros(len(self.joint_ids))
+        self._tau_a = np.zeros(len(DIGITS))     # the actuators' torques, in DIGITS' order
         self._build_actuation()
         self.object = self.table = self._pictured_object = None
         if self.obj_spec is not None:
@@ -148,6 +150,10 @@ class HandSimulation:
         self.resets = 0
         self.last_reset_reason = ""
         self._initial_state = pb.saveState(physicsClientId=c)
+        self._compiled_step = None
+        if self.cfg.contact_model == "ellipsoid" and self.cfg.contact_backend == "compiled":
+            self._compiled_step = CompiledStep(self)
+            self._warm_compiled_step()
 
     def _build_actuation(self) -> None:
         position = self.body.position_of()
@@ -162,6 +168,7 @@ class HandSimulation:
                       else self.cfg.preshape_max_torque) for j in self.driven}
         self.actuation = JointActuation(self.digits, flex, self.dt, *zip(*ranges), servos,
                                         self.cfg.preshape_speed, self.dynamics.joint_parent)
+        assert self.actuation.digits == list(DIGITS)
         self.actuator_torque = {d: 0.0 for d in DIGITS}
 
     def _build_contact_model(self) -> None:
@@ -209,12 +216,23 @@ class HandSimulation:
             self.contact_backend(links, self.object_state(), self.dynamics.apparent_inertia,
                                  self.tracked.copy())
 
+    def _warm_compiled_step(self) -> None:
+        """Compile (or load) the one-call step now, and undo what the call changed."""
+        if self.object is not None:
+            self.contact_backend.set_object(self.object_state())
+        self._compiled_step(False)
+        self.q[:], self.qd[:] = self._initial_joints, 0.0
+        for buffer in (self._contact_torque, self._wrench, self._torque, self.applied):
+            buffer[:] = 0.0
+        self.tracked.forget()
+
     # ------------------------------------------------------------------ commands
     def set_actuator_torque(self, digit: str, torque: float) -> None:
         """The commanded torque [N m] of a digit's flexion actuator (its bond graph's MSe)."""
         if digit not in self.actuator_torque:
             raise KeyError(f"unknown actuator '{digit}'; actuators: {', '.join(DIGITS)}")
         self.actuator_torque[digit] = float(torque)
+        self._tau_a[DIGITS.index(digit)] = float(torque)
 
     def set_joint_target(self, joint: str, mode: str, position: float = 0.0,
                          velocity: float = 0.0) -> None:
@@ -234,7 +252,7 @@ class HandSimulation:
             pb, c = self.pb, self.client
             if self.bullet_contact:
                 st = pb.getJointStates(self.hand, self.joint_ids, physicsClientId=c)
-                self.q, self.qd = np.array([s[0] for s in st]), np.array([s[1] for s in st])
+                self.q[:], self.qd[:] = [s[0] for s in st], [s[1] for s in st]
             obj = None
             if self.object is not None:
                 obj = (*pb.getBasePositionAndOrientation(self.object, physicsClientId=c),
@@ -246,7 +264,7 @@ class HandSimulation:
         """(position [rad], velocity [rad/s], effort [N m]) of every joint: the effort of a
         flexion joint is its bond-graph torque, of a driven joint its servo's torque."""
         pos, vel, _ = self._read_state()
-        return pos, vel, self.applied.copy()
+        return pos.copy(), vel.copy(), self.applied.copy()
 
     def set_joint_positions(self, positions: dict) -> None:
         """Put joints (name -> angle [rad]) where given, at rest (for a picture, or a
@@ -262,7 +280,7 @@ class HandSimulation:
             if self.bullet_contact:
                 self.pb.resetJointState(self.hand, self.joint_ids[k], q[k],
                                         physicsClientId=self.client)
-        self.q, self.qd, self._state = q, qd, None
+        self.q[:], self.qd[:], self._state = q, qd, None
 
     def set_object_pose(self, position, orientation=(0.0, 0.0, 0.0, 1.0)) -> None:
         """Put the object at ``position`` [m] and ``orientation`` (x, y, z, w), at rest."""
@@ -309,18 +327,56 @@ class HandSimulation:
         """Back to the initial pose, every command cleared."""
         self.pb.restoreState(self._initial_state, physicsClientId=self.client)
         self._state = None
-        self.q, self.qd = self._initial_joints.copy(), np.zeros(len(self.joint_ids))
+        self.q[:], self.qd[:] = self._initial_joints, 0.0
         if self.bullet_contact:
             scene.release_motors(self.pb, self.client, self.body)
         self.tracked.forget()
         self.actuator_torque = {d: 0.0 for d in DIGITS}
+        self._tau_a[:] = 0.0
         self.actuation.reset()
         self.resets += 1
 
     # ------------------------------------------------------------------ step
     def step(self) -> bool:
         """One physics step; False if the state had to be reset."""
+        if self._compiled_step is not None:
+            runaway = self._model_step_compiled()
+        else:
+            runaway = self._model_step()
         pb, c = self.pb, self.client
+        if self._object_load is not None and self.object is not None:
+            pb.applyExternalForce(self.object, -1, self._object_load, self.object_state()[0],
+                                  pb.WORLD_FRAME, physicsClientId=c)
+        pb.stepSimulation(physicsClientId=c)
+        self._state = None
+        self.time += self.dt
+        reason = self._exploded(runaway)
+        if reason:
+            self.last_reset_reason = reason
+            self.reset()
+            return False
+        return True
+
+    def _model_step_compiled(self) -> int:
+        """The model's part of the step as one compiled call
+        (:mod:`~emg_hand_sim.simulator.compiled_step`), the object's state into it and the
+        contacts' wrench out to Bullet; returns runaway_joint's verdict."""
+        obj_state = self._read_state()[2]
+        if obj_state is not None:
+            self.contact_backend.set_object(obj_state)
+        due = self._steps % INERTIA_UPDATE_STEPS == 0
+        self._steps += 1
+        n, runaway = self._compiled_step(due)
+        # The rows are copied from the kernel's buffers only when asked for (contacts).
+        self._contact_rows, self._n_contacts, self._contacts = None, n, None
+        if n and obj_state is not None:
+            self._apply_wrench(obj_state[0])
+        return runaway
+
+    def _model_step(self) -> int:
+        """The model's part of the step, kernel by kernel: the contact model's numpy
+        reference path, or Bullet's contact (which then integrates the hand); returns
+        runaway_joint's verdict (-1 where Bullet integrates)."""
         pos, vel, _ = self._read_state()
         links = self.dynamics.update(pos, vel)
         if self._steps % INERTIA_UPDATE_STEPS == 0:
@@ -337,28 +393,21 @@ class HandSimulation:
         dw = self.actuation.torques(self.actuator_torque, pos, vel, d.mass_matrix, external,
                                     self._torque, self.applied)
         if self.bullet_contact:
-            pb.setJointMotorControlArray(self.hand, self.joint_ids, pb.TORQUE_CONTROL,
-                                         forces=self._torque.tolist(), physicsClientId=c)
-        else:
-            self.qd = vel + dw
-            self.q = pos + self.dt * self.qd
-        if self._object_load is not None and self.object is not None:
-            pb.applyExternalForce(self.object, -1, self._object_load, self.object_state()[0],
-                                  pb.WORLD_FRAME, physicsClientId=c)
-        pb.stepSimulation(physicsClientId=c)
-        self._state = None
-        self.time += self.dt
-        reason = self._exploded()
-        if reason:
-            self.last_reset_reason = reason
-            self.reset()
-            return False
-        return True
+            self.pb.setJointMotorControlArray(self.hand, self.joint_ids,
+                                              self.pb.TORQUE_CONTROL,
+                                              forces=self._torque.tolist(),
+                                              physicsClientId=self.client)
+            return -1
+        self.qd += dw
+        self.q += self.dt * self.qd
+        return runaway_joint(self.q, self.qd, self.cfg.max_speed)
 
-    def _exploded(self) -> str | None:
-        """Why the state after a step cannot go on (non-finite, too fast), or None."""
+    def _exploded(self, k: int) -> str | None:
+        """Why the state after a step cannot go on (non-finite, too fast: ``k`` is
+        runaway_joint's verdict on the joints), or None."""
         pos, vel, obj = self._read_state()
-        k = runaway_joint(pos, vel, self.cfg.max_speed)
+        if self.bullet_contact:
+            k = runaway_joint(pos, vel, self.cfg.max_speed)
         if k == -2:
             return "non-finite joint state"
         if k >= 0:
@@ -386,9 +435,15 @@ class HandSimulation:
         # On every joint between a segment and the forearm, the wrist's included.
         self.dynamics.kinematics.contact_wrenches(self._seg_links, ij, vec, centre,
                                                   self._contact_torque, self._wrench)
-        if obj_state is not None and self._wrench.any():
-            w = self._wrench.tolist()
-            self.pb.applyExternalForce(self.object, -1, w[:3], obj_state[0],
+        if obj_state is not None:
+            self._apply_wrench(obj_state[0])
+
+    def _apply_wrench(self, centre) -> None:
+        """The contacts' force and torque on the object (:attr:`_wrench`) to Bullet, the
+        force at the object's ``centre``."""
+        w = self._wrench.tolist()
+        if any(w):
+            self.pb.applyExternalForce(self.object, -1, w[:3], centre,
                                        self.pb.WORLD_FRAME, physicsClientId=self.client)
             self.pb.applyExternalTorque(self.object, -1, w[3:], self.pb.WORLD_FRAME,
                                         physicsClientId=self.client)
@@ -398,6 +453,8 @@ class HandSimulation:
         """The contacts of the last step, hand segment (a) against the object or another
         segment (b); force on b [N]."""
         if self._contacts is None:
+            if self._contact_rows is None:
+                self._contact_rows = self.contact_backend.rows(self._n_contacts)
             ij, vec, sv = self._contact_rows
             self._contacts = [
                 ContactRecord(self.segments[i].name,

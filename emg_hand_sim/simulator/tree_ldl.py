@@ -14,8 +14,9 @@ triangle of the matrix; the upper is not read.
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from emg_hand_sim.common.jit import kernel
 
 
 def joint_parents(link_parent: np.ndarray, link_dof: np.ndarray) -> np.ndarray:
@@ -36,7 +37,7 @@ def joint_parents(link_parent: np.ndarray, link_dof: np.ndarray) -> np.ndarray:
     return parent
 
 
-@numba.njit(cache=True)
+@kernel
 def factor(H, parent):
     """Factor the symmetric positive-definite ``H`` (tree-sparse for ``parent``) in place
     into ``L^T D L``: afterwards ``H[k, k]`` is D's and ``H[k, i]`` (i an ancestor of k)
@@ -53,7 +54,7 @@ def factor(H, parent):
             i = parent[i]
 
 
-@numba.njit(cache=True)
+@kernel
 def solve_factored(H, parent, b):
     """Solve ``L^T D L x = b`` in place in ``b``, H factored by :func:`factor`."""
     n = b.size
@@ -71,7 +72,7 @@ def solve_factored(H, parent, b):
             j = parent[j]
 
 
-@numba.njit(cache=True)
+@kernel
 def inverse_diagonal(H, parent, out, work):
     """The diagonal of the inverse of the matrix H factored by :func:`factor`, into
     ``out``: ``(M^-1)_ii = sum_k (L^-1)_ki^2 / D_k`` from the rows of L^-T; ``work``: n

@@ -1,0 +1,84 @@
+"""The model's part of a simulator step under the paper's contact model, as one compiled
+call: what :meth:`HandSimulation.step <emg_hand_sim.simulator.simulation.HandSimulation.
+step>` otherwise does in five calls with Python between them.
+
+From the joints' state and the object's: the links' states, M, G and C
+(:func:`~emg_hand_sim.simulator.kinematics.state_kernel`), every fifth step the joints'
+apparent inertia, the contacts and their forces
+(:func:`~emg_hand_sim.simulator.contact_kernel.find_contacts`), their torques on the
+joints and wrench on the object
+(:func:`~emg_hand_sim.simulator.kinematics.contact_wrenches`), the joints' implicit step
+(:func:`~emg_hand_sim.simulator.actuation.joint_step`), the joints' new state
+(semi-implicit Euler) and its check (:func:`~emg_hand_sim.simulator.dynamics.
+runaway_joint`). The same kernels, called one by one, are the step of the contact model's
+numpy reference path and of Bullet's contact; the tests hold the two to each other.
+"""
+from __future__ import annotations
+
+
+from emg_hand_sim.common.jit import kernel
+from emg_hand_sim.simulator import contact_kernel as ck
+from emg_hand_sim.simulator.actuation import joint_step
+from emg_hand_sim.simulator.dynamics import apparent_inertia, runaway_joint
+from emg_hand_sim.simulator.kinematics import contact_wrenches, state_kernel
+
+
+class CompiledStep:
+    """The arguments of :func:`hand_step` for one simulation, gathered once: arrays the
+    simulation and its parts change in place."""
+
+    def __init__(self, sim):
+        c, k = sim.dynamics.kinematics.chain, sim.dynamics.kinematics
+        a, cc, tr = sim.actuation, sim.contact_backend, sim.tracked
+        cs = cc.scene
+        self.contact_torque = sim._contact_torque
+        self.args = (
+            c.parent, c.dof, c.joint_pos, c.joint_rot, c.axis, c.mass, c.com, c.inertia,
+            c.base_pos, c.base_rot, k.gravity, k.R, k.origin, k.w, k.v, k.rows, k.M, k.G, k.C,
+            sim.dynamics.joint_parent, sim.dynamics.apparent_inertia,
+            cc.seg_links, cs.seg_radii, cs.seg_bound, cc.obj, *tr.arrays()[:2], cs.pair_i,
+            cs.pair_j, cs.pair_bound, *tr.arrays()[2:], cc.chain, cc.prm, cc.search, cc.ij,
+            cc.vec, cc.s, sim._contact_torque, sim._wrench,
+            a.joints, a.digit, a.r, a.k, a.theta0, a.damping, a.r_actuator, a.lower,
+            a.upper, a.stop, a.servo_joints, a.servo_mode, a.servo_target, a.servo_speed,
+            a.servo_range, a.servo_limit, sim.dt, sim._tau_a, sim._torque, sim.applied,
+            sim.q, sim.qd, sim.cfg.max_speed)
+
+    def __call__(self, inertia_due: bool) -> tuple[int, int]:
+        """One step: (the number of contacts, :func:`runaway_joint`'s verdict on the new
+        joint state)."""
+        return hand_step(inertia_due, *self.args)
+
+
+@kernel
+def hand_step(inertia_due, parent, dof, joint_pos, joint_rot, axis, mass, com, inertia,
+              base_pos, base_rot, gravity, R, origin, w, v, rows, M, G, C, joint_parent, J,
+              seg_links, seg_radii, seg_bound, obj, obj_u, obj_has, pair_i, pair_j,
+              pair_bound, pair_active, pair_u, pair_has, chain, prm, search, ij, vec, s,
+              contact_torque, wrench, joints, digit, r, k, theta0, damping, r_actuator,
+              lower, upper, stop, s_joints, s_mode, s_target, s_speed, s_range, s_limit, h,
+              tau_a, torque, effort, q, qd, max_speed):
+    """The step's model work (module docstring), in place: the links' states and M, G, C
+    in their buffers (the rows without their orientation columns), the contact rows in
+    ``ij``/``vec``/``s``, their torques in ``contact_torque`` and wrench on the object in
+    ``wrench``, the joints' torques in ``torque`` and efforts in ``effort``, the new joint
+    state in ``q`` and ``qd``.
+    Returns (the number of contacts, runaway_joint of the new state)."""
+    state_kernel(parent, dof, joint_pos, joint_rot, axis, mass, com, inertia, base_pos,
+                 base_rot, gravity, q, qd, R, origin, w, v, rows, M, G, C, False)
+    if inertia_due:
+        apparent_inertia(M, joint_parent, J)
+    n = ck.find_contacts_in_frames(rows, R, seg_links, seg_radii, seg_bound, obj, obj_u,
+                                   obj_has, pair_i, pair_j, pair_bound, pair_active, pair_u,
+                                   pair_has, J, chain, prm, search, ij, vec, s)
+    contact_torque[:] = 0.0
+    contact_wrenches(parent, dof, axis, R, origin, seg_links, ij[:n], vec[:n],
+                     obj[ck.OBJ_POS:ck.OBJ_POS + 3], contact_torque, wrench)
+    external = G + contact_torque - C
+    dw = joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
+                    s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, q, qd,
+                    M, joint_parent, external, torque, effort)
+    for a in range(q.size):
+        qd[a] += dw[a]
+        q[a] += h * qd[a]
+    return n, runaway_joint(q, qd, max_speed)
