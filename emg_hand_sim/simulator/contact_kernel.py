@@ -102,9 +102,11 @@ def box_contact(c, M, bc, R, half, pa, pb, n):
     (n), as :func:`contact.ellipsoids_box` (on ties the first face: +x, -x, +y, ...)."""
     best, best_f, best_sign, best_sigma = -math.inf, 0, 1.0, 1.0
     for f in range(3):
-        proj = (c[0] - bc[0]) * R[0, f] + (c[1] - bc[1]) * R[1, f] + (c[2] - bc[2]) * R[2, f]
-        e = R[:, f]
-        sigma = math.sqrt(_quad(M, e))
+        e0, e1, e2 = R[0, f], R[1, f], R[2, f]          # the face's axis
+        proj = (c[0] - bc[0]) * e0 + (c[1] - bc[1]) * e1 + (c[2] - bc[2]) * e2
+        sigma = math.sqrt(e0 * (M[0, 0] * e0 + M[0, 1] * e1 + M[0, 2] * e2)
+                          + e1 * (M[1, 0] * e0 + M[1, 1] * e1 + M[1, 2] * e2)
+                          + e2 * (M[2, 0] * e0 + M[2, 1] * e1 + M[2, 2] * e2))
         d = abs(proj) - sigma - half[f]
         if d > best or f == 0:
             best, best_f, best_sign, best_sigma = d, f, 1.0 if proj >= 0 else -1.0, sigma
@@ -282,8 +284,12 @@ def _mobility(links, seg_links, chain, J, s, p):
 def _relative_velocity(links, seg_links, obj, i, j, pa, pb, v):
     """The velocity of b's material point pb relative to a's point pa (j = -1: the
     object), into v."""
-    va = np.empty(3)
-    _velocity_at(links, seg_links[i], pa, va)
+    li = seg_links[i]
+    r0, r1, r2 = pa[0] - links[li, 0], pa[1] - links[li, 1], pa[2] - links[li, 2]
+    w0, w1, w2 = links[li, 24], links[li, 25], links[li, 26]
+    va0 = links[li, 21] + w1 * r2 - w2 * r1
+    va1 = links[li, 22] + w2 * r0 - w0 * r2
+    va2 = links[li, 23] + w0 * r1 - w1 * r0
     if j < 0:
         r0, r1, r2 = pb[0] - obj[OBJ_POS], pb[1] - obj[OBJ_POS + 1], pb[2] - obj[OBJ_POS + 2]
         w0, w1, w2 = obj[OBJ_ANG], obj[OBJ_ANG + 1], obj[OBJ_ANG + 2]
@@ -292,8 +298,9 @@ def _relative_velocity(links, seg_links, obj, i, j, pa, pb, v):
         v[2] = obj[OBJ_VEL + 2] + w0 * r1 - w1 * r0
     else:
         _velocity_at(links, seg_links[j], pb, v)
-    for k in range(3):
-        v[k] -= va[k]
+    v[0] -= va0
+    v[1] -= va1
+    v[2] -= va2
 
 
 @kernel
@@ -305,12 +312,9 @@ def _pair_mobility(links, seg_links, chain, J, obj, i, j, pa, pb, n):
     if j >= 0:
         inv_m += _mobility(links, seg_links, chain, J, j, pb)
     elif obj[OBJ_MASS] > 0:
-        r = np.empty(3)
-        r[0], r[1], r[2] = pb[0] - obj[OBJ_POS], pb[1] - obj[OBJ_POS + 1], pb[2] - obj[OBJ_POS + 2]
-        rxn = np.empty(3)
-        _cross(r, n, rxn)
-        inv_m += 1.0 / obj[OBJ_MASS] + (rxn[0] * rxn[0] + rxn[1] * rxn[1] + rxn[2] * rxn[2]) \
-            / obj[OBJ_INERTIA_MIN]
+        r0, r1, r2 = pb[0] - obj[OBJ_POS], pb[1] - obj[OBJ_POS + 1], pb[2] - obj[OBJ_POS + 2]
+        x0, x1, x2 = r1 * n[2] - r2 * n[1], r2 * n[0] - r0 * n[2], r0 * n[1] - r1 * n[0]
+        inv_m += 1.0 / obj[OBJ_MASS] + (x0 * x0 + x1 * x1 + x2 * x2) / obj[OBJ_INERTIA_MIN]
     return inv_m
 
 
@@ -345,8 +349,9 @@ def _contact_force(v, n, delta, inv_m, prm, f):
 def _force(links, seg_links, chain, J, obj, prm, i, j, pa, pb, n, delta, count, out_ij,
            out_vec, out_s):
     """The force of the contact (i, j; j = -1 the object) into row ``count`` of the
-    outputs; returns the new count (unchanged if the contact pushes with no force)."""
-    v, f = np.empty(3), np.empty(3)
+    outputs; returns the new count (unchanged if the contact pushes with no force). The
+    relative velocity and the force go straight into the row's (unused) slots."""
+    v, f = out_vec[count, 3], out_vec[count, 2]
     _relative_velocity(links, seg_links, obj, i, j, pa, pb, v)
     inv_m = _pair_mobility(links, seg_links, chain, J, obj, i, j, pa, pb, n)
     fn = _contact_force(v, n, delta, inv_m, prm, f)
@@ -354,10 +359,11 @@ def _force(links, seg_links, chain, J, obj, prm, i, j, pa, pb, n, delta, count, 
         return count
     out_ij[count, 0] = i
     out_ij[count, 1] = j
-    out_vec[count, 0, :] = pa
-    out_vec[count, 1, :] = pb
-    out_vec[count, 2, :] = n
-    out_vec[count, 3, :] = f
+    for a in range(3):
+        out_vec[count, 3, a] = f[a]
+        out_vec[count, 0, a] = pa[a]
+        out_vec[count, 1, a] = pb[a]
+        out_vec[count, 2, a] = n[a]
     out_s[count, 0] = delta
     out_s[count, 1] = fn
     return count + 1
