@@ -3,9 +3,26 @@ disk, with numpy's error model. A division by zero then gives inf or nan, which 
 simulator's state check (``dynamics.runaway_joint``) turns into a reset, instead of a
 test and a Python exception at every division, which keeps numba from optimising the
 loops (the contact kernel runs about a fifth faster without them)."""
+from pathlib import Path
+
 import numba
 
 #: The decorator of a kernel.
 kernel = numba.njit(cache=True, error_model="numpy")
 #: The decorator of a small kernel inlined into its callers.
 inline_kernel = numba.njit(cache=True, error_model="numpy", inline="always")
+
+
+def refresh_if_stale(dispatcher, *modules) -> None:
+    """Drop the disk cache of ``dispatcher`` if one of ``modules`` (those whose kernels
+    it calls) changed after it was written. numba checks only the stamp of the kernel's
+    own file, and its cached machine code includes the kernels it calls: after an edit
+    of one of those, it would run the old code. Uses numba's cache internals; without
+    them it does nothing."""
+    try:
+        index = Path(dispatcher._cache._cache_file._index_path)
+        newest = max(Path(m.__file__).stat().st_mtime for m in modules)
+        if index.exists() and newest > index.stat().st_mtime:
+            dispatcher._cache.flush()
+    except (AttributeError, OSError):
+        pass

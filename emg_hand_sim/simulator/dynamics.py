@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from emg_hand_sim.common import jit
 from emg_hand_sim.common.jit import kernel
+from emg_hand_sim.simulator import tree_ldl
 from emg_hand_sim.simulator.kinematics import Kinematics, chain_of
 from emg_hand_sim.simulator.tree_ldl import factor, inverse_diagonal, joint_parents
 
@@ -70,3 +72,6 @@ def runaway_joint(pos, vel, max_speed) -> int:
         if not abs(vel[k]) < max_speed:
             return k
     return -1
+
+
+jit.refresh_if_stale(apparent_inertia, jit, tree_ldl)
