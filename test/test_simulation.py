@@ -133,31 +133,6 @@ def test_the_one_call_step_is_the_kernels_called_one_by_one():
         parts.close()
 
 
-def test_a_static_load_rests_at_the_penetration_f_over_k():
-    """The contact's normal spring is resolved with the joints' implicit step: fingers
-    pressing on a fixed box (no gravity) come to rest with every contact at Δ = -F / k,
-    the contact's stiffness k and its normal force F, without chatter. (Integrated over
-    the pair's effective mass alone, the static stiffness would be k / (1 + a), a =
-    h (c + h k) / m: here the penetrations were 1.7 and 2.1 times F / k.)"""
-    sim = HandSimulation(SimConfig(gravity=0.0), obj=ObjectSpec(mass=0.0))
-    try:
-        k = sim.cfg.contact.stiffness
-        for d in ("index", "middle", "ring", "little"):
-            sim.set_actuator_torque(d, 0.05)
-        speeds = []
-        for _ in range(3000):
-            assert sim.step()
-            speeds.append(np.abs(sim.joint_states()[1]).max())
-        assert len(sim.contacts) >= 2
-        for c in sim.contacts:
-            assert c.normal_force > 0.3
-            assert -c.delta * k == pytest.approx(c.normal_force, rel=1e-3), c.body_a
-        # Settling, without chatter: the joints' speeds small and falling.
-        assert max(speeds[-1000:]) < 1e-3 and speeds[-1] < 0.5 * speeds[-1000]
-    finally:
-        sim.close()
-
-
 def test_free_digit_under_gravity_balances_tendon_spring_and_weight():
     """With gravity (balance_external, the default), a constant actuator torque settles where the
     bond graph's joint torques r F - k (theta - theta0) balance the digit's weight,

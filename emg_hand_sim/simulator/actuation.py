@@ -100,43 +100,30 @@ class JointActuation:
             self.servo_speed[s] = velocity
 
     def torques(self, actuator_torque: dict, pos, vel, mass_matrix, external, out,
-                effort, contacts=None) -> np.ndarray:
+                effort) -> np.ndarray:
         """Write the torque on every joint into ``out`` (by joint position), and what
         its joint state reports as effort into ``effort`` (a flexion joint's bond graph,
         its stop left out; a servo's torque), for the actuators' torques [N m], the
-        joints' positions, velocities, mass matrix and external torque G, and the contacts
-        to resolve ``(g, E, D, force)`` (:func:`joint_step`; none by default); return the
+        joints' positions, velocities, mass matrix and external torque G; return the
         step's velocity change Δw."""
         tau_a = np.array([actuator_torque[d] for d in self.digits])
-        if contacts is None:
-            contacts = (np.zeros((0, pos.size)), np.zeros(0), np.zeros(0), np.zeros(0))
         return joint_step(self.joints, self.digit, self.r, self.k, self.theta0,
                           self.damping, self.r_actuator, self.lower, self.upper, self.stop,
                           self.servo_joints, self.servo_mode, self.servo_target,
                           self.servo_speed, self.servo_range, self.servo_limit, self.dt,
-                          tau_a, pos, vel, mass_matrix, self.parent, external, *contacts,
-                          out, effort)
+                          tau_a, pos, vel, mass_matrix, self.parent, external, out, effort)
 
 
 @kernel
 def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
                s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, pos, vel,
-               mass_matrix, parent, external, cg, ce, cd, cforce, out, effort):
+               mass_matrix, parent, external, out, effort):
     """:meth:`JointActuation.torques` as machine code (its arrays as arguments; ``parent``
-    the joints' tree, :func:`~emg_hand_sim.simulator.tree_ldl.joint_parents`).
-
-    The contacts to resolve, one per row of ``cg`` (their levers g,
-    :func:`~emg_hand_sim.simulator.kinematics.contact_normals`) with their law
-    ``F = E - D dv_n`` (``ce``, ``cd``), enter the step like the joints' own elements:
-    the normal velocity changes by ``dv_n = -g . dw``, the joints get ``-g F``, so that
-    the system gains ``h D g g^T`` (on the joints of one chain: the tree's sparsity
-    stays) and the right-hand side ``-h g E``; their forces into ``cforce`` (0: none).
-
-    The stops that act, the servos that saturate and the contacts that push are found by
-    an active set: a stop acts where the joint ends the step beyond its range, and only
-    while it pushes (a stop never pulls a joint back in); a servo saturates where its
-    torque would exceed its limit, and lets go when its joint would pass its target
-    velocity; a contact acts while its force is positive."""
+    the joints' tree, :func:`~emg_hand_sim.simulator.tree_ldl.joint_parents`). The stops
+    that act and the servos that saturate are found by an active set: a stop acts where
+    the joint ends the step beyond its range, and only while it pushes (a stop never
+    pulls a joint back in); a servo saturates where its torque would exceed its limit, and
+    lets go when its joint would pass its target velocity."""
     n, nf, ns = pos.size, joints.size, s_joints.size
     e_base, d_base = np.zeros(n), np.zeros(n)
     theta, omega = pos[joints], vel[joints]
@@ -159,18 +146,21 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
     saturated = np.zeros(ns)
     e, d, tau_s = np.empty(n), np.empty(n), np.zeros(ns)
     dw, system, dw_servo = np.zeros(n), np.empty((n, n)), v_goal - vel[s_joints]
-    pushing = (cd > 0.0) & (ce > 0.0)
-    for _ in range(nf + ns + ce.size + 1):
+    for _ in range(nf + ns + 1):
         _elements(e_base, d_base, joints, acting, theta, omega, h, bound, k_stop, b_stop,
                   s_joints, saturated, s_limit, e, d)
-        _solve(mass_matrix, parent, h, e, d, external, cg, ce, cd, pushing, s_joints,
-               saturated, dw_servo, system, dw)
-        contacts_changed = _update_pushing(cg, ce, cd, dw, pushing, cforce)
-        _servo_torques(mass_matrix, h, external, cg, cforce, s_joints, dw, tau_s)
+        _solve(mass_matrix, parent, h, e, d, external, s_joints, saturated, dw_servo, system,
+               dw)
+        for s in range(ns):       # what each servo's row of M needs: M dw / h = tau + G
+            j = s_joints[s]
+            row = 0.0
+            for a in range(n):
+                row += mass_matrix[j, a] * dw[a]
+            tau_s[s] = row / h - external[j]
         changed = _update_acting(theta, omega, dw[joints], h, lower, upper, stop, bound,
                                  k_stop, b_stop, acting)
         if not (_update_saturated(tau_s, s_limit, v_goal, vel[s_joints] + dw[s_joints],
-                                  saturated) or changed or contacts_changed):
+                                  saturated) or changed):
             break
     for a in range(n):
         out[a] = e[a] - d[a] * dw[a]
@@ -184,32 +174,24 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
 
 
 @kernel
-def _solve(mass_matrix, parent, h, e, d, external, cg, ce, cd, pushing, s_joints,
-           saturated, dw_servo, system, dw):
-    """The step's velocity change into ``dw``: ``(M + h D + h sum D_c g g^T) dw = h (E
-    + G - sum g E_c)`` over the contacts that push, with every servo that holds (not
-    saturated) held to its constraint ``dw = dw_servo``: its row and column leave the
-    system (its column times its known dw moves to the right-hand side), which keeps the
-    system symmetric and as sparse as the hand's tree, solved by its LTDL factorisation
-    (:mod:`~emg_hand_sim.simulator.tree_ldl`) in ``system``."""
+def _solve(mass_matrix, parent, h, e, d, external, s_joints, saturated, dw_servo, system,
+           dw):
+    """The step's velocity change into ``dw``: ``(M + h D) dw = h (E + G)``, with every
+    servo that holds (not saturated) held to its constraint ``dw = dw_servo``: its row and
+    column leave the system (its column times its known dw moves to the right-hand
+    side), which keeps the system symmetric and as sparse as the hand's tree, solved by
+    its LTDL factorisation (:mod:`~emg_hand_sim.simulator.tree_ldl`) in ``system``."""
     n = e.size
     for a in range(n):
         dw[a] = h * (e[a] + external[a])
-        for b in range(n):
+        for b in range(a + 1):
             system[a, b] = mass_matrix[a, b]
         system[a, a] += h * d[a]
-    for c in range(ce.size):
-        if pushing[c]:
-            for a in range(n):
-                if cg[c, a] != 0.0:
-                    dw[a] -= h * cg[c, a] * ce[c]
-                    for b in range(n):
-                        system[a, b] += h * cd[c] * cg[c, a] * cg[c, b]
     for s in range(s_joints.size):
         if saturated[s] == 0.0:
             j = s_joints[s]
             for a in range(n):
-                dw[a] -= system[a, j] * dw_servo[s]
+                dw[a] -= mass_matrix[a, j] * dw_servo[s]
     for s in range(s_joints.size):
         if saturated[s] == 0.0:
             j = s_joints[s]
@@ -219,41 +201,6 @@ def _solve(mass_matrix, parent, h, e, d, external, cg, ce, cd, pushing, s_joints
             dw[j] = dw_servo[s]
     tree_ldl.factor(system, parent)
     tree_ldl.solve_factored(system, parent, dw)
-
-
-@kernel
-def _update_pushing(cg, ce, cd, dw, pushing, cforce):
-    """After a solve: each contact's force ``E + D g . dw`` into ``cforce`` (0 where it
-    does not push); a contact whose force is not positive lets go, one left out whose
-    force would be positive pushes; whether anything changed."""
-    changed = False
-    for c in range(ce.size):
-        if cd[c] <= 0.0:
-            cforce[c] = 0.0
-            continue
-        gdw = 0.0
-        for a in range(dw.size):
-            gdw += cg[c, a] * dw[a]
-        f = ce[c] + cd[c] * gdw
-        if (f > 0.0) != pushing[c]:
-            pushing[c] = f > 0.0
-            changed = True
-        cforce[c] = f if pushing[c] else 0.0
-    return changed
-
-
-@kernel
-def _servo_torques(mass_matrix, h, external, cg, cforce, s_joints, dw, tau_s):
-    """What each servo's row needs: ``M dw / h = tau + G - sum g F`` (the contacts'
-    resolved forces ``cforce``), into ``tau_s``."""
-    for s in range(s_joints.size):
-        j = s_joints[s]
-        row, contacts = 0.0, 0.0
-        for a in range(dw.size):
-            row += mass_matrix[j, a] * dw[a]
-        for c in range(cforce.size):
-            contacts += cg[c, j] * cforce[c]
-        tau_s[s] = row / h + contacts - external[j]
 
 
 @kernel

@@ -16,8 +16,6 @@ numpy reference path and of Bullet's contact; the tests hold the two to each oth
 from __future__ import annotations
 
 
-import numpy as np
-
 from emg_hand_sim.common import jit
 from emg_hand_sim.common.jit import kernel
 from emg_hand_sim.hand import bond_graph
@@ -25,8 +23,7 @@ from emg_hand_sim.simulator import actuation, dynamics, kinematics, tree_ldl
 from emg_hand_sim.simulator import contact_kernel as ck
 from emg_hand_sim.simulator.actuation import joint_step
 from emg_hand_sim.simulator.dynamics import apparent_inertia, runaway_joint
-from emg_hand_sim.simulator.kinematics import (contact_normals, contact_wrenches,
-                                               resolve_rows, state_kernel)
+from emg_hand_sim.simulator.kinematics import contact_wrenches, state_kernel
 
 
 class CompiledStep:
@@ -77,17 +74,13 @@ def hand_step(inertia_due, parent, dof, joint_pos, joint_rot, axis, mass, com, i
     n = ck.find_contacts_in_frames(rows, R, seg_links, seg_radii, seg_bound, obj, obj_u,
                                    obj_has, pair_i, pair_j, pair_bound, pair_active, pair_u,
                                    pair_has, J, chain, prm, search, ij, vec, s)
-    centre = obj[ck.OBJ_POS:ck.OBJ_POS + 3]
     contact_torque[:] = 0.0
-    contact_wrenches(parent, dof, axis, R, origin, seg_links, ij[:n], vec[:n], centre,
-                     contact_torque, wrench)
-    g, force = np.empty((n, q.size)), np.zeros(n)
-    contact_normals(parent, dof, axis, R, origin, seg_links, ij[:n], vec[:n], s[:n], g)
+    contact_wrenches(parent, dof, axis, R, origin, seg_links, ij[:n], vec[:n],
+                     obj[ck.OBJ_POS:ck.OBJ_POS + 3], contact_torque, wrench)
     external = G + contact_torque - C
     dw = joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
                     s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, q, qd,
-                    M, joint_parent, external, g, s[:n, 2], s[:n, 3], force, torque, effort)
-    n = resolve_rows(ij[:n], vec[:n], s[:n], force, g, centre, contact_torque, wrench)
+                    M, joint_parent, external, torque, effort)
     for a in range(q.size):
         qd[a] += dw[a]
         q[a] += h * qd[a]

@@ -28,7 +28,7 @@ class CompiledContacts:
         rows = S + P          # at most one contact per segment with the object, per pair
         self.ij = np.zeros((rows, 2), dtype=np.int64)
         self.vec = np.zeros((rows, 4, 3))
-        self.s = np.zeros((rows, 4))
+        self.s = np.zeros((rows, 2))
 
     @staticmethod
     def _parameters(scene: ContactScene) -> np.ndarray:

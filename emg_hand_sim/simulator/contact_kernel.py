@@ -319,56 +319,43 @@ def _pair_mobility(links, seg_links, chain, J, obj, i, j, pa, pb, n):
 
 
 @kernel
-def _contact_force(v, n, delta, inv_m, prm, resolved, f, law):
-    """The viscoelastic law (contact.viscoelastic_force) for one step, for the velocity v
-    of b's point relative to a's, the normal n and Δ; the pair's mobility ``inv_m``.
-    Returns (whether the contact has a force now or to resolve, its normal force known
-    now); F_est = max(0, -k Δ - c v_n).
-
-    ``resolved`` (a segment against the object): the normal force at the end of the step
-    is ``F = E - D dv_n`` (backward Euler of the spring and damper, dv_n the step's change
-    of the normal velocity), ``E = -k (Δ + h v_n) - c v_n``, ``D = c + h k``, into
-    ``law``; the joints' implicit step resolves it, so that a static load F rests at the
-    penetration F / k. Otherwise (two segments) the spring-damper is integrated over the
-    pair's effective mass m, ``F_est / (1 + h D / m)``, law (0, 0). Into ``f``: the force
-    on b known now, friction from F_est (and the normal force of two segments); friction
-    at most stops the slip within the step."""
-    k, c, h = prm[PRM_STIFFNESS], prm[PRM_DAMPING], prm[PRM_H]
+def _contact_force(v, n, delta, inv_m, prm, f):
+    """The viscoelastic law (contact.viscoelastic_force) with the normal spring-damper
+    integrated implicitly over the pair's effective mass and friction that at most stops
+    the slip within the step: the force on b into f; its normal part (0: no force)."""
     v_n = n[0] * v[0] + n[1] * v[1] + n[2] * v[2]
-    fn = max(0.0, -k * delta - c * v_n)
-    law[0], law[1] = -k * (delta + h * v_n) - c * v_n, c + h * k
-    if not resolved:
-        law[0], law[1] = 0.0, 0.0
-    if fn <= 0 and law[0] <= 0:
-        return False, 0.0
+    fn = max(0.0, -prm[PRM_STIFFNESS] * delta - prm[PRM_DAMPING] * v_n)
+    if fn <= 0:
+        return 0.0
     t0, t1, t2 = v[0] - v_n * n[0], v[1] - v_n * n[1], v[2] - v_n * n[2]     # slip velocity
     slip = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
-    gf = 0.0
+    ft0, ft1, ft2 = 0.0, 0.0, 0.0
     if slip >= 1e-12:
         gf = -prm[PRM_FRICTION] * fn * math.tanh(slip / prm[PRM_SLIP]) / slip
-    scale = 1.0 if resolved else 1.0 / (1.0 + h * (c + h * k) * inv_m)
+        ft0, ft1, ft2 = gf * t0, gf * t1, gf * t2
+    h = prm[PRM_H]
+    scale = 1.0 / (1.0 + h * (prm[PRM_DAMPING] + h * prm[PRM_STIFFNESS]) * inv_m)
+    fn *= scale
     ft_max = slip / (h * max(inv_m, MOBILITY_FLOOR))
-    ft_norm = abs(gf) * slip * scale
+    ft_norm = math.sqrt(ft0 * ft0 + ft1 * ft1 + ft2 * ft2) * scale
     ft_scale = scale * (ft_max / ft_norm if ft_norm > ft_max else 1.0)
-    normal = 0.0 if resolved else fn * scale
-    f[0] = normal * n[0] + ft_scale * gf * t0
-    f[1] = normal * n[1] + ft_scale * gf * t1
-    f[2] = normal * n[2] + ft_scale * gf * t2
-    return True, normal
+    f[0] = fn * n[0] + ft_scale * ft0
+    f[1] = fn * n[1] + ft_scale * ft1
+    f[2] = fn * n[2] + ft_scale * ft2
+    return fn
 
 
 @kernel
 def _force(links, seg_links, chain, J, obj, prm, i, j, pa, pb, n, delta, count, out_ij,
            out_vec, out_s):
     """The force of the contact (i, j; j = -1 the object) into row ``count`` of the
-    outputs; returns the new count (unchanged if the contact has nothing to resolve). The
-    relative velocity and the force go straight into the row's (unused) slots; Δ, the
-    normal force and the law to resolve (E, D) into its ``out_s`` row."""
+    outputs; returns the new count (unchanged if the contact pushes with no force). The
+    relative velocity and the force go straight into the row's (unused) slots."""
     v, f = out_vec[count, 3], out_vec[count, 2]
     _relative_velocity(links, seg_links, obj, i, j, pa, pb, v)
     inv_m = _pair_mobility(links, seg_links, chain, J, obj, i, j, pa, pb, n)
-    found, fn = _contact_force(v, n, delta, inv_m, prm, j < 0, f, out_s[count, 2:4])
-    if not found:
+    fn = _contact_force(v, n, delta, inv_m, prm, f)
+    if fn <= 0:
         return count
     out_ij[count, 0] = i
     out_ij[count, 1] = j
@@ -397,9 +384,8 @@ def find_contacts(links, seg_links, seg_radii, seg_bound, obj, obj_u, obj_has,
 
     Outputs, one row per contact with a force, the count returned: ``out_ij`` segment
     and other body (-1 the object); ``out_vec`` the point on a, on b, the normal from a
-    to b and the force on b [N] (-force on a) known now; ``out_s`` Δ [m], the normal
-    force known now [N] and the law of the normal force to resolve, E [N] and D [N s/m]
-    (:func:`_contact_force`)."""
+    to b and the force on b [N] (-force on a); ``out_s`` Δ [m] and the normal force
+    [N]."""
     Rl = np.empty((links.shape[0], 3, 3))
     for li in range(links.shape[0]):
         quat_to_matrix(links[li, 3:7], Rl[li])

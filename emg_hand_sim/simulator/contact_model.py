@@ -42,9 +42,8 @@ class ContactRecord:
 
 def no_contacts():
     """No contact rows: (segment, other body) (0, 2); points on a and b, normal, force on
-    b (0, 4, 3); Δ, normal force and the normal force's law to resolve E, D (0, 4; D = 0:
-    nothing to resolve, the force is the row's)."""
-    return np.zeros((0, 2), dtype=np.int64), np.zeros((0, 4, 3)), np.zeros((0, 4))
+    b (0, 4, 3); Δ and normal force (0, 2)."""
+    return np.zeros((0, 2), dtype=np.int64), np.zeros((0, 4, 3)), np.zeros((0, 2))
 
 
 @dataclass

@@ -143,41 +143,35 @@ class NumpyContacts:
                 # least principal moment.
                 rxn = cross3(sub3(pb, obj_state[0]), n)
                 inv_m += 1.0 / s.obj_mass + dot3(rxn, rxn) / s.obj_inertia_min
-            f, fn, law = self.contact_force(delta, n, sub3(vb, va), inv_m, j < 0)
+            f, fn = self.contact_force(delta, n, sub3(vb, va), inv_m)
             if f is None:
                 continue
-            rows.append((i, j, pa, pb, n, f, delta, fn, *law))
+            rows.append((i, j, pa, pb, n, f, delta, fn))
         return _rows(rows)
 
-    def contact_force(self, delta, n, v_rel, inv_m, resolved):
-        """(the force on b known now, None without a contact; its normal part [N]; the
-        law (E, D) of the normal force the joints' step resolves).
+    def contact_force(self, delta, n, v_rel, inv_m):
+        """The force on b (None when the contact pulls) and its normal part [N].
 
-        Stiff penalty springs on light phalanges. Against the object (``resolved``) the
-        normal spring-damper is integrated implicitly with the joints: its force at the end
-        of the step is ``E - D dv_n``, ``E = -k (Δ + h v_n) - c v_n``, ``D = c + h k``, and
-        the force known now is the friction alone. Between two digits it is integrated
-        over the pair's effective mass m: the force becomes F / (1 + h (c + h k) / m).
-        Friction: the regularised Coulomb law on F = max(0, -k Δ - c v_n) is a stiff
-        damper at low slip speeds (mu F / v_s); it may at most stop the tangential slip
-        within the step."""
+        Stiff penalty springs on light phalanges: the normal spring-damper is integrated
+        implicitly (backward Euler along the normal with the pair's effective mass m): the
+        force becomes F / (1 + h (c + h k) / m). Exact for one mass on a spring. Friction:
+        the regularised Coulomb law is a stiff damper at low slip speeds (mu F_n / v_s); it
+        may at most stop the tangential slip within the step."""
         prm, h = self.scene.params, self.scene.dt
-        k, c = prm.stiffness, prm.damping
         fn, ft = viscoelastic_force(delta, n, v_rel, prm)
+        if fn <= 0:
+            return None, 0.0
+        scale = 1.0 / (1.0 + h * (prm.damping + h * prm.stiffness) * inv_m)
+        fn *= scale
         v_n = dot3(n, v_rel)
-        law = (-k * (delta + h * v_n) - c * v_n, c + h * k) if resolved else (0.0, 0.0)
-        if fn <= 0 and law[0] <= 0:
-            return None, 0.0, law
-        scale = 1.0 if resolved else 1.0 / (1.0 + h * (c + h * k) * inv_m)
         vt = (v_rel[0] - v_n * n[0], v_rel[1] - v_n * n[1], v_rel[2] - v_n * n[2])
         slip = math.sqrt(dot3(vt, vt))
         ft_max = slip / (h * max(inv_m, MOBILITY_FLOOR))
         ft_norm = math.sqrt(dot3(ft, ft)) * scale
         ft_scale = scale * (ft_max / ft_norm if ft_norm > ft_max else 1.0)
-        normal = 0.0 if resolved else fn * scale
-        f = (normal * n[0] + ft_scale * ft[0], normal * n[1] + ft_scale * ft[1],
-             normal * n[2] + ft_scale * ft[2])                # on b; -f on segment a
-        return f, normal, law
+        f = (fn * n[0] + ft_scale * ft[0], fn * n[1] + ft_scale * ft[1],
+             fn * n[2] + ft_scale * ft[2])                   # on b; -f on segment a
+        return f, fn
 
 
 def _rows(rows):

@@ -443,54 +443,6 @@ def contact_wrenches(parent, dof, axis, R, origin, seg_links, ij, vec, centre, t
             wrench[3 + k] += moment[k]
 
 
-@kernel
-def contact_normals(parent, dof, axis, R, origin, seg_links, ij, vec, s, g):
-    """Row r of ``g`` (rows, joints): for a contact row to resolve (its law's D,
-    ``s[r, 3]``, positive), J_a^T n, the joints' torques of a unit force along its normal
-    n on segment a at its point; zero otherwise. The joints' implicit step takes it as
-    the contact's lever: the normal velocity changes by -g . dw, the joints get -g F."""
-    g[:, :] = 0.0
-    for r in range(ij.shape[0]):
-        if s[r, 3] > 0.0:
-            add_generalised_force(parent, dof, axis, R, origin, seg_links[ij[r, 0]],
-                                  vec[r, 0], vec[r, 2], g[r])
-
-
-@kernel
-def resolve_rows(ij, vec, s, force, g, centre, torque, wrench):
-    """The resolved rows' normal force ``force`` (from the joints' implicit step) into the
-    contact rows: their normal force, their force on b, the joints' torques (-g F added to
-    ``torque``) and the object's force and moment about ``centre`` (added to
-    ``wrench``); rows left without any force are dropped (a contact that lets go within
-    the step keeps the friction it had for that step). Returns the number of rows left."""
-    kept = 0
-    for r in range(ij.shape[0]):
-        if s[r, 3] > 0.0:
-            f = max(force[r], 0.0)
-            if f == 0.0 and vec[r, 3, 0] == 0.0 and vec[r, 3, 1] == 0.0 \
-                    and vec[r, 3, 2] == 0.0:
-                continue
-            s[r, 1] = f
-            for a in range(g.shape[1]):
-                torque[a] -= g[r, a] * f
-            arm = np.empty(3)
-            for a in range(3):
-                vec[r, 3, a] += f * vec[r, 2, a]
-                arm[a] = vec[r, 1, a] - centre[a]
-            wrench[0] += f * vec[r, 2, 0]
-            wrench[1] += f * vec[r, 2, 1]
-            wrench[2] += f * vec[r, 2, 2]
-            wrench[3] += f * (arm[1] * vec[r, 2, 2] - arm[2] * vec[r, 2, 1])
-            wrench[4] += f * (arm[2] * vec[r, 2, 0] - arm[0] * vec[r, 2, 2])
-            wrench[5] += f * (arm[0] * vec[r, 2, 1] - arm[1] * vec[r, 2, 0])
-        if kept != r:
-            ij[kept] = ij[r]
-            vec[kept] = vec[r]
-            s[kept] = s[r]
-        kept += 1
-    return kept
-
-
 class Kinematics:
     """The chain's link states, mass matrix and gravity torques, computed in machine code
     from the joints' positions and velocities."""
@@ -537,15 +489,6 @@ class Kinematics:
         c = self.chain
         contact_wrenches(c.parent, c.dof, c.axis, self.R, self.origin, seg_links, ij, vec,
                          centre, torque, wrench)
-
-    def contact_normals(self, seg_links, ij, vec, s) -> np.ndarray:
-        """:func:`contact_normals` at the pose of the last :meth:`link_rows` (a new
-        array)."""
-        c = self.chain
-        g = np.zeros((ij.shape[0], self.M.shape[0]))
-        contact_normals(c.parent, c.dof, c.axis, self.R, self.origin, seg_links, ij, vec, s,
-                        g)
-        return g
 
     def velocity_torque(self, qd) -> np.ndarray:
         """The Coriolis and centrifugal torques C by joint position (``M qdd + C`` is the

@@ -47,7 +47,6 @@ from emg_hand_sim.simulator.contact_model import (ContactRecord, ContactScene, T
                                                   no_contacts, segment_chains,
                                                   self_contact_pairs)
 from emg_hand_sim.simulator.dynamics import JointDynamics, runaway_joint
-from emg_hand_sim.simulator.kinematics import resolve_rows
 from emg_hand_sim.simulator.geometry import dot3
 from emg_hand_sim.simulator.scene import ObjectSpec
 
@@ -370,7 +369,7 @@ class HandSimulation:
         n, runaway = self._compiled_step(due)
         # The rows are copied from the kernel's buffers only when asked for (contacts).
         self._contact_rows, self._n_contacts, self._contacts = None, n, None
-        if obj_state is not None:
+        if n and obj_state is not None:
             self._apply_wrench(obj_state[0])
         return runaway
 
@@ -385,17 +384,14 @@ class HandSimulation:
         self._steps += 1
         # The contacts first: their torques on the joints enter the joints' balance.
         self._contact_torque[:] = 0.0
-        contacts = None
         if self.contact_backend is not None:
-            contacts = self._find_contacts(links)
+            self._apply_contacts(links)
         else:
             self._read_bullet_contacts()
         d = self.dynamics
         external = d.gravity_torque + self._contact_torque - d.velocity_torque
         dw = self.actuation.torques(self.actuator_torque, pos, vel, d.mass_matrix, external,
-                                    self._torque, self.applied, contacts)
-        if contacts is not None:
-            self._resolve_contacts(*contacts)
+                                    self._torque, self.applied)
         if self.bullet_contact:
             self.pb.setJointMotorControlArray(self.hand, self.joint_ids,
                                               self.pb.TORQUE_CONTROL,
@@ -423,35 +419,24 @@ class HandSimulation:
                 return "the object's velocity exploded"
         return None
 
-    def _find_contacts(self, links):
-        """The paper's contact model for one step, before the joints' step: every hand
-        ellipsoid against the object, and the fingertips of neighbouring digits against
-        each other. The forces known now (friction, and the normal force between
-        digits) go to the joints as their torques (J^T F) and to the object's wrench;
-        returns the contacts whose normal force the joints' step resolves, as
-        :meth:`JointActuation.torques` takes them."""
+    def _apply_contacts(self, links) -> None:
+        """The paper's contact model for one step: every hand ellipsoid against the
+        object, and the fingertips of neighbouring digits against each other. Each
+        contact's force on the hand goes to the joints as their torques (J^T F); on the
+        object, all of them as one force at its centre and one torque."""
         obj_state = self.object_state()
-        ij, vec, sv = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
-                                           self.tracked)
-        self._contact_rows, self._contacts = (ij, vec, sv), None
-        self._centre = self._no_centre if obj_state is None \
-            else np.asarray(obj_state[0], float)
+        rows = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
+                                    self.tracked)
+        self._contact_rows, self._contacts = rows, None
+        ij, vec, _ = rows
+        if not len(ij):
+            return
+        centre = self._no_centre if obj_state is None else np.asarray(obj_state[0], float)
         # On every joint between a segment and the forearm, the wrist's included.
-        kin = self.dynamics.kinematics
-        kin.contact_wrenches(self._seg_links, ij, vec, self._centre, self._contact_torque,
-                             self._wrench)
-        g = kin.contact_normals(self._seg_links, ij, vec, sv)
-        return g, sv[:, 2].copy(), sv[:, 3].copy(), np.zeros(len(ij))
-
-    def _resolve_contacts(self, g, law_e, law_d, force) -> None:
-        """The resolved normal forces into the contact rows, the joints' contact torques
-        and the object's wrench, which goes to Bullet."""
-        ij, vec, sv = self._contact_rows
-        n = resolve_rows(ij, vec, sv, force, g, self._centre, self._contact_torque,
-                         self._wrench)
-        self._contact_rows = (ij[:n], vec[:n], sv[:n])
-        if self.object is not None:
-            self._apply_wrench(self._centre)
+        self.dynamics.kinematics.contact_wrenches(self._seg_links, ij, vec, centre,
+                                                  self._contact_torque, self._wrench)
+        if obj_state is not None:
+            self._apply_wrench(obj_state[0])
 
     def _apply_wrench(self, centre) -> None:
         """The contacts' force and torque on the object (:attr:`_wrench`) to Bullet, the
@@ -475,7 +460,7 @@ class HandSimulation:
                 ContactRecord(self.segments[i].name,
                               self.obj_spec.name if j < 0 else self.segments[j].name,
                               pa, pb, n, float(delta), float(fn), f)
-                for (i, j), (pa, pb, n, f), (delta, fn) in zip(ij.tolist(), vec, sv[:, :2])]
+                for (i, j), (pa, pb, n, f), (delta, fn) in zip(ij.tolist(), vec, sv)]
         return self._contacts
 
     def _read_bullet_contacts(self) -> None:
