@@ -12,6 +12,9 @@ The same scenario also runs on the contact model's numpy reference path
 (``contact_backend="numpy"``), to show what the compiled kernel
 (emg_hand_sim.simulator.contact_kernel) saves.
 
+Each timing is the fastest of REPEATS runs of the same deterministic work, so that
+another process's burst on this shared machine does not set the figure.
+
 Last line: ``sim_rtf_at_1khz: X`` (simulated seconds per wall-clock second).
 """
 import sys
@@ -25,6 +28,7 @@ from emg_hand_sim.hand.model import DIGITS  # noqa: E402
 from emg_hand_sim.simulator.simulation import HandSimulation, SimConfig  # noqa: E402
 
 SECONDS = 10.0
+REPEATS = 3
 
 
 def run_scenario(sim, n: int) -> float:
@@ -110,12 +114,19 @@ def bare_urdf_with_limits(n: int) -> float:
             pb.disconnect(client)
 
 
-def main() -> None:
+def model_run(n: int) -> tuple[float, int, int]:
+    """The wall time [s] of the scenario on a fresh simulation, its contacts at the end
+    and its resets."""
     sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
+    try:
+        return run_scenario(sim, n), len(sim.contacts), sim.resets
+    finally:
+        sim.close()
+
+
+def main() -> None:
     n = int(SECONDS * 1000)
-    t_model = run_scenario(sim, n)
-    contacts = len(sim.contacts)
-    resets = sim.resets
+    t_model, contacts, resets = min(model_run(n) for _ in range(REPEATS))
     sim_numpy = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid",
                                          contact_backend="numpy"))
     t_numpy = run_scenario(sim_numpy, n)
@@ -124,13 +135,13 @@ def main() -> None:
     # table (the client the model keeps it in, never stepped by the model), only
     # stepSimulation.
     sim2 = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
-    t_bare = bare_steps(sim2.pb, sim2.hand_client, n)
-    sim.close()
+    t_bare = min(bare_steps(sim2.pb, sim2.hand_client, n) for _ in range(REPEATS))
     sim2.close()
     t_limits = bare_urdf_with_limits(n)
     parts = breakdown(n)
     rtf, rtf_bare = SECONDS / t_model, SECONDS / t_bare
-    print(f"{SECONDS:g} s simulated at 1 kHz: paper's model {t_model:.2f} s wall "
+    print(f"{SECONDS:g} s simulated at 1 kHz (fastest of {REPEATS} runs): paper's model "
+          f"{t_model:.2f} s wall "
           f"({t_model / n * 1e6:.0f} us per step, {contacts} contacts at the end, "
           f"{resets} resets)")
     print(f"the same on the contact model's numpy reference path: {t_numpy:.2f} s wall "

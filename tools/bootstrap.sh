@@ -78,7 +78,7 @@ for d in "$VIRTUAL_ENV"/lib/python3*/site-packages/ros_*.libs; do
 done
 export LD_LIBRARY_PATH="${ros_lib}${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 
-# 3. numba compiles the simulator's contact kernel on first use (~10 s here) and caches it
+# 3. numba compiles the simulator's kernels on first use (about 1.5 min here) and caches them
 # beside the installed module: do it now, once, rather than in the first hand_sim started.
 if [ "${MYO_HAND_SKIP_BUILD:-0}" != 1 ]; then
   if ! (cd / && python -c "from emg_hand_sim.simulator.simulation import HandSimulation
