@@ -35,6 +35,7 @@
   <exec_depend>python3-ray-pip</exec_depend>
   <exec_depend>python3-pyarrow-pip</exec_depend>
   <exec_depend>python3-tqdm-pip</exec_depend>
+  <exec_depend>python3-brainflow-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -17,5 +17,5 @@ setup(
                                     "grasp_controller*"]),
     install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "PyWavelets>=1.4",
                       "pybullet>=3.2", "numba>=0.58", "matplotlib>=3.7", "rosbags>=0.10",
-                      "mcap>=1.2"],
+                      "mcap>=1.2", "brainflow>=5.12"],
 )

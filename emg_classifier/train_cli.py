@@ -4,6 +4,7 @@ evaluation on held-out data, and write a model file.
     emg-train synthetic [--config config/calibration.yaml] --out model.json
     emg-train bag CALIBRATION_BAG [--heldout BAG] --out model.json
     emg-train csv FOLDER --sample-rate 1000 [--heldout FOLDER] --out model.json
+    emg-train evaluate MODEL RECORDING [--sample-rate 1000]
 
 synthetic
     a calibration session of the synthetic forearm scripted by the config file, evaluated
@@ -15,6 +16,10 @@ bag
 csv
     one CSV per class and repetition, ``<class>_<repetition>.csv`` (rows samples, columns
     channels, volts); held out: ``--heldout``, or else each class's highest repetition.
+evaluate
+    the accuracy of a model on a labelled recording (a bag with its cues, or a folder of
+    CSV files as above, ``--sample-rate`` given), through the pipeline the model was
+    trained with; the same report as the training's held-out evaluation.
 
 Raw recordings go through the same filters, windows and features as the live node. The
 pipeline and training settings come from the config file (``pipeline``, ``training``).
@@ -30,6 +35,7 @@ import numpy as np
 import yaml
 
 from emg_classifier.evaluation import format_report
+from emg_classifier.model import ClassifierModel
 from emg_classifier.pipeline import PipelineConfig
 from emg_classifier.training import (LabelledWindows, TrainingConfig, assess, augmented_windows,
                                      csv_sessions, synthetic_session, train, windows_of)
@@ -145,9 +151,52 @@ def csv_sets(a, cfg: dict, pipe, shifts, ex):
 SOURCES = {"synthetic": synthetic_sets, "bag": bag_sets, "csv": csv_sets}
 
 
+def recording_windows(path, sample_rate: float, pipe, exclusion: float) -> LabelledWindows:
+    """The labelled windows of a recording: a folder of CSV files (``sample_rate``
+    needed) or a bag with its cues."""
+    path = Path(path)
+    if path.is_dir() and any(path.glob("*.csv")):
+        if sample_rate <= 0:
+            raise SystemExit("emg-train evaluate: CSV files need --sample-rate")
+        recs = [r for _, r in csv_sessions(path, sample_rate)]
+        return LabelledWindows.concat([windows_of(r, pipe, 0.0) for r in recs])
+    rec = recording_from_bag(path)
+    if not rec.labels:
+        raise SystemExit(f"emg-train: {path} has no intent cues on /emg/intent")
+    return windows_of(rec, pipe, exclusion)
+
+
+def evaluate_model(argv) -> int:
+    """``emg-train evaluate MODEL RECORDING``: print the model's accuracy on it."""
+    ap = argparse.ArgumentParser(prog="emg-train evaluate",
+                                 description="a model's accuracy on a labelled recording")
+    ap.add_argument("model", help="model file (emg-train's)")
+    ap.add_argument("recording", help="bag, or folder of <class>_<rep>.csv files")
+    ap.add_argument("--sample-rate", type=float, default=0.0, help="[Hz] of the CSV files")
+    ap.add_argument("--transition-exclusion", type=float, default=0.3,
+                    help="[s] windows this soon after a cue change are left out (bags)")
+    a = ap.parse_args(argv)
+    model = ClassifierModel.load(a.model)
+    names = {f.name for f in fields(PipelineConfig)}
+    pipe = PipelineConfig(**{k: v for k, v in model.pipeline.items() if k in names})
+    data = recording_windows(a.recording, a.sample_rate, pipe, a.transition_exclusion)
+    if list(data.channel_names) != list(model.channel_names):
+        raise SystemExit(f"emg-train evaluate: {a.recording} has the channels "
+                         f"{list(data.channel_names)}, the model {list(model.channel_names)}")
+    print(f"model {a.model} on {a.recording}:")
+    print(format_report(assess(model, data)))
+    return 0
+
+
 def run(argv=None) -> int:
-    """``emg-train``: train, evaluate on the held-out windows, write the model."""
-    ap = argparse.ArgumentParser(prog="emg-train", description=__doc__.split("\n\n")[0])
+    """``emg-train``: train, evaluate on the held-out windows, write the model (or, with
+    ``evaluate``, evaluate a model)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["evaluate"]:
+        return evaluate_model(argv[1:])
+    ap = argparse.ArgumentParser(prog="emg-train", description=__doc__.split("\n\n")[0],
+                                 epilog="emg-train evaluate MODEL RECORDING [--sample-rate "
+                                 "HZ]: a model's accuracy on a labelled recording")
     ap.add_argument("source", choices=tuple(SOURCES))
     ap.add_argument("path", nargs="?", help="bag or CSV folder (bag, csv)")
     ap.add_argument("--config", default=None, help="calibration config (YAML)")

@@ -247,3 +247,34 @@ def test_features_beyond_the_models_range_are_a_rejected_decision():
     assert 0.0 <= sv.confidence <= 1.0
     after = b.update(close[-1])
     assert after.decision == before.decision == "hand_close" and not after.rejected
+
+
+def test_emg_train_evaluate_gives_the_trainings_held_out_report(tmp_path, capsys):
+    """A model trained on CSV files, then evaluated alone on its held-out files: the same
+    report the training printed; on a recording of other channels, one line and exit 2."""
+    from emg_hand_sim.forearm.synthesis import SyntheticForearm
+    folder, held = tmp_path / "csv", tmp_path / "held"
+    folder.mkdir()
+    held.mkdir()
+    for rep in (1, 2, 3):
+        arm = SyntheticForearm(ForearmConfig(session_seed=rep))
+        for cls in ("rest", "hand_open", "hand_close"):
+            arm.set_intent(cls, 0.6)
+            x = arm.generate(2000)
+            np.savetxt(folder / f"{cls}_{rep}.csv", x, delimiter=",")
+            if rep == 3:
+                np.savetxt(held / f"{cls}_{rep}.csv", x, delimiter=",")
+    model = tmp_path / "model.json"
+    assert train_cli(["csv", str(folder), "--sample-rate", "1000", "--out", str(model)]) == 0
+    trained = capsys.readouterr().out
+    report = trained.split("held-out evaluation:\n")[1].split("\nwrote")[0]
+    assert train_cli(["evaluate", str(model), str(held), "--sample-rate", "1000"]) == 0
+    evaluated = capsys.readouterr().out
+    assert evaluated.split(":\n", 1)[1].strip() == report.strip()
+    assert "windows " in evaluated and "accuracy " in evaluated
+    # Four channels are not the model's eight.
+    other = tmp_path / "other"
+    other.mkdir()
+    np.savetxt(other / "rest_1.csv", np.zeros((2000, 4)), delimiter=",")
+    with pytest.raises(SystemExit, match="channels"):
+        train_cli(["evaluate", str(model), str(other), "--sample-rate", "1000"])

@@ -16,6 +16,8 @@ NODES = {
     "emg_source": "emg_hand_sim.nodes.emg_source",
     "emg_features": "emg_classifier.nodes.emg_features",
     "emg_replay": "emg_hand_sim.nodes.emg_replay",
+    "emg_brainflow": "emg_hand_sim.nodes.emg_brainflow",
+    "intent_keyboard": "emg_hand_sim.nodes.intent_keyboard",
     "bag_recorder": "emg_hand_sim.nodes.bag_recorder",
     "emg_classifier": "emg_classifier.nodes.emg_classifier",
     "hand_sim": "emg_hand_sim.nodes.hand_sim",

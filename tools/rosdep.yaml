@@ -62,3 +62,13 @@ python3-tqdm-pip:
   ubuntu:
     pip:
       packages: [tqdm]
+python3-brainflow-pip:
+  debian:
+    pip:
+      packages: [brainflow]
+  fedora:
+    pip:
+      packages: [brainflow]
+  ubuntu:
+    pip:
+      packages: [brainflow]

@@ -1,0 +1,227 @@
+"""The BrainFlow board stream (emg_hand_sim.devices.brainflow_board) without hardware:
+BrainFlow's synthetic board, its playback of a file BrainFlow wrote, and a scripted board
+for the faults a real one has (lost packages, garbage, silence). Only boards that need no
+network."""
+import time
+
+import numpy as np
+import pytest
+
+from emg_hand_sim.devices.brainflow_board import (MICROVOLT, PLAYBACK_FILE_BOARD,
+                                                  SYNTHETIC_BOARD, BoardConnection,
+                                                  BoardFault, BoardReader, BoardSpec,
+                                                  Chunker)
+
+pytest.importorskip("brainflow")
+
+
+def stream(connection, seconds, chunk_samples=6):
+    """Open, read for ``seconds`` (every 20 ms), close: the chunks and the samples."""
+    reader = BoardReader(connection)
+    chunker = Chunker(connection.sample_rate, chunk_samples)
+    connection.open()
+    chunks, reads = [], []
+    try:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            time.sleep(0.02)
+            s = reader.read()
+            reads.append(s)
+            chunks += chunker.add(s, 0.0)
+    finally:
+        connection.close()
+    return chunks, reads
+
+
+def test_the_synthetic_board_streams_its_emg_channels_in_volts_on_a_sample_clock():
+    from brainflow.board_shim import BoardShim
+    c = BoardConnection(BoardSpec(SYNTHETIC_BOARD))
+    assert c.channels == BoardShim.get_emg_channels(SYNTHETIC_BOARD)
+    assert c.sample_rate == 250.0
+    chunks, reads = stream(c, 1.5)
+    assert sum(r.lost for r in reads) == 0 and sum(r.rejected for r in reads) == 0
+    assert len(chunks) > 30
+    stamps = np.array([s for s, _, _ in chunks])
+    # Each chunk starts where the last ended, on the sample clock (not on arrival), to the
+    # resolution of a float at Unix time (0.24 us).
+    k = np.arange(len(stamps))
+    assert np.abs(stamps - stamps[0] - k * 6 / 250.0).max() < 1e-6
+    assert stamps[0] == pytest.approx(reads[0].first_time, abs=1e-6)
+    assert [q for _, q, _ in chunks] == list(range(len(chunks)))
+    data = np.vstack([rows for _, _, rows in chunks])
+    assert data.shape[1] == len(c.channels)
+    # BrainFlow's synthetic EMG is tens of microvolts: volts now.
+    assert 1e-6 < np.abs(data).max() < 1e-3
+    # The chunks hold the samples read, in order.
+    read = np.vstack([r.data for r in reads])
+    assert np.array_equal(data, read[:len(data)])
+
+
+def test_a_playback_board_gives_back_the_file_brainflow_wrote_sample_for_sample(tmp_path):
+    from brainflow.board_shim import BoardShim, BrainFlowInputParams
+    from brainflow.data_filter import DataFilter
+    shim = BoardShim(SYNTHETIC_BOARD, BrainFlowInputParams())
+    shim.prepare_session()
+    shim.start_stream()
+    time.sleep(1.0)
+    recorded = shim.get_board_data()
+    shim.stop_stream()
+    shim.release_session()
+    path = tmp_path / "session.csv"
+    DataFilter.write_file(recorded, str(path), "w")
+    on_file = DataFilter.read_file(str(path))
+    c = BoardConnection(BoardSpec(PLAYBACK_FILE_BOARD,
+                                  {"file": str(path), "master_board": SYNTHETIC_BOARD}))
+    assert c.sample_rate == 250.0 and c.channels == BoardShim.get_emg_channels(SYNTHETIC_BOARD)
+    _, reads = stream(c, 1.6)
+    played = np.vstack([r.data for r in reads if len(r.data)])
+    expected = on_file[c.channels].T * MICROVOLT
+    assert len(played) == len(expected) > 200
+    assert np.array_equal(played, expected)
+
+
+class ScriptedConnection:
+    """A board that gives what the test scripted: rows 0 (package counter), 1-2 (EMG), 3
+    (timestamp)."""
+
+    sample_rate = 100.0
+    channels = [1, 2]
+    timestamp_row = 3
+    counter_row = 0
+
+    def __init__(self, reads):
+        self.reads = list(reads)
+
+    def read(self):
+        if not self.reads:
+            raise BoardFault("no more")
+        return self.reads.pop(0)
+
+
+def board_rows(counters, t0=1000.0, rate=100.0, value=1.0):
+    n = len(counters)
+    return np.vstack([np.asarray(counters, float), np.full(n, value), np.full(n, -value),
+                      t0 + np.arange(n) / rate])
+
+
+def test_lost_packages_make_the_next_chunk_start_later():
+    # 0..9, then 13.. (3 lost), then across the counter's wrap at 256 with 2 lost.
+    reads = [board_rows(range(10)), board_rows(range(13, 20)),
+             board_rows([254, 255, 2, 3])]
+    reader = BoardReader(ScriptedConnection(reads))
+    chunker = Chunker(100.0, 4)
+    chunks, lost = [], []
+    for _ in reads:
+        s = reader.read()
+        lost.append(s.lost)
+        chunks += chunker.add(s, 0.5)
+    assert lost == [0, 3, 234 + 2]
+    starts = [round((stamp - 1000.5) * 100) for stamp, _, _ in chunks]
+    sizes = [len(rows) for _, _, rows in chunks]
+    # Full chunks of 4 samples; before a gap what is pending goes out shorter; after it
+    # the sample clock has moved on by the samples lost.
+    assert starts[:3] == [0, 4, 8] and sizes[:3] == [4, 4, 2]
+    assert starts[3] == 13
+    assert [q for _, q, _ in chunks] == list(range(len(chunks)))
+    assert np.all(np.vstack([r for _, _, r in chunks]) == [MICROVOLT, -MICROVOLT])
+
+
+def test_a_repeated_package_is_not_a_loss():
+    reader = BoardReader(ScriptedConnection([board_rows([5, 6, 6, 7])]))
+    assert reader.read().lost == 0
+
+
+def test_garbage_samples_are_rejected_and_the_rest_kept():
+    rows = board_rows(range(8))
+    rows[1, 2] = np.nan
+    rows[2, 5] = np.inf
+    s = BoardReader(ScriptedConnection([rows])).read()
+    assert s.rejected == 2 and len(s.data) == 6 and np.isfinite(s.data).all()
+    # The package counter says the two were lost: the chunks after them start later.
+    assert s.lost == 2
+
+
+def test_a_read_without_the_boards_rows_is_a_fault():
+    with pytest.raises(BoardFault, match="rows"):
+        BoardReader(ScriptedConnection([np.zeros((2, 5))])).read()
+
+
+def test_a_board_that_does_not_open_is_a_fault():
+    # A playback board with no file: BrainFlow refuses to prepare its session.
+    c = BoardConnection(BoardSpec(PLAYBACK_FILE_BOARD, {"file": "/nonexistent/session.csv",
+                                                        "master_board": SYNTHETIC_BOARD}))
+    with pytest.raises(BoardFault, match="did not open"):
+        c.open()
+    c.close()
+
+
+CALIBRATION = {
+    # A short calibration of the synthetic forearm with the board's stream settings (8
+    # channels at 250 Hz): the classifier needs a model for that stream to take it.
+    "forearm": {"channels": 8, "sample_rate": 250.0, "session_seed": 1},
+    "heldout_forearm": {"channels": 8, "sample_rate": 250.0, "session_seed": 2},
+    "classes": ["rest", "hand_close"],
+    "protocol": {"repetitions": 1, "levels": [0.5], "hold": 1.0, "rest": 1.0,
+                 "heldout_repetitions": 1},
+    "pipeline": {"window_length": 0.2, "window_increment": 0.025, "features": "hudgins_rms"},
+    "training": {"shrinkage": "auto", "feature_transform": "log",
+                 "transition_exclusion": 0.3, "shift_augmentation": [0.0]},
+}
+
+
+def test_the_synthetic_board_drives_the_features_and_the_classifier(graph, ros_node, tmp_path):
+    """emg_brainflow on BrainFlow's synthetic board into emg_features and emg_classifier,
+    three processes: the chunks on the board's sample clock, one features message per
+    window increment, a sensing vector per window, no warnings."""
+    import yaml
+    from myo_hand.msg import EmgFeatures, EmgRaw, SensingVector
+
+    from emg_classifier.train_cli import run as train_cli
+    from harness import Collector, share, spin_until, wait_matched
+    cal = tmp_path / "calibration.yaml"
+    cal.write_text(yaml.safe_dump(CALIBRATION))
+    model = tmp_path / "board_model.json"
+    assert train_cli(["synthetic", "--config", str(cal), "--out", str(model)]) == 0
+    raws = Collector(ros_node, EmgRaw, "/emg/raw")
+    feats = Collector(ros_node, EmgFeatures, "/emg/features")
+    svs = Collector(ros_node, SensingVector, "/sensing_vector")
+    fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
+    cl = graph.start("emg_classifier", params_files=[share("config", "emg_classifier.yaml")],
+                     params={"model_file": str(model)}, node_name="emg_classifier")
+    bf = graph.start("emg_brainflow", params_files=[share("config", "emg_brainflow.yaml")],
+                     params={"channels": list(range(1, 9))}, node_name="emg_brainflow")
+    procs = [fe, cl, bf]
+    wait_matched(ros_node, svs.sub, procs=procs)
+    spin_until(ros_node, lambda: len(svs.msgs) > 0, 30, "the first sensing vector", procs)
+    t0, n_feats = time.monotonic(), len(feats.msgs)
+    spin_until(ros_node, lambda: time.monotonic() - t0 > 4.0, 10, "4 s of the stream", procs)
+    rate = (len(feats.msgs) - n_feats) / (time.monotonic() - t0)
+    for p in procs:
+        assert p.alive(), p.output()
+    raw = raws.msgs[-40:]
+    assert {m.num_samples for m in raw} == {6} and {m.sample_rate for m in raw} == {250.0}
+    assert list(raw[0].channel_names) == [f"ch{i}" for i in range(8)]
+    stamps = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in raw])
+    assert np.abs(np.diff(stamps) - 6 / 250.0).max() < 1e-6
+    assert np.all(np.diff([m.sequence for m in raw]) == 1)
+    # The window increment is 6 samples at 250 Hz (24 ms): a window every 24 ms of the
+    # stream, none missing, and about 41.7 a second of wall time.
+    last = feats.msgs[-100:]
+    assert np.all(np.diff([m.window_index for m in last]) == 1)
+    ends = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in last])
+    assert np.abs(np.diff(ends) - 6 / 250.0).max() < 1e-6
+    assert rate == pytest.approx(250.0 / 6, rel=0.3), rate
+    assert feats.msgs[-1].sample_rate == 250.0
+    assert len(svs.msgs) > 100
+    for p in procs:
+        p.stop()
+        assert "WARN" not in p.output() and "ERROR" not in p.output(), p.output()
+
+
+def test_an_unknown_board_or_a_playback_without_file_stops_the_node_with_exit_2(graph):
+    for params in ({"board_id": 999}, {"board_id": PLAYBACK_FILE_BOARD}):
+        p = graph.start("emg_brainflow", params=params, node_name="emg_brainflow")
+        p.popen.wait(timeout=30)
+        out = p.output()
+        assert p.popen.returncode == 2, out
+        assert ("board_id" in out or "'file'" in out) and "Traceback" not in out, out
