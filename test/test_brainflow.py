@@ -194,7 +194,7 @@ def test_the_synthetic_board_drives_the_features_and_the_classifier(graph, ros_n
     wait_matched(ros_node, svs.sub, procs=procs)
     spin_until(ros_node, lambda: len(svs.msgs) > 0, 30, "the first sensing vector", procs)
     t0, n_feats = time.monotonic(), len(feats.msgs)
-    spin_until(ros_node, lambda: time.monotonic() - t0 > 4.0, 10, "4 s of the stream", procs)
+    spin_until(ros_node, lambda: time.monotonic() - t0 > 3.0, 10, "3 s of the stream", procs)
     rate = (len(feats.msgs) - n_feats) / (time.monotonic() - t0)
     for p in procs:
         assert p.alive(), p.output()
@@ -225,3 +225,36 @@ def test_an_unknown_board_or_a_playback_without_file_stops_the_node_with_exit_2(
         out = p.output()
         assert p.popen.returncode == 2, out
         assert ("board_id" in out or "'file'" in out) and "Traceback" not in out, out
+
+
+@pytest.mark.faults
+def test_a_board_that_does_not_open_is_retried_until_it_streams(graph, ros_node, tmp_path,
+                                                                record_property):
+    """A playback board whose file is not there yet: the node says so (rate-limited), keeps
+    running and trying, and streams once the file appears."""
+    record_property("tried", "emg_brainflow on a board that does not open, then does")
+    from brainflow.board_shim import BoardShim, BrainFlowInputParams
+    from brainflow.data_filter import DataFilter
+    from myo_hand.msg import EmgRaw
+
+    from harness import Collector, spin_until, wait_matched
+    path = tmp_path / "later.csv"
+    raws = Collector(ros_node, EmgRaw, "/emg/raw")
+    bf = graph.start("emg_brainflow", params={"board_id": PLAYBACK_FILE_BOARD,
+                                              "file": str(path), "reconnect_period": 0.5},
+                     node_name="emg_brainflow")
+    wait_matched(ros_node, raws.sub, procs=[bf])
+    spin_until(ros_node, lambda: "did not open" in bf.output(), 20, "the failed open", [bf])
+    t_end = time.monotonic() + 3.0
+    spin_until(ros_node, lambda: time.monotonic() > t_end, 5, "3 s more", [bf])
+    assert bf.alive() and not raws.msgs
+    assert bf.output().count("did not open") <= 3        # said, not every 0.5 s
+    shim = BoardShim(SYNTHETIC_BOARD, BrainFlowInputParams())
+    shim.prepare_session()
+    shim.start_stream()
+    time.sleep(1.0)
+    DataFilter.write_file(shim.get_board_data(), str(path), "w")
+    shim.stop_stream()
+    shim.release_session()
+    spin_until(ros_node, lambda: len(raws.msgs) >= 20, 20, "chunks from the board", [bf])
+    assert bf.alive()
