@@ -39,6 +39,7 @@ def test_every_key_holds_a_class_the_forearm_knows():
 
 
 def test_the_node_on_a_terminal_sends_the_keys_intent(graph, ros_node):
+    import rclpy
     from myo_hand.msg import UserIntent
 
     from harness import Collector, executable, spin_until, wait_matched
@@ -46,18 +47,24 @@ def test_the_node_on_a_terminal_sends_the_keys_intent(graph, ros_node):
     main, child = pty.openpty()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     proc = subprocess.Popen([str(executable("intent_keyboard")), "--ros-args", "-p",
-                             "repeat_period:=0.0"], stdin=child, stdout=child, stderr=child,
+                             "repeat_period:=0.2"], stdin=child, stdout=child, stderr=child,
                             env=env, close_fds=True)
     os.close(child)
     screen = b""
     try:
+        # Our side matching the node's publisher does not mean the node's side has matched
+        # us: hold c (repeats every 50 ms) until its intent, sent again every 0.2 s, comes.
         wait_matched(ros_node, got.sub, timeout=30)
         os.write(main, b"8")
-        for _ in range(20):                      # c held for 1 s: repeats every 50 ms
+        end = time.monotonic() + 20
+        while not any(m.intent == "hand_close" for m in got.msgs):
+            assert time.monotonic() < end, "no hand_close while c was held"
+            os.write(main, b"c")
+            rclpy.spin_once(ros_node, timeout_sec=0.05)
+        for _ in range(10):                      # held another 0.5 s
             os.write(main, b"c")
             time.sleep(0.05)
-        spin_until(ros_node, lambda: got.msgs and got.msgs[-1].intent == "rest", 5,
-                   "the release")
+        spin_until(ros_node, lambda: got.msgs[-1].intent == "rest", 5, "the release")
         screen = os.read(main, 65536)
     finally:
         proc.terminate()
@@ -65,8 +72,9 @@ def test_the_node_on_a_terminal_sends_the_keys_intent(graph, ros_node):
         os.close(main)
     runs = [(m.intent, round(m.level, 2)) for m in got.msgs]
     runs = [r for i, r in enumerate(runs) if i == 0 or runs[i - 1] != r]
-    # Sent on changes only (repeat_period 0): the class while c repeats, then rest.
-    assert runs == [("hand_close", 0.8), ("rest", 0.0)], runs
+    # Rest until c, the class at the level set by 8 while c repeats, then rest again.
+    assert runs[-2:] == [("hand_close", 0.8), ("rest", 0.0)], runs
+    assert set(runs) <= {("rest", 0.0), ("hand_close", 0.8)}, runs
     assert b"hand_close" in screen and b"hold a key" in screen
     assert proc.returncode in (0, -15), proc.returncode
 

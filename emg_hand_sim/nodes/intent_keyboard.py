@@ -40,10 +40,12 @@ class IntentKeyboard(Node):
             raise ParameterError("intent_keyboard needs a terminal on its standard input")
         self.keys = KeyboardIntent(release_time=p["release_time"], level=p["level"])
         self.repeat = p["repeat_period"]
-        self.pub = self.create_publisher(UserIntent, "emg/intent_command", qos.INTENT_COMMAND)
         self.fd = sys.stdin.fileno()
         self.saved = termios.tcgetattr(self.fd)
-        tty.setcbreak(self.fd)                    # keys one by one, no echo
+        # Keys one by one, no echo; what was typed already is kept (not flushed), and the
+        # terminal is ready before anyone can see the publisher.
+        tty.setcbreak(self.fd, termios.TCSANOW)
+        self.pub = self.create_publisher(UserIntent, "emg/intent_command", qos.INTENT_COMMAND)
         self.last_sent = 0.0
         self._print(key_map_text() + "\n")
         self._show()
