@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from emg_classifier import train_cli
+from emg_hand_sim.common.command import command_main
 from emg_classifier.calibration import REST, Cue, cue_schedule, session_duration
 
 WAIT_STEP = 0.05        # [s] how often the session spins its node
@@ -124,17 +125,7 @@ def _publish(node, pubs, cue: Cue) -> None:
 def main() -> None:
     """The ``emg-calibrate`` executable: a bad calibration file, no EMG source or a failed
     recording is one line (or the recorder's output) on stderr and exit code 2."""
-    try:
-        code = run()
-    except (ValueError, OSError) as exc:
-        print(f"emg-calibrate: {exc}", file=sys.stderr)
-        code = 2
-    except SystemExit as exc:
-        if not isinstance(exc.code, str):
-            raise
-        print(exc.code, file=sys.stderr)
-        code = 2
-    sys.exit(code)
+    command_main("emg-calibrate", run)
 
 
 if __name__ == "__main__":

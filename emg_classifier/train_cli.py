@@ -39,6 +39,7 @@ from emg_classifier.model import ClassifierModel
 from emg_classifier.pipeline import PipelineConfig
 from emg_classifier.training import (LabelledWindows, TrainingConfig, assess, augmented_windows,
                                      csv_sessions, synthetic_session, train, windows_of)
+from emg_hand_sim.common.command import command_main
 from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.forearm.recording import recording_from_bag
 from emg_hand_sim.forearm.synthesis import ForearmConfig
@@ -226,17 +227,7 @@ def run(argv=None) -> int:
 def main() -> None:
     """The ``emg-train`` executable: a bad recording, folder, config or model is one line on
     stderr and exit code 2."""
-    try:
-        code = run()
-    except (ValueError, OSError) as exc:
-        print(f"emg-train: {exc}", file=sys.stderr)
-        code = 2
-    except SystemExit as exc:
-        if not isinstance(exc.code, str):
-            raise
-        print(exc.code, file=sys.stderr)
-        code = 2
-    sys.exit(code)
+    command_main("emg-train", run)
 
 
 if __name__ == "__main__":

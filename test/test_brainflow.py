@@ -213,8 +213,7 @@ def test_the_synthetic_board_drives_the_features_and_the_classifier(graph, ros_n
     assert rate == pytest.approx(250.0 / 6, rel=0.3), rate
     assert feats.msgs[-1].sample_rate == 250.0
     assert len(svs.msgs) > 100
-    for p in procs:
-        p.stop()
+    for p in procs:                     # no warning while streaming
         assert "WARN" not in p.output() and "ERROR" not in p.output(), p.output()
 
 

@@ -186,6 +186,11 @@ def run(factory: Callable[[], Node], args=None) -> int:
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # A shutdown (Ctrl-C, SIGTERM) while the executor was taking a message: rclpy
+        # raises from the taking, not ExternalShutdownException. Only then it is one.
+        if rclpy.ok():
+            raise
     finally:
         _finish(node)
     return code
