@@ -9,16 +9,14 @@ at start-up (exit 2).
 """
 from __future__ import annotations
 
-import array
 import time
 
-import numpy as np
 from rclpy.node import Node
 
 from emg_hand_sim.common import qos
+from emg_hand_sim.common.messages import emg_raw
 from emg_hand_sim.common.node import declare_validated, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
-from emg_hand_sim.common.stamps import sec_to_stamp
 from emg_hand_sim.devices.brainflow_board import (MICROVOLT, SYNTHETIC_BOARD, BoardConnection,
                                                   BoardFault, BoardReader, BoardSpec, Chunker)
 from emg_hand_sim.forearm.recording import CHUNK_DURATION
@@ -133,17 +131,8 @@ class EmgBrainflow(Node):
         self.next_attempt = now + self.p["reconnect_period"]
 
     def _publish(self, stamp: float, sequence: int, rows) -> None:
-        msg = EmgRaw()
-        msg.header.stamp = sec_to_stamp(stamp, type(msg.header.stamp))
-        msg.header.frame_id = self.p["frame_id"]
-        msg.sample_rate = self.connection.sample_rate
-        msg.channel_names = self.names
-        msg.num_samples = len(rows)
-        data = array.array("f")
-        data.frombytes(np.ascontiguousarray(rows, dtype=np.float32).tobytes())
-        msg.data = data
-        msg.sequence = sequence
-        self.pub.publish(msg)
+        self.pub.publish(emg_raw(stamp, self.p["frame_id"], self.connection.sample_rate,
+                                 self.names, rows, sequence))
 
     def close(self) -> None:
         """Release the board (the node runner calls it on shut-down)."""

@@ -7,15 +7,14 @@ device plugs in with nothing downstream changed.
 """
 from __future__ import annotations
 
-import array
 from pathlib import Path
 
-import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from emg_hand_sim.common import qos
+from emg_hand_sim.common.messages import emg_raw
 from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.clock import ClockSteps
@@ -110,15 +109,8 @@ class EmgReplay(Node):
         fs = rec.sample_rate
         n = max(1, int(round(self.params["chunk_duration"] * fs)))
         for k, i in enumerate(range(0, rec.samples.shape[0] - n + 1, n)):
-            m = EmgRaw()
-            m.header.frame_id = self.params["frame_id"]
-            m.sample_rate = fs
-            m.channel_names = rec.channel_names
-            m.num_samples = n
-            m.data = array.array("f", np.ascontiguousarray(rec.samples[i:i + n],
-                                                           dtype=np.float32).tobytes())
-            m.sequence = k
-            m.header.stamp = sec_to_stamp(i / fs, type(m.header.stamp))
+            m = emg_raw(i / fs, self.params["frame_id"], fs, rec.channel_names,
+                        rec.samples[i:i + n], k)
             self.items.append((i / fs, m))
         self.first_stamp = 0.0
 

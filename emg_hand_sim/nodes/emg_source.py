@@ -7,7 +7,6 @@ from ``emg/intent_command`` (``intent_source: topic``).
 """
 from __future__ import annotations
 
-import array
 import math
 
 import numpy as np
@@ -15,6 +14,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 
 from emg_hand_sim.common import qos
+from emg_hand_sim.common.messages import emg_raw
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, \
     parse_wait_topics, warner
 from emg_hand_sim.common.params import Param, ParameterError
@@ -204,18 +204,9 @@ class EmgSource(Node):
         self.published_intent = intent
 
     def publish_chunk(self, x: np.ndarray, t_first: float) -> None:
-        msg = EmgRaw()
-        msg.header.stamp = sec_to_stamp(t_first, type(msg.header.stamp))
-        msg.header.frame_id = self.params["frame_id"]
-        msg.sample_rate = self.fs
-        msg.channel_names = self.names
-        msg.num_samples = x.shape[0]
-        data = array.array("f")
-        data.frombytes(np.ascontiguousarray(x, dtype=np.float32).tobytes())
-        msg.data = data
-        msg.sequence = self.sequence
+        self.pub.publish(emg_raw(t_first, self.params["frame_id"], self.fs, self.names, x,
+                                 self.sequence))
         self.sequence += 1
-        self.pub.publish(msg)
 
 
 def main() -> None:
