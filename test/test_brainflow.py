@@ -12,7 +12,6 @@ from emg_hand_sim.devices.brainflow_board import (MICROVOLT, PLAYBACK_FILE_BOARD
                                                   BoardFault, BoardReader, BoardSpec,
                                                   Chunker)
 
-pytest.importorskip("brainflow")
 
 
 def stream(connection, seconds, chunk_samples=6):
