@@ -13,7 +13,6 @@ from emg_hand_sim.devices.brainflow_board import (MICROVOLT, PLAYBACK_FILE_BOARD
                                                   Chunker)
 
 
-
 def stream(connection, seconds, chunk_samples=6):
     """Open, read for ``seconds`` (every 20 ms), close: the chunks and the samples."""
     reader = BoardReader(connection)
