@@ -55,10 +55,12 @@ class User:
 OPEN_CUE_BOUND = 1.0
 
 
-#: [m] How far a held object may move: the tripod's box creeps in Hold, fault or not, at
-#: up to 0.6 mm/s for some seconds (seen: 3.3 mm over 6 s), below the slip speed, under
-#: the contact model's regularised friction.
+#: [m] How far a held object may move after the fault: the tripod's box, once at rest in
+#: Hold, creeps under the contact model's regularised friction (seen: up to 3.3 mm over 6 s).
 HELD_DRIFT = 0.005
+#: [m] over [s]: the held object counts as at rest once it moved less than this over the
+#: last REST_SPAN of its poses (it settles into the grip for 1-2 s after Hold, by 0-7 mm).
+REST_MOTION, REST_SPAN = 0.0005, 0.5
 
 
 #: [s] of Hold (simulated time) after which the grasp counts as settled.
@@ -71,12 +73,14 @@ def thumb(msg) -> float:
 
 @pytest.fixture
 def held_graph(graph, ros_node, tmp_path):
-    """The graph with the tripod grasp in Hold; the test's view of its commands and
-    states (each with its arrival time)."""
+    """The graph with the tripod grasp in Hold and the object at rest in it; the test's
+    view of its commands, states and the object's poses (each with its arrival time)."""
+    from geometry_msgs.msg import PoseStamped
     from myo_hand.msg import ActuatorCommand, ControllerState
     qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
     cmds = Collector(ros_node, ActuatorCommand, "/hand/actuator_command", qos)
     states = Collector(ros_node, ControllerState, "/grasp_controller/state", qos)
+    poses = Collector(ros_node, PoseStamped, "/object/pose", qos)
     # The simulator at a lower CPU priority, as in the main job: on two cores the graph,
     # the recorder and this test take all the CPU, and the pipeline then lags simulated
     # time by up to 2 s; a simulator that yields slows simulated time instead.
@@ -95,7 +99,10 @@ def held_graph(graph, ros_node, tmp_path):
                                      for m in states.msgs), 40,
                "the tripod grasp's settled Hold", graph.procs,
                detail=lambda: transitions(states))
-    return cmds, states, user
+    spin_until(ros_node, lambda: drift(object_at(poses, time.monotonic() - REST_SPAN))
+               < REST_MOTION, 20, "the held object at rest", graph.procs,
+               detail=lambda: f"{drift(object_at(poses, time.monotonic() - REST_SPAN))} m")
+    return cmds, states, user, poses
 
 
 #: [s] How far the sensing vectors may lag the controller's clock once the graph has
@@ -144,7 +151,7 @@ def proc_of(graph, name):
 @pytest.mark.slow
 def test_hand_sim_killed_and_restarted_during_hold_never_raises_the_torque(
         graph, ros_node, held_graph, request):
-    cmds, states, user = held_graph
+    cmds, states, user, _ = held_graph
     request.node.user_properties.append(("tried", "SIGKILL hand_sim in Hold, restart"))
     t_hold = time.monotonic()
     spin_until(ros_node, lambda: time.monotonic() > t_hold + 0.5, 2, "0.5 s of Hold")
@@ -208,20 +215,25 @@ def object_at(poses, since):
             for m, t in zip(poses.msgs, poses.times) if t > since]
 
 
+def drift(path) -> float:
+    """[m] The farthest any position of ``path`` is from its first, per axis (inf for
+    fewer than two positions)."""
+    if len(path) < 2:
+        return math.inf
+    return max(abs(a - b) for p in path for a, b in zip(p, path[0]))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("node", [
     "emg_features", "emg_classifier", "emg_source",
     "grasp_controller"])
 def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
         graph, ros_node, held_graph, request, node):
-    from geometry_msgs.msg import PoseStamped
     from myo_hand.msg import ControllerState, UserIntent
-    cmds, states, user = held_graph
-    poses = Collector(ros_node, PoseStamped, "/object/pose")
+    cmds, states, user, poses = held_graph
     cues = Collector(ros_node, UserIntent, "/emg/intent",
                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     t_hold = time.monotonic()
-    spin_until(ros_node, lambda: len(object_at(poses, t_hold)) > 10, 5, "object poses")
     victim = proc_of(graph, node)
     os.killpg(victim.popen.pid, signal.SIGKILL)
     victim.wait_exit(10)
@@ -250,9 +262,9 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     slip_rise = SLIP_GAIN * (slip_time(poses, stamp_sec(after[0].header)) + SLIP_LAG)
     assert max(thumb(m) for m in after) <= held + slip_rise + 1e-9, (held, slip_rise)
     assert min(thumb(m) for m in after) > 0.5 * held, "the grip was let go"
-    path = object_at(poses, t_hold)
-    drift = max(abs(a - b) for p in path for a, b in zip(p, path[0]))
-    assert drift < HELD_DRIFT, drift
+    assert drift(object_at(poses, t_hold - REST_SPAN)) < HELD_DRIFT, [
+        (round(t - t_hold, 2), p) for t, p in zip(poses.times, object_at(poses, 0))
+        if t > t_hold - REST_SPAN][::50]
     # The graph obeys the open cue as it did before the fault.
     wait_recovered(ros_node, states, t_restart, "Hold", alive)
     user.cue(OPEN_CUES, proc_of(graph, "emg_source"), alive)
