@@ -4,7 +4,7 @@ BOOT := tools/bootstrap.sh
 OUT ?= out/demo
 WARM := python -c "from emg_hand_sim.simulator.simulation import HandSimulation; HandSimulation().close()" > /dev/null
 
-.PHONY: demo test faults bench eval build clean
+.PHONY: demo test faults bench eval adaptation build clean
 
 demo:
 	$(BOOT) python -m emg_hand_sim.system.demo --out $(OUT)
@@ -30,6 +30,11 @@ bench:
 EVAL_OUT ?= out/eval
 eval:
 	$(BOOT) tools/netns.sh python -m emg_hand_sim.evaluation.cli config/eval_grasps.yaml --out $(EVAL_OUT)
+
+# The re-calibration table over the whole turn of the ring (docs/classifier.md): exits 1
+# if a goal is missed.
+adaptation:
+	$(BOOT) python tools/adaptation_table.py
 
 build:
 	$(BOOT) true

@@ -28,3 +28,10 @@ training:
   feature_transform: log       # log of the amplitude features (MAV, RMS, WL)
   transition_exclusion: 0.3    # [s] windows starting this soon after a cue change are left out
   shift_augmentation: [-0.2, 0.0, 0.2]   # fractions of the electrode spacing (ring only)
+adaptation:                    # a new day's short session (emg-calibrate --adapt, emg-train adapt)
+  sync_gesture: wrist_extension  # the synchronisation gesture (emg-calibrate --adapt --sync)
+  hold: 2.0                    # [s] each gesture held once
+  rest: 1.0                    # [s] rest after each
+  level: 0.5                   # contraction level
+  prior_windows: 20            # [windows] a stored class mean counts as
+  prior_windows_covariance: 400  # [windows] the stored within-class covariance counts as

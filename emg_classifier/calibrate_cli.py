@@ -1,6 +1,7 @@
 """``emg-calibrate``: a guided calibration session on the live graph, then the model.
 
     emg-calibrate [--config config/calibration.yaml] --out model.json [--bag DIR]
+    emg-calibrate --adapt MODEL [--sync] --out model2.json [--bag DIR]
 
 The terminal shows each cue of the calibration file's protocol ("hand close, medium
 force", with a countdown and a progress bar over the session,
@@ -9,6 +10,9 @@ recording is labelled with) and on ``/emg/intent_command`` (which the synthetic 
 ``emg_source`` with ``intent_source: topic``, follows). The project's recorder
 (``bag_recorder``) records ``/emg/raw`` and ``/emg/intent`` to the bag; at the end the
 session trains the model as ``emg-train bag`` does and prints its held-out evaluation.
+With ``--adapt MODEL`` it runs the calibration file's short ``adaptation`` session instead
+(every class once, or with ``--sync`` the synchronisation gesture alone) and adapts the
+model to it as ``emg-train adapt`` does.
 Any ``/emg/raw`` publisher works: the synthetic forearm, a replay, ``emg_brainflow``.
 """
 from __future__ import annotations
@@ -20,8 +24,10 @@ import time
 from pathlib import Path
 
 from emg_classifier import train_cli
+from emg_classifier.model import ClassifierModel
 from emg_hand_sim.common.command import command_main
-from emg_classifier.calibration import REST, Cue, cue_schedule, session_duration
+from emg_classifier.calibration import (REST, Cue, adaptation_schedule, cue_schedule,
+                                        session_duration)
 
 WAIT_STEP = 0.05        # [s] how often the session spins its node
 
@@ -35,15 +41,26 @@ def run(argv=None) -> int:
                     "a new folder beside the model)")
     ap.add_argument("--wait", type=float, default=30.0,
                     help="[s] to wait for an /emg/raw publisher and the recorder")
+    ap.add_argument("--adapt", default=None, metavar="MODEL",
+                    help="adapt this model with a short session instead of a calibration")
+    ap.add_argument("--sync", action="store_true",
+                    help="with --adapt: the synchronisation gesture alone (the rotation)")
     a = ap.parse_args(argv)
     config = a.config or str(train_cli.default_config())
-    cues = cue_schedule(train_cli.load_config(config))
+    cfg = train_cli.load_config(config)
+    if a.sync and not a.adapt:
+        raise SystemExit("emg-calibrate: --sync goes with --adapt MODEL")
+    if a.adapt:
+        ClassifierModel.load(a.adapt)         # a bad model stops it before the cues
+    cues = adaptation_schedule(cfg, a.sync) if a.adapt else cue_schedule(cfg)
     bag = Path(a.bag) if a.bag else Path(tempfile.mkdtemp(prefix="calibration_",
                                                           dir=Path(a.out).parent or "."))
     if a.bag is None:
         bag.rmdir()                     # the recorder creates it
     record_session(cues, bag, a.wait)
     print(f"recorded {bag}")
+    if a.adapt:
+        return train_cli.run(["adapt", a.adapt, str(bag), "--config", config, "--out", a.out])
     return train_cli.run(["bag", str(bag), "--config", config, "--out", a.out])
 
 

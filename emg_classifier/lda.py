@@ -127,14 +127,24 @@ class LDA:
             cov = np.zeros((p, p))
             for i in range(k):
                 cov += priors[i] * _shrunk_class_covariance(x[y_idx == i], self.shrinkage)
+        return self.set_statistics(classes, means, cov, priors, counts)
+
+    def set_statistics(self, classes, means, covariance, priors, counts) -> "LDA":
+        """The discriminants of given class statistics: the classes' means (k, p), the
+        within-class covariance (p, p), the priors and the windows each class's statistics
+        stand for (kept in the model file, so that it can be adapted without its data)."""
+        means = np.asarray(means, dtype=float)
+        covariance = np.asarray(covariance, dtype=float)
+        priors = np.asarray(priors, dtype=float)
         try:
-            coef = linalg.solve(cov, means.T, assume_a="pos").T
+            coef = linalg.solve(covariance, means.T, assume_a="pos").T
         except (linalg.LinAlgError, ValueError) as exc:
             raise DegenerateTrainingData(f"within-class covariance not invertible: {exc}") from exc
-        self.classes_ = classes
+        self.classes_ = np.asarray(classes)
         self.means_ = means
         self.priors_ = priors
-        self.covariance_ = cov
+        self.covariance_ = covariance
+        self.counts_ = np.asarray(counts, dtype=float)
         self.coef_ = coef
         self.intercept_ = -0.5 * np.einsum("kp,kp->k", means, coef) + np.log(priors)
         return self
@@ -162,8 +172,8 @@ class LDA:
     def to_dict(self) -> dict:
         return {"classes": [str(c) for c in self.classes_], "coef": self.coef_.tolist(),
                 "intercept": self.intercept_.tolist(), "means": self.means_.tolist(),
-                "priors": self.priors_.tolist(),
-                "shrinkage": self.shrinkage}
+                "priors": self.priors_.tolist(), "covariance": self.covariance_.tolist(),
+                "counts": self.counts_.tolist(), "shrinkage": self.shrinkage}
 
     @classmethod
     def from_dict(cls, d: dict) -> "LDA":
@@ -173,8 +183,11 @@ class LDA:
         m.intercept_ = np.asarray(d["intercept"], dtype=float)
         m.means_ = np.asarray(d["means"], dtype=float)
         m.priors_ = np.asarray(d["priors"], dtype=float)
+        m.covariance_ = np.asarray(d["covariance"], dtype=float)
+        m.counts_ = np.asarray(d["counts"], dtype=float)
         k, p = m.coef_.shape
-        if m.intercept_.shape != (k,) or len(m.classes_) != k or m.means_.shape != (k, p):
+        if (m.intercept_.shape != (k,) or len(m.classes_) != k or m.means_.shape != (k, p)
+                or m.covariance_.shape != (p, p) or m.counts_.shape != (k,)):
             raise ValueError("inconsistent LDA arrays")
         if not (np.all(np.isfinite(m.coef_)) and np.all(np.isfinite(m.intercept_))):
             raise ValueError("non-finite LDA coefficients")

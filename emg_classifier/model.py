@@ -2,7 +2,9 @@
 
 A model file (JSON) records the feature names, channel order, sample rate, window and
 increment, the filter and feature settings it was trained with, the class names, the
-feature transform, the contraction-level calibration and the training evaluation, with a
+feature transform, the ring's rotation since the training (:mod:`emg_classifier.ring`),
+the contraction-level calibration, the LDA's sufficient statistics (class means, counts,
+within-class covariance: what an adaptation needs) and the training evaluation, with a
 SHA-256 of its content. Loading checks the format and the checksum, so that a corrupt or
 truncated file is a clear :class:`ModelFileError`, and :meth:`ClassifierModel.check_stream`
 says exactly what differs when live features do not match the model.
@@ -18,9 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from emg_classifier.lda import LDA
+from emg_classifier.ring import rotate
 
 FORMAT = "myo_hand-lda-model"
-VERSION = 1
+VERSION = 2
 
 #: Features whose logarithm is taken with ``feature_transform: log`` (amplitudes).
 LOG_FEATURES = ("MAV", "RMS", "WL")
@@ -48,6 +51,7 @@ class ClassifierModel:
     level_calibration: dict = field(default_factory=dict)   # class -> amplitude at level 1
     rest_amplitude: float = 0.0         # [V] mean amplitude at rest
     amplitude_feature: str = "MAV"
+    rotation: float = 0.0               # [electrode spacings] of the ring since the training
     evaluation: dict = field(default_factory=dict)
     description: str = ""
 
@@ -57,12 +61,18 @@ class ClassifierModel:
 
     # ---------------------------------------------------------------- features
     def vectorize(self, values: np.ndarray) -> np.ndarray:
-        """(windows, F, C) or (F, C) feature values in message layout -> LDA inputs."""
+        """(windows, F, C) or (F, C) feature values in message layout -> LDA inputs: the
+        transform, then each feature's pattern mapped back to the training ring."""
+        return self.transform(values, self.rotation).reshape(np.shape(values)[:-2] + (-1,))
+
+    def transform(self, values: np.ndarray, rotation: float = 0.0) -> np.ndarray:
+        """(..., F, C) feature values transformed (the log of the amplitudes) and rotated
+        by ``rotation`` electrode spacings, in message layout."""
         v = np.array(values, dtype=float)
         if self.feature_transform == "log":
             idx = [i for i, n in enumerate(self.feature_names) if n in LOG_FEATURES]
             v[..., idx, :] = np.log(np.maximum(v[..., idx, :], LOG_FLOOR))
-        return v.reshape(v.shape[:-2] + (-1,))
+        return rotate(v, rotation)
 
     def amplitude(self, values: np.ndarray) -> np.ndarray:
         """Mean over channels of the amplitude feature [V], per window."""
@@ -102,7 +112,8 @@ class ClassifierModel:
                 "feature_transform": self.feature_transform,
                 "amplitude_feature": self.amplitude_feature,
                 "level_calibration": self.level_calibration,
-                "rest_amplitude": self.rest_amplitude, "lda": self.lda.to_dict(),
+                "rest_amplitude": self.rest_amplitude, "rotation": self.rotation,
+                "lda": self.lda.to_dict(),
                 "evaluation": self.evaluation}
 
     def save(self, path) -> None:
@@ -127,7 +138,7 @@ class ClassifierModel:
             raise ModelFileError(f"{path} is not a {FORMAT} file")
         if body.get("version") != VERSION:
             raise ModelFileError(f"{path}: model format version {body.get('version')} "
-                                 f"(this software reads {VERSION})")
+                                 f"(this software reads {VERSION}: retrain it with emg-train)")
         digest = body.pop("sha256", None)
         if digest != hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest():
             raise ModelFileError(f"model file {path} is corrupt: its checksum does not match")
@@ -143,6 +154,7 @@ class ClassifierModel:
                     level_calibration={k: float(v) for k, v in body["level_calibration"].items()},
                     rest_amplitude=float(body["rest_amplitude"]),
                     amplitude_feature=body["amplitude_feature"],
+                    rotation=float(body["rotation"]),
                     evaluation=body.get("evaluation", {}),
                     description=body.get("description", ""))
         except (KeyError, TypeError, ValueError) as exc:
@@ -152,4 +164,7 @@ class ClassifierModel:
             raise ModelFileError(f"model file {path}: LDA has {m.lda.coef_.shape[1]} inputs for "
                                  f"{len(m.feature_names)} features x "
                                  f"{len(m.channel_names)} channels")
+        if not (math.isfinite(m.rotation) and 0.0 <= m.rotation < len(m.channel_names)):
+            raise ModelFileError(f"model file {path}: ring rotation {m.rotation!r} outside "
+                                 f"[0, {len(m.channel_names)}) electrode spacings")
         return m

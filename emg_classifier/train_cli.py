@@ -5,6 +5,7 @@ evaluation on held-out data, and write a model file.
     emg-train bag CALIBRATION_BAG [--heldout BAG] --out model.json
     emg-train csv FOLDER --sample-rate 1000 [--heldout FOLDER] --out model.json
     emg-train evaluate MODEL RECORDING [--sample-rate 1000]
+    emg-train adapt MODEL RECORDING --out MODEL2 [--sample-rate 1000]
 
 synthetic
     a calibration session of the synthetic forearm scripted by the config file, evaluated
@@ -20,6 +21,12 @@ evaluate
     the accuracy of a model on a labelled recording (a bag with its cues, or a folder of
     CSV files as above, ``--sample-rate`` given), through the pipeline the model was
     trained with; the same report as the training's held-out evaluation.
+adapt
+    the model re-calibrated to a new session from a short labelled recording (as for
+    evaluate): the ring's rotation from its gestures and, with more than one gesture, the
+    class statistics of the classes it holds weighed against the stored ones
+    (:mod:`emg_classifier.adaptation`); with one gesture (a synchronisation gesture), the
+    rotation only.
 
 Raw recordings go through the same filters, windows and features as the live node. The
 pipeline and training settings come from the config file (``pipeline``, ``training``).
@@ -34,7 +41,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from emg_classifier.adaptation import AdaptationConfig, adapt
 from emg_classifier.evaluation import format_report
+from emg_classifier.lda import DegenerateTrainingData
 from emg_classifier.model import ClassifierModel
 from emg_classifier.pipeline import PipelineConfig
 from emg_classifier.training import (LabelledWindows, TrainingConfig, assess, augmented_windows,
@@ -158,7 +167,7 @@ def recording_windows(path, sample_rate: float, pipe, exclusion: float) -> Label
     path = Path(path)
     if path.is_dir() and any(path.glob("*.csv")):
         if sample_rate <= 0:
-            raise SystemExit("emg-train evaluate: CSV files need --sample-rate")
+            raise SystemExit(f"emg-train: the CSV files of {path} need --sample-rate")
         recs = [r for _, r in csv_sessions(path, sample_rate)]
         return LabelledWindows.concat([windows_of(r, pipe, 0.0) for r in recs])
     rec = recording_from_bag(path)
@@ -167,37 +176,94 @@ def recording_windows(path, sample_rate: float, pipe, exclusion: float) -> Label
     return windows_of(rec, pipe, exclusion)
 
 
-def evaluate_model(argv) -> int:
-    """``emg-train evaluate MODEL RECORDING``: print the model's accuracy on it."""
-    ap = argparse.ArgumentParser(prog="emg-train evaluate",
-                                 description="a model's accuracy on a labelled recording")
+def recording_args(prog: str, description: str) -> argparse.ArgumentParser:
+    """The arguments of the commands that take a model and a labelled recording."""
+    ap = argparse.ArgumentParser(prog=prog, description=description)
     ap.add_argument("model", help="model file (emg-train's)")
     ap.add_argument("recording", help="bag, or folder of <class>_<rep>.csv files")
     ap.add_argument("--sample-rate", type=float, default=0.0, help="[Hz] of the CSV files")
     ap.add_argument("--transition-exclusion", type=float, default=0.3,
                     help="[s] windows this soon after a cue change are left out (bags)")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def model_and_windows(a) -> tuple[ClassifierModel, LabelledWindows]:
+    """The model of ``a.model`` and the labelled windows of ``a.recording`` through the
+    pipeline it was trained with."""
     model = ClassifierModel.load(a.model)
     names = {f.name for f in fields(PipelineConfig)}
     pipe = PipelineConfig(**{k: v for k, v in model.pipeline.items() if k in names})
     data = recording_windows(a.recording, a.sample_rate, pipe, a.transition_exclusion)
     if list(data.channel_names) != list(model.channel_names):
-        raise SystemExit(f"emg-train evaluate: {a.recording} has the channels "
+        raise SystemExit(f"emg-train: {a.recording} has the channels "
                          f"{list(data.channel_names)}, the model {list(model.channel_names)}")
+    unknown = sorted(set(data.labels) - set(model.classes))
+    if unknown:
+        print(f"emg-train: classes the model does not know, left out: {unknown}",
+              file=sys.stderr)
+    return model, data
+
+
+def evaluate_model(argv) -> int:
+    """``emg-train evaluate MODEL RECORDING``: print the model's accuracy on it."""
+    a = recording_args("emg-train evaluate",
+                       "a model's accuracy on a labelled recording").parse_args(argv)
+    model, data = model_and_windows(a)
     print(f"model {a.model} on {a.recording}:")
     print(format_report(assess(model, data)))
     return 0
+
+
+def adapt_model(argv) -> int:
+    """``emg-train adapt MODEL RECORDING --out MODEL2``: the model adapted to the
+    recording's session."""
+    ap = recording_args("emg-train adapt", "a model re-calibrated to a new session from a "
+                        "short labelled recording")
+    ap.add_argument("--out", required=True, help="adapted model file to write")
+    ap.add_argument("--config", default=None, help="calibration file whose 'adaptation' "
+                    "gives the weights (default: the package's)")
+    ap.add_argument("--no-rotation", action="store_true",
+                    help="electrodes that are not a ring: keep the model's rotation")
+    ap.add_argument("--prior-windows", type=float, default=None,
+                    help="[windows] a stored class mean counts as (overrides the file)")
+    ap.add_argument("--prior-windows-covariance", type=float, default=None,
+                    help="[windows] the stored covariance counts as (overrides the file)")
+    a = ap.parse_args(argv)
+    try:
+        cfg = AdaptationConfig.from_config(
+            load_config(a.config or default_config()), prior_windows=a.prior_windows,
+            prior_windows_covariance=a.prior_windows_covariance)
+    except ValueError as exc:
+        raise SystemExit(f"emg-train adapt: {exc}")
+    model, data = model_and_windows(a)
+    try:
+        adapted, report = adapt(model, data, cfg, ring=not a.no_rotation)
+    except (ValueError, DegenerateTrainingData) as exc:
+        raise SystemExit(f"emg-train adapt: {a.recording}: {exc}")
+    adapted.evaluation = {"adaptation": {"recording": str(a.recording), "windows":
+                                         int(len(data.labels)), "rotation": report.rotation},
+                          "before": model.evaluation}
+    adapted.save(a.out)
+    print(f"model {a.model} adapted on {a.recording} ({len(data.labels)} windows):")
+    print(report.summary())
+    print(f"wrote {a.out}")
+    return 0
+
+
+COMMANDS = {"evaluate": evaluate_model, "adapt": adapt_model}
 
 
 def run(argv=None) -> int:
     """``emg-train``: train, evaluate on the held-out windows, write the model (or, with
     ``evaluate``, evaluate a model)."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["evaluate"]:
-        return evaluate_model(argv[1:])
+    if argv[:1] and argv[0] in COMMANDS:
+        return COMMANDS[argv[0]](argv[1:])
     ap = argparse.ArgumentParser(prog="emg-train", description=__doc__.split("\n\n")[0],
-                                 epilog="emg-train evaluate MODEL RECORDING [--sample-rate "
-                                 "HZ]: a model's accuracy on a labelled recording")
+                                 epilog="emg-train evaluate MODEL RECORDING: a model's "
+                                 "accuracy on a labelled recording; emg-train adapt MODEL "
+                                 "RECORDING --out MODEL2: a model re-calibrated to a new "
+                                 "session (each with --help)")
     ap.add_argument("source", choices=tuple(SOURCES))
     ap.add_argument("path", nargs="?", help="bag or CSV folder (bag, csv)")
     ap.add_argument("--config", default=None, help="calibration config (YAML)")

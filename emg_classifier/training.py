@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from emg_classifier.calibration import REST
 from emg_classifier.evaluation import evaluate
 from emg_classifier.lda import LDA
 from emg_classifier.model import ClassifierModel
@@ -178,25 +179,26 @@ def train(data: LabelledWindows, pipeline: PipelineConfig, cfg: TrainingConfig =
                             amplitude_feature=cfg.amplitude_feature, description=description)
     x = dummy.vectorize(data.values)
     dummy.lda = LDA(shrinkage=cfg.shrinkage).fit(x, data.labels)
-    # Level calibration: amplitude at level 1 per class, from the cued levels by least
-    # squares through the rest amplitude; without cued levels (CSV), the class's 95th
-    # percentile amplitude stands for full contraction.
+    # Level calibration: amplitude at level 1 per class (level_reference).
     amp = dummy.amplitude(data.values)
-    rest = data.labels == "rest"
+    rest = data.labels == REST
     dummy.rest_amplitude = float(np.median(amp[rest])) if rest.any() else 0.0
     for cls in dummy.classes:
-        if cls == "rest":
-            continue
-        sel = data.labels == cls
-        lv = data.levels[sel]
-        a = amp[sel] - dummy.rest_amplitude
-        if np.all(np.isfinite(lv)) and np.any(lv > 0):
-            slope = float(np.sum(a * lv) / np.sum(lv * lv))
-            ref = dummy.rest_amplitude + slope
-        else:
-            ref = float(np.percentile(amp[sel], 95))
-        dummy.level_calibration[cls] = ref
+        if cls != REST:
+            sel = data.labels == cls
+            dummy.level_calibration[cls] = level_reference(amp[sel], data.levels[sel],
+                                                           dummy.rest_amplitude)
     return dummy
+
+
+def level_reference(amplitude: np.ndarray, levels: np.ndarray, rest_amplitude: float) -> float:
+    """[V] A class's amplitude at level 1 from its windows' amplitudes and cued levels, by
+    least squares through the rest amplitude; without cued levels (CSV), the class's 95th
+    percentile amplitude stands for full contraction."""
+    a = amplitude - rest_amplitude
+    if np.all(np.isfinite(levels)) and np.any(levels > 0):
+        return rest_amplitude + float(np.sum(a * levels) / np.sum(levels * levels))
+    return float(np.percentile(amplitude, 95))
 
 
 def assess(model: ClassifierModel, data: LabelledWindows) -> dict:

@@ -76,3 +76,31 @@ def test_emg_calibrate_without_an_emg_source_is_one_line_and_exit_2(tmp_path):
                        text=True, timeout=60)
     assert r.returncode == 2, r.stdout + r.stderr
     assert "no /emg/raw publisher" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_emg_calibrate_adapt_with_the_sync_gesture_finds_the_rings_rotation(graph, tmp_path):
+    """Another day (session 3) with the ring turned by 100 degrees: the short session of the
+    sync gesture alone gives the default model the rotation (2.22 electrode spacings)."""
+    from emg_classifier.model import ClassifierModel
+    from harness import executable, share
+    src = graph.start("emg_source", params_files=[share("config", "emg_source.yaml")],
+                      params={"intent_source": "topic", "wait_for_subscribers": 0,
+                              "session_seed": 3, "electrode_shift_deg": 100.0},
+                      node_name="emg_source")
+    out = tmp_path / "today.json"
+    r = subprocess.run([str(executable("emg-calibrate")), "--adapt",
+                        str(share("config", "default_model.json")), "--sync", "--out", str(out),
+                        "--bag", str(tmp_path / "sync")], capture_output=True, text=True,
+                       timeout=120)
+    assert src.alive(), src.output()
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "wrist extension, medium force" in r.stdout and "ring rotation" in r.stdout
+    rotation = ClassifierModel.load(out).rotation
+    assert abs(rotation - 100.0 * 8 / 360) < 0.15, r.stdout
+
+
+def test_emg_calibrate_sync_without_adapt_is_one_line_and_exit_2(tmp_path):
+    from harness import executable
+    r = subprocess.run([str(executable("emg-calibrate")), "--sync", "--out",
+                        str(tmp_path / "m.json")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--sync goes with --adapt" in r.stderr, r.stderr

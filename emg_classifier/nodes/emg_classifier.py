@@ -62,7 +62,9 @@ class EmgClassifierNode(Node):
         self.get_logger().info(
             f"model {path}: {len(self.model.classes)} classes, features "
             f"{', '.join(self.model.feature_names)} x {len(self.model.channel_names)} channels"
-            + (f", held-out accuracy {ev['accuracy'] * 100:.1f} %" if "accuracy" in ev else ""))
+            + (f", held-out accuracy {ev['accuracy'] * 100:.1f} %" if "accuracy" in ev else "")
+            + (f", ring rotated by {self.model.rotation:.2f} electrode spacings since its "
+               f"training" if self.model.rotation else ""))
 
     def on_features(self, msg: EmgFeatures) -> None:
         m = self.model
