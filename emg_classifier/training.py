@@ -109,12 +109,13 @@ def synthetic_session(forearm_cfg, classes, repetitions: int = 3, levels=(0.3, 0
     chunk = int(round(0.02 * fs))
 
     def run(cls, level, seconds):
+        # A segment in one call: the forearm's streams are the same however they are
+        # cut (each of its random processes and filters carries its own state).
         nonlocal t
         arm.set_intent(cls, level)
         labels.append((t, cls, level))
         n = int(round(seconds * fs / chunk)) * chunk
-        for _ in range(n // chunk):
-            parts.append(arm.generate(chunk))
+        parts.append(arm.generate(n))
         t += n / fs
 
     active = [c for c in classes if c != "rest"]
