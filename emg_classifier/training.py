@@ -70,8 +70,9 @@ def augmented_windows(rec: Recording, pipeline: PipelineConfig, shifts=(0.0,),
 
 
 def windows_of(rec: Recording, pipeline: PipelineConfig, transition_exclusion: float = 0.3,
-               chunk: float = 0.02) -> LabelledWindows:
-    """Run a recording through the live pipeline and label its windows from the cues."""
+               chunk: float = 0.5) -> LabelledWindows:
+    """Run a recording through the live pipeline, in chunks of ``chunk`` [s] (its windows
+    are the stream's, however it is cut), and label its windows from the cues."""
     if not rec.labels:
         raise ValueError("the recording has no intent cues to label its windows with")
     p = FeaturePipeline(pipeline)

@@ -128,3 +128,18 @@ def test_late_start_cuts_the_same_windows():
     for w in settled:
         ref = ends_full[round(w.end_time * 1e6)]
         assert np.allclose(w.values, ref.values, rtol=1e-4, atol=0)
+
+
+def test_a_recordings_labelled_windows_are_the_same_however_it_is_chunked():
+    """emg-train's windows (training.windows_of) do not depend on the chunk the recording
+    is fed in: the live node's 20 ms chunks and the offline half second agree."""
+    from emg_classifier.training import synthetic_session, windows_of
+    from emg_hand_sim.forearm.synthesis import ForearmConfig
+    rec = synthetic_session(ForearmConfig(), ["rest", "hand_close", "wrist_flexion"],
+                            repetitions=1, levels=(0.5,), hold=1.5, rest=1.0)
+    cfg = PipelineConfig(window_length=0.2, window_increment=0.025, features="hudgins_rms")
+    live, offline = windows_of(rec, cfg, chunk=0.02), windows_of(rec, cfg, chunk=0.5)
+    assert len(live.labels) > 100
+    assert np.array_equal(live.labels, offline.labels)
+    assert np.allclose(live.times, offline.times, rtol=0, atol=1e-9)
+    assert np.allclose(live.values, offline.values, rtol=1e-12, atol=0)
