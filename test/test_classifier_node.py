@@ -215,3 +215,29 @@ def test_corrupt_model_file_fails_at_startup(graph, tmp_path):
     assert cl.wait_exit(20) == 2
     out = cl.output()
     assert "model_file" in out and "corrupt or truncated" in out and "Traceback" not in out
+
+
+@pytest.mark.faults
+def test_an_adapted_models_rotation_is_said_and_one_outside_the_ring_stops_the_node(
+        graph, tmp_path):
+    """A model adapted to a turned ring (emg-train adapt) is taken, its rotation said at
+    start-up; one whose rotation lies outside the ring stops the node with exit code 2."""
+    import dataclasses
+    from emg_classifier.model import ClassifierModel
+    model = ClassifierModel.load(share("config", "default_model.json"))
+    turned, outside = tmp_path / "turned.json", tmp_path / "outside.json"
+    dataclasses.replace(model, rotation=2.5).save(turned)
+    dataclasses.replace(model, rotation=8.0).save(outside)     # 8 channels: [0, 8)
+    cl = graph.start("emg_classifier", params={"model_file": str(turned)},
+                     node_name="emg_classifier")
+    end = time.monotonic() + 30
+    while "ring rotated by 2.50 electrode spacings" not in cl.output():
+        assert cl.alive() and time.monotonic() < end, cl.output()
+        time.sleep(0.1)
+    cl.stop()
+    bad = graph.start("emg_classifier", params={"model_file": str(outside)},
+                      node_name="emg_classifier")
+    assert bad.wait_exit(20) == 2
+    out = bad.output()
+    assert "model_file" in out and "ring rotation 8.0 outside [0, 8)" in out, out
+    assert "Traceback" not in out
