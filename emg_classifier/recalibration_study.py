@@ -37,6 +37,7 @@ class StudyDay:
     sync_hold: float = 2.0          # [s]
     level: float = 0.5              # [1] of the short recordings
     rest: float = 1.0               # [s] between their gestures
+    noise_scale: float = 1.0        # [1] every noise source of the day scaled by this
 
 
 def short_recording(model, day: ForearmConfig, classes, hold: float, study: StudyDay):
@@ -66,7 +67,8 @@ def accuracies_at(model: ClassifierModel, shift_deg: float, protocol: dict,
                   study: StudyDay = StudyDay()) -> dict:
     """{condition: accuracy} on the other day's evaluation session with the ring turned by
     ``shift_deg``, and the rotations the adaptations found [deg]."""
-    day = ForearmConfig(session_seed=study.session_seed, electrode_shift_deg=shift_deg)
+    day = ForearmConfig(session_seed=study.session_seed,
+                        electrode_shift_deg=shift_deg).with_noise_scale(study.noise_scale)
     evaluation = windows_of(synthetic_session(day.with_(noise_seed=study.evaluation_noise),
                                               model.classes, repetitions=1, seed_order=11),
                             PipelineConfig(**model.pipeline))

@@ -31,13 +31,8 @@ def main():
     acc = np.zeros((len(NOISE), len(SHIFTS)))
     for i, k in enumerate(NOISE):
         for j, s in enumerate(SHIFTS):
-            cfg = base.with_(session_seed=3, electrode_shift_deg=float(s),
-                             amplifier_noise=base.amplifier_noise * k,
-                             powerline_amplitude=base.powerline_amplitude * k,
-                             ecg_amplitude=base.ecg_amplitude * k,
-                             motion_artifact_amplitude=min(
-                                 0.1, base.motion_artifact_amplitude * k),
-                             baseline_wander_amplitude=base.baseline_wander_amplitude * k)
+            cfg = base.with_(session_seed=3,
+                             electrode_shift_deg=float(s)).with_noise_scale(k)
             rec = synthetic_session(cfg, model.classes, repetitions=1, seed_order=11)
             acc[i, j] = assess(model, windows_of(rec, pipe))["accuracy"]
             print(f"noise x{k:<3} shift {s:>2} deg: {acc[i, j] * 100:6.2f} %", flush=True)

@@ -144,6 +144,15 @@ class ForearmConfig:
     def with_(self, **kw) -> "ForearmConfig":
         return replace(self, **kw)
 
+    def with_noise_scale(self, k: float) -> "ForearmConfig":
+        """Every noise source (amplifier noise, power line, cardiac and motion artefacts,
+        baseline wander) scaled by ``k``, the motion artefacts at most 0.1 V."""
+        return replace(self, amplifier_noise=self.amplifier_noise * k,
+                       powerline_amplitude=self.powerline_amplitude * k,
+                       ecg_amplitude=self.ecg_amplitude * k,
+                       motion_artifact_amplitude=min(0.1, self.motion_artifact_amplitude * k),
+                       baseline_wander_amplitude=self.baseline_wander_amplitude * k)
+
     @classmethod
     def field_names(cls) -> list[str]:
         return [f.name for f in fields(cls)]
