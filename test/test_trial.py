@@ -81,6 +81,19 @@ def test_an_unknown_disturbance_is_refused():
         TrialSpec(disturbance="shake")
 
 
+def test_a_model_of_another_stream_stops_the_trial_as_it_stops_the_node(tmp_path):
+    """The trial checks the model against its features as emg_classifier does: a model of
+    other channels is a clear ModelMismatch, not a trial of garbage decisions."""
+    import dataclasses
+    from emg_classifier.model import ClassifierModel, ModelMismatch
+    from emg_hand_sim.common.paths import config_path
+    model = ClassifierModel.load(config_path("", "default_model.json"))
+    other = tmp_path / "other.json"
+    dataclasses.replace(model, channel_names=[f"emg{i}" for i in range(8)]).save(other)
+    with pytest.raises(ModelMismatch, match="channels"):
+        run_trial(TrialSpec(grasp="tripod", model_file=str(other), timing=SHORT))
+
+
 def test_each_trial_seed_is_its_own_recording_of_the_users_emg():
     from emg_hand_sim.evaluation.trial import TrialLoop
     emg = []

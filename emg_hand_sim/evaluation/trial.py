@@ -169,10 +169,11 @@ class TrialLoop:
         self.pipeline = FeaturePipeline(PipelineConfig(**_fields_of(
             PipelineConfig, node_parameters("emg_features"))))
         cls = node_parameters("emg_classifier")
-        self.builder = SensingVectorBuilder(
-            ClassifierModel.load(config_path(spec.model_file, "default_model.json")),
-            cls["vote_window"], cls["rejection_threshold"], cls["initial_grasp"],
-            cls["grasp_confirm"])
+        self.model = ClassifierModel.load(config_path(spec.model_file, "default_model.json"))
+        self.builder = SensingVectorBuilder(self.model, cls["vote_window"],
+                                            cls["rejection_threshold"], cls["initial_grasp"],
+                                            cls["grasp_confirm"])
+        self.stream_checked = False   # the features matched the model, as the node checks
         grasps = load_grasps(config_path("", "grasps.yaml"), self.sim.model,
                              spec.controller.max_torque)
         self.controller = GraspController(grasps, spec.controller, hand=self.sim.model,
@@ -265,6 +266,11 @@ class TrialLoop:
         sequence = round(t_first * cfg.sample_rate) // self.spec.rates.chunk_samples
         for w in self.pipeline.process(cfg.sample_rate, names, data.shape[0], data.ravel(),
                                        t_first, sequence):
+            if not self.stream_checked:
+                p = self.pipeline
+                self.model.check_stream(p.feature_names, names, p.window / cfg.sample_rate,
+                                        p.increment / cfg.sample_rate, cfg.sample_rate)
+                self.stream_checked = True
             sv = self.builder.update(w.values)
             self.record.decisions.append((w.end_time, sv.decision, intent))
             self.schedule(self.sim.time + d.classifier, "sensing", sv)
