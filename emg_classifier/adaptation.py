@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from emg_classifier.lda import LDA
-from emg_classifier.model import ClassifierModel
+from emg_classifier.model import LOG_FEATURES, LOG_FLOOR, ClassifierModel
 from emg_classifier.ring import estimate_rotation
 from emg_classifier.training import REST, LabelledWindows, level_reference
 
@@ -96,7 +96,9 @@ def class_means(model: ClassifierModel, data: LabelledWindows, rotation: float) 
 
 def session_rotation(model: ClassifierModel, data: LabelledWindows) -> tuple[float, list]:
     """The ring's rotation from the recording's gestures (its classes but rest that the
-    model knows), and those gestures."""
+    model knows), and those gestures. The patterns compared are those of the amplitude
+    features (MAV, RMS, WL: the volume conduction's; the counts ZC and SSC follow it
+    less closely), as logarithms, or of every feature if the model has none of them."""
     gestures = [c for c in model.classes if c != REST and np.any(data.labels == c)]
     if not gestures:
         raise ValueError("the recording holds no gesture the model knows besides rest; "
@@ -105,6 +107,12 @@ def session_rotation(model: ClassifierModel, data: LabelledWindows) -> tuple[flo
     x = model.transform(data.values, 0.0)
     new = np.stack([x[data.labels == c].mean(axis=0) for c in gestures])
     old = np.stack([model.lda.means_[model.classes.index(c)].reshape(shape) for c in gestures])
+    rows = [i for i, f in enumerate(model.feature_names) if f in LOG_FEATURES]
+    if not rows:
+        return estimate_rotation(new, old), gestures
+    new, old = new[:, rows], old[:, rows]
+    if model.feature_transform != "log":
+        new, old = np.log(np.maximum(new, LOG_FLOOR)), np.log(np.maximum(old, LOG_FLOOR))
     return estimate_rotation(new, old), gestures
 
 
