@@ -94,15 +94,21 @@ def class_means(model: ClassifierModel, data: LabelledWindows, rotation: float) 
     return {c: x[data.labels == c] for c in model.classes if np.any(data.labels == c)}
 
 
-def session_rotation(model: ClassifierModel, data: LabelledWindows) -> tuple[float, list]:
-    """The ring's rotation from the recording's gestures (its classes but rest that the
-    model knows), and those gestures. The patterns compared are those of the amplitude
-    features (MAV, RMS, WL: the volume conduction's; the counts ZC and SSC follow it
-    less closely), as logarithms, or of every feature if the model has none of them."""
+def gestures_of(model: ClassifierModel, data: LabelledWindows) -> list:
+    """The recording's gestures: its classes but rest that the model knows (at least one)."""
     gestures = [c for c in model.classes if c != REST and np.any(data.labels == c)]
     if not gestures:
         raise ValueError("the recording holds no gesture the model knows besides rest; "
                          f"the model's classes: {model.classes}")
+    return gestures
+
+
+def session_rotation(model: ClassifierModel, data: LabelledWindows) -> tuple[float, list]:
+    """The ring's rotation from the recording's gestures, and those gestures. The
+    patterns compared are those of the amplitude features (MAV, RMS, WL: the volume
+    conduction's; the counts ZC and SSC follow it less closely), as logarithms, or of
+    every feature if the model has none of them."""
+    gestures = gestures_of(model, data)
     shape = (len(model.feature_names), len(model.channel_names))
     x = model.transform(data.values, 0.0)
     new = np.stack([x[data.labels == c].mean(axis=0) for c in gestures])
@@ -129,8 +135,7 @@ def chosen_rotation(model: ClassifierModel, data: LabelledWindows, ring: bool) -
     model's own without a ring (``ring`` false), or when the estimate decides the
     recording worse than it (electrodes that are no ring, a gesture unlike its training)."""
     if not ring:
-        gestures = [c for c in model.classes if c != REST and np.any(data.labels == c)]
-        return model.rotation, gestures, "kept: the electrodes are no ring"
+        return model.rotation, gestures_of(model, data), "kept: the electrodes are no ring"
     estimate, gestures = session_rotation(model, data)
     with_estimate = decided_correctly(model, data, estimate)
     kept = decided_correctly(model, data, model.rotation)
@@ -150,8 +155,6 @@ def adapt(model: ClassifierModel, data: LabelledWindows, cfg: AdaptationConfig,
         raise ValueError(f"the recording has the channels {list(data.channel_names)}, the "
                          f"model {list(model.channel_names)}")
     rotation, gestures, note = chosen_rotation(model, data, ring)
-    if not gestures:
-        raise ValueError("the recording holds no gesture the model knows besides rest")
     report = Adaptation(rotation, len(model.channel_names), gestures, {}, 0.0, note)
     adapted = replace(model, rotation=rotation, level_calibration=dict(model.level_calibration),
                       evaluation={})
