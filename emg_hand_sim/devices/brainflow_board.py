@@ -49,7 +49,11 @@ class BoardConnection:
     """One session with a board through BrainFlow's ``BoardShim``."""
 
     def __init__(self, spec: BoardSpec):
-        from brainflow.board_shim import BoardShim
+        from brainflow.board_shim import BoardShim, LogLevels
+        # BrainFlow's own log says warnings and errors only (at its default, every
+        # session opened prints its connection parameters); its errors reach the node as
+        # BoardFault, which the node says.
+        BoardShim.set_log_level(LogLevels.LEVEL_WARN.value)
         self.spec = spec
         self.shim = None
         board = self.description_board()
