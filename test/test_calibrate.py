@@ -5,7 +5,7 @@ import subprocess
 import pytest
 import yaml
 
-from emg_classifier.calibration import Cue, cue_schedule, session_duration
+from emg_classifier.calibration import Cue, adaptation_schedule, cue_schedule, session_duration
 
 PROTOCOL = {
     "forearm": {"channels": 8, "sample_rate": 1000.0},
@@ -30,6 +30,20 @@ def test_the_protocol_holds_every_class_at_every_level_with_a_rest_after_each():
     assert Cue("hand_close", 0.5, 1).text() == "hand close, medium force"
     assert Cue("select_tripod", 0.9, 1).text() == "select tripod, strong force"
     assert Cue("wrist_flexion", 0.2, 1).text() == "wrist flexion, light force"
+
+
+def test_the_adaptation_session_is_the_sync_gesture_or_every_class_once():
+    cfg = {"classes": ["rest", "hand_open", "wrist_extension"],
+           "adaptation": {"sync_gesture": "wrist_extension", "hold": 2.0, "rest": 1.0,
+                          "level": 0.5}}
+    assert adaptation_schedule(cfg, sync=True) == [
+        Cue("rest", 0.0, 1.0), Cue("wrist_extension", 0.5, 2.0), Cue("rest", 0.0, 1.0)]
+    every = adaptation_schedule(cfg, sync=False)
+    assert [c.intent for c in every] == ["rest", "hand_open", "rest", "wrist_extension", "rest"]
+    with pytest.raises(ValueError, match="sync gesture"):
+        adaptation_schedule({**cfg, "classes": ["rest", "hand_open"]}, sync=True)
+    with pytest.raises(ValueError, match="level"):
+        adaptation_schedule({**cfg, "adaptation": {"level": 1.5}}, sync=True)
 
 
 @pytest.mark.parametrize("bad", [{"classes": ["rest"]},
