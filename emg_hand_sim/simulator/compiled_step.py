@@ -46,11 +46,13 @@ class CompiledStep:
             a.upper, a.stop, a.servo_joints, a.servo_mode, a.servo_target, a.servo_speed,
             a.servo_range, a.servo_limit, sim.dt, sim._tau_a, sim._torque, sim.applied,
             sim.q, sim.qd, sim.cfg.max_speed)
+        # The arrays are the simulation's own for its life, so their types never change.
+        self._call = jit.bound(hand_step, (False, *self.args))
 
     def __call__(self, inertia_due: bool) -> tuple[int, int]:
         """One step: (the number of contacts, :func:`runaway_joint`'s verdict on the new
         joint state)."""
-        return hand_step(inertia_due, *self.args)
+        return self._call(bool(inertia_due), *self.args)
 
 
 @kernel
