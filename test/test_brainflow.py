@@ -191,9 +191,12 @@ def test_the_synthetic_board_drives_the_features_and_the_classifier(graph, ros_n
     procs = [fe, cl, bf]
     wait_matched(ros_node, svs.sub, procs=procs)
     spin_until(ros_node, lambda: len(svs.msgs) > 0, 30, "the first sensing vector", procs)
-    t0, n_feats = time.monotonic(), len(feats.msgs)
+    t0, n_feats, n_raws = time.monotonic(), len(feats.msgs), len(raws.msgs)
     spin_until(ros_node, lambda: time.monotonic() - t0 > 3.0, 10, "3 s of the stream", procs)
-    rate = (len(feats.msgs) - n_feats) / (time.monotonic() - t0)
+    # What the board streamed in those 3 s (BrainFlow's synthetic board keeps its own
+    # pace, which a loaded machine slows: 59-100 % of 250 Hz of wall time seen), and what
+    # the features node made of it.
+    windows, chunks = len(feats.msgs) - n_feats, len(raws.msgs) - n_raws
     for p in procs:
         assert p.alive(), p.output()
     raw = raws.msgs[-40:]
@@ -203,12 +206,13 @@ def test_the_synthetic_board_drives_the_features_and_the_classifier(graph, ros_n
     assert np.abs(np.diff(stamps) - 6 / 250.0).max() < 1e-6
     assert np.all(np.diff([m.sequence for m in raw]) == 1)
     # The window increment is 6 samples at 250 Hz (24 ms): a window every 24 ms of the
-    # stream, none missing, and about 41.7 a second of wall time.
+    # stream, none missing, as many as the board sent chunks of 6 samples (the features
+    # node keeps up; up to a few chunks in flight at either end of the 3 s).
     last = feats.msgs[-100:]
     assert np.all(np.diff([m.window_index for m in last]) == 1)
     ends = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in last])
     assert np.abs(np.diff(ends) - 6 / 250.0).max() < 1e-6
-    assert rate == pytest.approx(250.0 / 6, rel=0.3), rate
+    assert chunks > 40 and abs(windows - chunks) <= 0.1 * chunks + 3, (windows, chunks)
     assert feats.msgs[-1].sample_rate == 250.0
     assert len(svs.msgs) > 100
     for p in procs:                     # no warning while streaming
