@@ -49,10 +49,12 @@ class User:
             spin_until(self.node, lambda: time.monotonic() > t_end, duration + 1, intent, procs)
 
 
-#: [s] An open cue after a restart is obeyed within this of its stamp (simulated time).
-#: The main job meets 125 ms (Farrell and Weir, 2007; asserted in make test); the fault
-#: suite's graph, recorder included, took 0.42-0.51 s on a machine loaded by other tests.
-OPEN_CUE_BOUND = 1.0
+#: [s] An open cue after a restart is obeyed within this of its stamp (simulated time):
+#: obeyed, not ignored. The main job meets 125 ms (Farrell and Weir, 2007; asserted in make
+#: test, on an idle machine); the fault suite's graph, recorder included, on two loaded
+#: cores, took 0.42-0.51 s, and 1.55 and 1.74 s in a run where the sensing vectors
+#: stopped for the controller's input_timeout (0.5 s) just after the cue.
+OPEN_CUE_BOUND = 2.0
 
 
 #: [m] How far a held object may move after the fault: the tripod's box, once at rest in
