@@ -3,7 +3,8 @@ against bare Bullet stepping of the same multibody, in one run (one core).
 
 10 simulated seconds: 1 s at rest with the box on the palm, then the four fingers
 close on it (0.03 N m each) and hold it against the palm. The model integrates the hand
-itself; Bullet steps only the object and the table. The references step with Bullet
+itself, and the object, which stays clear of the table (Bullet would step it near the
+table; the breakdown shows Bullet's share, none here). The references step with Bullet
 alone (no bond graphs, no custom contact, no state read-back): the hand's multibody as
 the model loads it (no joint limits, no collision shapes) with the same object and table,
 and the hand's URDF with its joint limits and collision shapes, as Bullet would simulate
@@ -45,11 +46,11 @@ def run_scenario(sim, n: int) -> float:
 
 def breakdown(n: int) -> dict:
     """The same run with the step's parts timed [s in total]: Bullet's step (the object
-    and the table), the model's one compiled call (the links' states, M, G and C, the
-    contacts and their forces, the joints' implicit step and their new state), the object's
-    state read from Bullet and the contacts' wrench sent to it, and the rest (the step's
-    Python: the object's state into the kernel's input, the contacts' rows, the checks).
-    Timing adds a little to each part."""
+    near the table), the model's one compiled call (the links' states, M, G and C, the
+    contacts and their forces, the joints' implicit step and their new state, the object's
+    free flight), the object's state read from Bullet and the contacts' wrench sent to it
+    (near the table), and the rest (the step's Python: who integrates the object, the
+    contacts' rows, the checks). Timing adds a little to each part."""
     sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid"))
     spent = {"Bullet step": 0.0, "model (compiled call)": 0.0,
              "object state and wrench (Bullet calls)": 0.0}

@@ -20,11 +20,14 @@ Each physics step (default 1 kHz):
    graphs' I elements; :mod:`emg_hand_sim.simulator.actuation`). That step gives the
    joints' velocities, and their positions follow (semi-implicit Euler, as Bullet
    integrates a multibody): under the paper's contact model the hand's state is the
-   model's own, and Bullet steps only the object and the table, with the contacts'
-   force and torque on the object (two calls). Bullet's world then holds no hand: the
-   hand's multibody lives in a client of its own, where its chain is read and its
-   pictures are taken. With Bullet's contact, the joints' torques go to Bullet in one
-   call and Bullet integrates the hand, which carries no joint limits nor motors.
+   model's own. So is the object's while it is clear of the table: the model integrates
+   it as a free rigid body under gravity, the contacts' wrench and an outside load
+   (:mod:`~emg_hand_sim.simulator.object_body`), and Bullet is not stepped. Near the
+   table Bullet steps the object (its contact with the table), with the contacts' force
+   and torque on it (two calls). Bullet's world holds no hand: the hand's multibody
+   lives in a client of its own, where its chain is read and its pictures are taken.
+   With Bullet's contact, the joints' torques go to Bullet in one call and Bullet
+   integrates the hand and the object; the hand carries no joint limits nor motors.
 
 A non-finite or exploding state resets the simulation to its initial pose
 (:attr:`HandSimulation.last_reset_reason` says why).
@@ -39,6 +42,7 @@ import numpy as np
 from emg_hand_sim.hand.bond_graph import TendonDesign, hand_bond_graphs
 from emg_hand_sim.hand.model import DEFAULT_BREADTH, DEFAULT_LENGTH, DIGITS, HandModel
 from emg_hand_sim.hand.urdf import write_urdf
+from emg_hand_sim.simulator import contact_kernel as ck
 from emg_hand_sim.simulator import scene
 from emg_hand_sim.simulator.actuation import JointActuation
 from emg_hand_sim.simulator.compiled_step import CompiledStep
@@ -48,12 +52,12 @@ from emg_hand_sim.simulator.contact_model import (ContactRecord, ContactScene, T
                                                   self_contact_pairs)
 from emg_hand_sim.simulator.dynamics import JointDynamics, runaway_joint
 from emg_hand_sim.simulator.geometry import dot3
+from emg_hand_sim.simulator.object_body import (MAX_OBJECT_SPEED, MAX_OBJECT_SPIN, ObjectBody,
+                                                free_flight)
 from emg_hand_sim.simulator.scene import ObjectSpec
 
 GRAVITY = 9.81                  # [m/s^2]
 INERTIA_UPDATE_STEPS = 5        # the apparent inertia (for the contact model) every 5 steps
-MAX_OBJECT_SPEED = 50.0         # [m/s] beyond these the object's state "exploded"
-MAX_OBJECT_SPIN = 500.0         # [rad/s]
 BACKENDS = ("compiled", "numpy")
 
 __all__ = ["ContactRecord", "HandSimulation", "ObjectSpec", "SimConfig", "GRAVITY"]
@@ -140,7 +144,13 @@ class HandSimulation:
                 self._pictured_object = scene.make_object(pb, hc, self.body, self.obj_spec,
                                                           cfg.contact.friction, False)
                 scene.make_table(pb, hc, self.body, cfg.table_height)
+        self.object_body = None
         self._build_contact_model()
+        if self.object is not None and not self.bullet_contact:
+            # The compiled contacts' packed object, which the one-call step integrates.
+            obj = getattr(self.contact_backend, "obj", np.zeros(ck.OBJ_SIZE))
+            self.object_body = ObjectBody(pb, c, self.object, obj, cfg.table_height,
+                                          self.contact_scene.object_reach)
         self.applied = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
         self._torque = np.zeros(len(self.joint_ids))
@@ -220,7 +230,7 @@ class HandSimulation:
         """Compile (or load) the one-call step now, and undo what the call changed."""
         if self.object is not None:
             self.contact_backend.set_object(self.object_state())
-        self._compiled_step(False)
+        self._compiled_step(False, False)
         self.q[:], self.qd[:] = self._initial_joints, 0.0
         for buffer in (self._contact_torque, self._wrench, self._torque, self.applied):
             buffer[:] = 0.0
@@ -253,8 +263,10 @@ class HandSimulation:
             if self.bullet_contact:
                 st = pb.getJointStates(self.hand, self.joint_ids, physicsClientId=c)
                 self.q[:], self.qd[:] = [s[0] for s in st], [s[1] for s in st]
-            obj = None
-            if self.object is not None:
+            obj, body = None, self.object_body
+            if body is not None:
+                obj = body.read_bullet() if body.in_bullet else body.state()
+            elif self.object is not None:
                 obj = (*pb.getBasePositionAndOrientation(self.object, physicsClientId=c),
                        *pb.getBaseVelocity(self.object, physicsClientId=c))
             self._state = (self.q, self.qd, obj)
@@ -286,12 +298,14 @@ class HandSimulation:
         """Put the object at ``position`` [m] and ``orientation`` (x, y, z, w), at rest."""
         self.pb.resetBasePositionAndOrientation(self.object, list(position), list(orientation),
                                                 physicsClientId=self.client)
-        self._state = None
+        self._object_to_bullet()
 
     def set_object_load(self, force) -> None:
         """A constant force [N] (world frame) on the object's centre from the next step on,
         a load from outside the hand (a pull); None: none."""
         self._object_load = None if force is None else [float(x) for x in force]
+        if self.object_body is not None:
+            self.object_body.set_load(self._object_load)
 
     def picture_client(self) -> int:
         """The Bullet client whose scene shows the simulation's state now (the hand's
@@ -326,7 +340,7 @@ class HandSimulation:
     def reset(self) -> None:
         """Back to the initial pose, every command cleared."""
         self.pb.restoreState(self._initial_state, physicsClientId=self.client)
-        self._state = None
+        self._object_to_bullet()
         self.q[:], self.qd[:] = self._initial_joints, 0.0
         if self.bullet_contact:
             scene.release_motors(self.pb, self.client, self.body)
@@ -336,47 +350,58 @@ class HandSimulation:
         self.actuation.reset()
         self.resets += 1
 
+    def _object_to_bullet(self) -> None:
+        """Bullet holds the object's state now (it was set there): the model reads it."""
+        self._state = None
+        if self.object_body is not None:
+            self.object_body.in_bullet = True
+
     # ------------------------------------------------------------------ step
     def step(self) -> bool:
         """One physics step; False if the state had to be reset."""
+        free = False
+        if self.object_body is not None:
+            self._read_state()              # the object's state, from Bullet if it has it
+            free = self.object_body.begin_step()
         if self._compiled_step is not None:
-            runaway = self._model_step_compiled()
+            runaway, object_ok = self._model_step_compiled(free)
         else:
-            runaway = self._model_step()
+            runaway, object_ok = self._model_step(free)
         pb, c = self.pb, self.client
-        if self._object_load is not None and self.object is not None:
-            pb.applyExternalForce(self.object, -1, self._object_load, self.object_state()[0],
-                                  pb.WORLD_FRAME, physicsClientId=c)
-        pb.stepSimulation(physicsClientId=c)
+        if not free:
+            if self._object_load is not None and self.object is not None:
+                pb.applyExternalForce(self.object, -1, self._object_load,
+                                      self.object_state()[0], pb.WORLD_FRAME,
+                                      physicsClientId=c)
+            pb.stepSimulation(physicsClientId=c)
         self._state = None
         self.time += self.dt
-        reason = self._exploded(runaway)
+        reason = self._exploded(runaway, object_ok if free else None)
         if reason:
             self.last_reset_reason = reason
             self.reset()
             return False
         return True
 
-    def _model_step_compiled(self) -> int:
+    def _model_step_compiled(self, object_free: bool) -> tuple[int, bool]:
         """The model's part of the step as one compiled call
-        (:mod:`~emg_hand_sim.simulator.compiled_step`), the object's state into it and the
-        contacts' wrench out to Bullet; returns runaway_joint's verdict."""
-        obj_state = self._read_state()[2]
-        if obj_state is not None:
-            self.contact_backend.set_object(obj_state)
+        (:mod:`~emg_hand_sim.simulator.compiled_step`), the object integrated in it if
+        ``object_free``, else its contacts' wrench out to Bullet (the object's state is
+        the call's already); returns runaway_joint's verdict and the object's."""
         due = self._steps % INERTIA_UPDATE_STEPS == 0
         self._steps += 1
-        n, runaway = self._compiled_step(due)
+        n, runaway, object_ok = self._compiled_step(due, object_free)
         # The rows are copied from the kernel's buffers only when asked for (contacts).
         self._contact_rows, self._n_contacts, self._contacts = None, n, None
-        if n and obj_state is not None:
-            self._apply_wrench(obj_state[0])
-        return runaway
+        if n and self.object is not None and not object_free:
+            self._apply_wrench(self._state[2][0])
+        return runaway, object_ok
 
-    def _model_step(self) -> int:
+    def _model_step(self, object_free: bool) -> tuple[int, bool]:
         """The model's part of the step, kernel by kernel: the contact model's numpy
         reference path, or Bullet's contact (which then integrates the hand); returns
-        runaway_joint's verdict (-1 where Bullet integrates)."""
+        runaway_joint's verdict (-1 where Bullet integrates) and the object's (True where
+        Bullet integrates it)."""
         pos, vel, _ = self._read_state()
         links = self.dynamics.update(pos, vel)
         if self._steps % INERTIA_UPDATE_STEPS == 0:
@@ -385,7 +410,7 @@ class HandSimulation:
         # The contacts first: their torques on the joints enter the joints' balance.
         self._contact_torque[:] = 0.0
         if self.contact_backend is not None:
-            self._apply_contacts(links)
+            self._apply_contacts(links, to_bullet=not object_free)
         else:
             self._read_bullet_contacts()
         d = self.dynamics
@@ -397,37 +422,49 @@ class HandSimulation:
                                               self.pb.TORQUE_CONTROL,
                                               forces=self._torque.tolist(),
                                               physicsClientId=self.client)
-            return -1
+            return -1, True
         self.qd += dw
         self.q += self.dt * self.qd
-        return runaway_joint(self.q, self.qd, self.cfg.max_speed)
+        object_ok = True
+        if object_free:
+            object_ok = free_flight(self.object_body.obj, self._wrench, self.object_body.body,
+                                    d.kinematics.gravity, self.dt, MAX_OBJECT_SPEED,
+                                    MAX_OBJECT_SPIN)
+        return runaway_joint(self.q, self.qd, self.cfg.max_speed), object_ok
 
-    def _exploded(self, k: int) -> str | None:
+    def _exploded(self, k: int, object_ok: bool | None) -> str | None:
         """Why the state after a step cannot go on (non-finite, too fast: ``k`` is
-        runaway_joint's verdict on the joints), or None."""
-        pos, vel, obj = self._read_state()
+        runaway_joint's verdict on the joints, ``object_ok`` the model's on the object it
+        integrated, None where Bullet did), or None."""
+        vel = self.qd
         if self.bullet_contact:
-            k = runaway_joint(pos, vel, self.cfg.max_speed)
+            _, vel, _ = self._read_state()
+            k = runaway_joint(self.q, vel, self.cfg.max_speed)
         if k == -2:
             return "non-finite joint state"
         if k >= 0:
             return f"{self.joint_names[k]} at {vel[k]:.0f} rad/s"
-        if obj is not None:
+        if object_ok is False:
+            return "the object's velocity exploded"
+        if object_ok is None and self.object is not None:
+            obj = self._read_state()[2]
             v, w = obj[2], obj[3]
             # False for a non-finite velocity, too.
             if not (dot3(v, v) < MAX_OBJECT_SPEED ** 2 and dot3(w, w) < MAX_OBJECT_SPIN ** 2):
                 return "the object's velocity exploded"
         return None
 
-    def _apply_contacts(self, links) -> None:
+    def _apply_contacts(self, links, to_bullet: bool) -> None:
         """The paper's contact model for one step: every hand ellipsoid against the
         object, and the fingertips of neighbouring digits against each other. Each
         contact's force on the hand goes to the joints as their torques (J^T F); on the
-        object, all of them as one force at its centre and one torque."""
+        object, all of them as one force at its centre and one torque (:attr:`_wrench`,
+        sent to Bullet if ``to_bullet``)."""
         obj_state = self.object_state()
         rows = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
                                     self.tracked)
         self._contact_rows, self._contacts = rows, None
+        self._wrench[:] = 0.0
         ij, vec, _ = rows
         if not len(ij):
             return
@@ -435,7 +472,7 @@ class HandSimulation:
         # On every joint between a segment and the forearm, the wrist's included.
         self.dynamics.kinematics.contact_wrenches(self._seg_links, ij, vec, centre,
                                                   self._contact_torque, self._wrench)
-        if obj_state is not None:
+        if obj_state is not None and to_bullet:
             self._apply_wrench(obj_state[0])
 
     def _apply_wrench(self, centre) -> None:
