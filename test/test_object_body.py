@@ -119,3 +119,21 @@ def test_a_dropped_object_is_caught_by_bullets_table_and_rests_on_it():
     finally:
         pb.stepSimulation = original
         sim.close()
+
+
+def test_the_object_starts_where_bullet_has_it_on_either_contact_back_end():
+    """From construction (no reset between), the numpy reference path and the compiled
+    step integrate the falling box from its initial state alike: the object's body reads
+    Bullet's state before the first step on either back-end."""
+    sims = [HandSimulation(SimConfig(contact_backend=b)) for b in ("compiled", "numpy")]
+    try:
+        worst = 0.0
+        for _ in range(300):
+            assert all(s.step() for s in sims)
+            (pa, _), (pb_, _) = (s.object_pose() for s in sims)
+            worst = max(worst, np.abs(pa - pb_).max())
+        assert sims[0].object_pose()[0][2] < ObjectSpec().position[2] - 1e-4   # it fell
+        assert worst < 1e-9, worst
+    finally:
+        for s in sims:
+            s.close()

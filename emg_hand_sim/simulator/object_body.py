@@ -19,6 +19,7 @@ import numpy as np
 
 from emg_hand_sim.common.jit import kernel
 from emg_hand_sim.simulator import contact_kernel as ck
+from emg_hand_sim.simulator import scene
 
 MAX_OBJECT_SPEED = 50.0         # [m/s] beyond these the object's state "exploded"
 MAX_OBJECT_SPIN = 500.0         # [rad/s]
@@ -115,9 +116,7 @@ class ObjectBody:
 
     def read_bullet(self) -> tuple:
         """The state from Bullet (after Bullet stepped it, or set it), into ``obj``."""
-        pb, c = self.pb, self.client
-        st = (*pb.getBasePositionAndOrientation(self.id, physicsClientId=c),
-              *pb.getBaseVelocity(self.id, physicsClientId=c))
+        st = scene.object_state(self.pb, self.client, self.id)
         self.obj[ck.OBJ_POS:ck.OBJ_ANG + 3] = st[0] + st[1] + st[2] + st[3]
         return st
 

@@ -119,6 +119,13 @@ def make_object(pb, client: int, hand: HandBody | None, spec: ObjectSpec, fricti
     return obj
 
 
+def object_state(pb, client: int, obj: int) -> tuple:
+    """The object's position, orientation (x, y, z, w), velocity and angular velocity in
+    Bullet's world."""
+    return (*pb.getBasePositionAndOrientation(obj, physicsClientId=client),
+            *pb.getBaseVelocity(obj, physicsClientId=client))
+
+
 def object_min_inertia(pb, client: int, obj: int, mass: float) -> float:
     """The object's least principal moment of inertia [kg m^2] (1 for a massless one)."""
     inertia = pb.getDynamicsInfo(obj, -1, physicsClientId=client)[2]

@@ -151,6 +151,7 @@ class HandSimulation:
             obj = getattr(self.contact_backend, "obj", np.zeros(ck.OBJ_SIZE))
             self.object_body = ObjectBody(pb, c, self.object, obj, cfg.table_height,
                                           self.contact_scene.object_reach)
+            self._state = None          # read again, through the object's body
         self.applied = np.zeros(len(self.joint_ids))
         self._contact_torque = np.zeros(len(self.joint_ids))
         self._torque = np.zeros(len(self.joint_ids))
@@ -228,8 +229,7 @@ class HandSimulation:
 
     def _warm_compiled_step(self) -> None:
         """Compile (or load) the one-call step now, and undo what the call changed."""
-        if self.object is not None:
-            self.contact_backend.set_object(self.object_state())
+        self._read_state()          # the object's state, into the call's
         self._compiled_step(False, False)
         self.q[:], self.qd[:] = self._initial_joints, 0.0
         for buffer in (self._contact_torque, self._wrench, self._torque, self.applied):
@@ -267,8 +267,7 @@ class HandSimulation:
             if body is not None:
                 obj = body.read_bullet() if body.in_bullet else body.state()
             elif self.object is not None:
-                obj = (*pb.getBasePositionAndOrientation(self.object, physicsClientId=c),
-                       *pb.getBaseVelocity(self.object, physicsClientId=c))
+                obj = scene.object_state(pb, c, self.object)
             self._state = (self.q, self.qd, obj)
         return self._state
 
@@ -359,10 +358,11 @@ class HandSimulation:
     # ------------------------------------------------------------------ step
     def step(self) -> bool:
         """One physics step; False if the state had to be reset."""
-        free = False
-        if self.object_body is not None:
-            self._read_state()              # the object's state, from Bullet if it has it
-            free = self.object_body.begin_step()
+        free, body = False, self.object_body
+        if body is not None:
+            if body.in_bullet:
+                self._read_state()          # the object's state from Bullet, into the call's
+            free = body.begin_step()
         if self._compiled_step is not None:
             runaway, object_ok = self._model_step_compiled(free)
         else:
@@ -394,7 +394,7 @@ class HandSimulation:
         # The rows are copied from the kernel's buffers only when asked for (contacts).
         self._contact_rows, self._n_contacts, self._contacts = None, n, None
         if n and self.object is not None and not object_free:
-            self._apply_wrench(self._state[2][0])
+            self._apply_wrench(self.object_state()[0])
         return runaway, object_ok
 
     def _model_step(self, object_free: bool) -> tuple[int, bool]:
