@@ -177,11 +177,11 @@ def _update_statistics(model: ClassifierModel, data: LabelledWindows, windows: d
                                 + w * float(np.median(amp[data.labels == REST])))
     for cls, x in windows.items():
         k = model.classes.index(cls)
-        n = len(x)
+        n, mean = len(x), x.mean(axis=0)
         w = n / (n + cfg.prior_windows)
-        means[k] = (1.0 - w) * means[k] + w * x.mean(axis=0)
+        means[k] = (1.0 - w) * means[k] + w * mean
         counts[k] += n
-        scatter += (x - x.mean(axis=0)).T @ (x - x.mean(axis=0))
+        scatter += (x - mean).T @ (x - mean)
         report.updated[cls] = (n, w)
         if cls != REST:
             sel = data.labels == cls
