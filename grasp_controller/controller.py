@@ -67,7 +67,7 @@ class ControllerParams:
     closing_speed: float = 2.0        # [rad/s] summed flexion speed of a closing digit
     closing_gain: float = 0.1         # [N m / rad] integral gain of the speed loop
     max_torque: float = 0.15          # [N m] never exceeded
-    flexed_torque: float = 0.10       # [N m] digits held flexed in the preshape
+    flexed_torque: float = 0.10       # [N m] digits held flexed (at most max_torque)
     preshape_speed: float = 2.0       # [rad/s]
     contact_force: float = 0.01       # [N] a digit touches when its contact force exceeds it
     stall_speed: float = 0.05         # [rad/s] a closing digit below it has stopped
@@ -223,11 +223,14 @@ class GraspController:
                 self.sm.feed(Input.GRASP, t, inp.grasp)
             self.hand_input = inp.hand if inp.hand is not None else 0.0
         changed = self._contact_events(inp, touching)
-        # The user's signal (not while input is missing: no new motion then).
-        if not self.timed_out:
-            changed |= self.sm.feed(classify(inp.hand, self.params.threshold), t)
         if changed:
             self._entered(inp)
+        # The user's signal (not while input is missing: no new motion then). A Hold the
+        # contact has just begun was set up first, if the signal goes on into a Squeeze.
+        if not self.timed_out and self.sm.feed(classify(inp.hand, self.params.threshold), t):
+            self._entered(inp)
+            changed = True
+        if changed:
             if self._resumed_at is not None:        # the user left a resumed Hold
                 self._resumed_at, self.resume_status = None, "released"
         self.torque = self._torques(inp, touching, dt)
@@ -308,7 +311,8 @@ class GraspController:
         tq = dict(self.torque)
         for d in DIGITS:
             if g is not None and d in g.flexed:
-                tq[d] = 0.0 if state == State.EXTEND else prm.flexed_torque
+                tq[d] = 0.0 if state == State.EXTEND else min(prm.flexed_torque,
+                                                              prm.max_torque)
                 continue
             if not g or d not in g.closing:
                 tq[d] = 0.0

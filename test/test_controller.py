@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from emg_hand_sim.hand.model import DIGITS
-from grasp_controller.controller import GraspController, Inputs
+from grasp_controller.controller import ControllerParams, GraspController, Inputs
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.state_machine import State
 
@@ -93,6 +93,31 @@ def test_lateral_sequence_torques():
     assert cmd.state == State.OPENING and cmd.actuator_torque["thumb"] == 0.0
     cmd = c.update(inputs(0.44, 0.0))
     assert cmd.state == State.NEUTRAL
+
+
+def test_a_contact_made_while_the_user_still_closes_sets_up_the_hold_under_the_squeeze():
+    """Contact and the user's signal in the same update: Closing, Hold, Squeeze at once.
+    The Squeeze rests on the Hold's torque (the springs' share at the posture of the
+    touch plus the grip), and so does the Hold it returns to."""
+    c = GraspController(GRASPS)
+    c.update(inputs(0.0, 0.0, "lateral"))
+    c.update(inputs(0.01, 0.5))
+    for k in range(2, 40):                  # the thumb has stopped: a touch is contact
+        c.update(inputs(k * 0.01, 0.5))
+    posture = {"thumb_cmc_flex": 0.3, "thumb_mcp_flex": 0.2, "thumb_ip_flex": 0.1}
+    base = 0.01 * (0.12 * (0.1 + 0.2) / 0.007) + GRASPS["lateral"].hold_torque
+    cmd = c.update(inputs(0.4, 0.8, force={"thumb": 0.5}, pos=posture))
+    assert cmd.state == State.SQUEEZE
+    assert cmd.actuator_torque["thumb"] == pytest.approx(base + 0.8 * (0.15 - base))
+    cmd = c.update(inputs(0.41, 0.0, force={"thumb": 0.5}, pos=posture))
+    assert cmd.state == State.HOLD
+    assert cmd.actuator_torque["thumb"] == pytest.approx(base)
+
+
+def test_digits_held_flexed_never_get_more_than_max_torque():
+    c = GraspController(GRASPS, ControllerParams(flexed_torque=0.2, max_torque=0.1))
+    cmd = c.update(inputs(0.0, 0.0, "lateral"))
+    assert [cmd.actuator_torque[d] for d in ("index", "middle", "ring", "little")] == [0.1] * 4
 
 
 def test_contact_ends_closing_only_once_the_object_stops_the_digit():
