@@ -5,7 +5,8 @@ Per update (the node calls it at a fixed rate):
 
 * Preshape: the grasp's preshape joints are driven to their targets (position mode, at
   ``preshape_speed``) in every state; ``Extend`` opens wider (thumb fully abducted,
-  fingers spread); the digits the grasp holds flexed get ``flexed_torque``.
+  fingers spread); the digits the grasp holds flexed get ``flexed_torque`` (at most
+  ``max_torque``).
 * Closing: each closing actuator starts after its delay (the grasp's relative timing) and
   is driven at a fixed closing speed (the sum of its flexion joints' velocities follows
   ``closing_speed``): the torque that holds its springs at its posture, fed forward, plus
@@ -19,10 +20,12 @@ Per update (the node calls it at a fixed rate):
   :meth:`~emg_hand_sim.hand.bond_graph.DigitBondGraph.holding_torque`, from the measured joint
   angles; where it stopped, for a digit that touches nothing) plus the grasp's hold
   torque, the grip; the grip is raised by ``slip_gain`` while slip is detected: the
-  object (``object/pose``) moving faster than ``slip_speed`` relative to the hand, which
-  is fixed here (a real hand would use a slip sensor). ``LOST`` when no
+  object (``object/pose``) moving faster than ``slip_speed`` in the world frame (the
+  hand's base is fixed; the object's motion with a turning wrist counts too; a real hand
+  would use a slip sensor). ``LOST`` when no
   closing digit has touched the object for ``loss_time``.
-* Squeeze: Hold's torque + |H| x (``max_torque`` - Hold's torque).
+* Squeeze: Hold's torque + |H| x (``max_torque`` - Hold's torque); a contact made while
+  the user still closes sets up the Hold first, and the Squeeze rests on it.
 * A closing digit that touches the object before ``CONTACT`` gets Hold's torque.
 * Neutral, Extend, Opening: closing digits at 0 torque (their springs open them).
 * Wrist: velocity commands, sensing vector x ``max_wrist_speed``, 0 at a joint limit in
