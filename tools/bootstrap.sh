@@ -16,6 +16,9 @@ PYTHON="${PYTHON:-python3}"
 # Never let DDS discovery leave this machine; a domain of our own unless told otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 90) + 5 ))}"
+# Fast DDS over UDP on loopback, without its shared memory transport, after which a node
+# restarted after a crash at times receives nothing (docs/faults.md).
+export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
 export MPLBACKEND=Agg
 
 log() { echo "[bootstrap] $*" >&2; }

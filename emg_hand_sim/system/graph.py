@@ -23,12 +23,20 @@ from emg_hand_sim.common.paths import PACKAGE
 from emg_hand_sim.system.scheduling import child_setup
 
 
+#: Fast DDS's transports, and the graph's choice: UDP on loopback only. With its shared
+#: memory transport, a node restarted after a kill -9 at times matched its publishers and
+#: never received a message from them (a grasp controller restarted in Hold stayed
+#: without input), as Fast DDS's own issue tracker reports of shared memory after a crash.
+TRANSPORTS, UDP_ONLY = "FASTDDS_BUILTIN_TRANSPORTS", "UDPv4"
+
+
 def isolate_discovery() -> None:
-    """Localhost-only DDS discovery on a domain of this run's own, unless the environment
-    already says otherwise (tools/bootstrap.sh does). Call before rclpy loads or a node
-    starts."""
+    """Localhost-only DDS discovery (Fast DDS over UDP) on a domain of this run's own,
+    unless the environment already says otherwise (tools/bootstrap.sh does). Call before
+    rclpy loads or a node starts."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 90 + 5))
+    os.environ.setdefault(TRANSPORTS, UDP_ONLY)
 
 
 def install_prefix() -> Path:
@@ -51,13 +59,14 @@ def share(*parts: str) -> Path:
 
 
 def process_env(ros_home: Path) -> dict:
-    """The environment of every process of a graph: localhost-only discovery, log lines
+    """The environment of every process of a graph: localhost-only discovery over UDP, log lines
     that reach their file at once (a graph's start waits for some of them), and the
     graph's own ``ROS_HOME`` (what its nodes keep between restarts, such as the grasp
     controller's resume file, belongs to this graph alone)."""
     env = dict(os.environ)
     env["ROS_HOME"] = str(ros_home)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault(TRANSPORTS, UDP_ONLY)
     env["PYTHONUNBUFFERED"] = "1"
     env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
     return env
