@@ -8,7 +8,7 @@ grasp_controller:
     closing_speed: 2.0        # [rad/s]
     closing_gain: 0.1         # [N m/rad]
     max_torque: 0.15          # [N m]
-    flexed_torque: 0.1        # [N m]
+    flexed_torque: 0.15       # [N m] (at most max_torque)
     preshape_speed: 2.0       # [rad/s]
     contact_force: 0.01       # [N]
     slip_speed: 0.01          # [m/s]

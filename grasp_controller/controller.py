@@ -70,7 +70,7 @@ class ControllerParams:
     closing_speed: float = 2.0        # [rad/s] summed flexion speed of a closing digit
     closing_gain: float = 0.1         # [N m / rad] integral gain of the speed loop
     max_torque: float = 0.15          # [N m] never exceeded
-    flexed_torque: float = 0.10       # [N m] digits held flexed (at most max_torque)
+    flexed_torque: float = 0.15       # [N m] digits held flexed (at most max_torque)
     preshape_speed: float = 2.0       # [rad/s]
     contact_force: float = 0.01       # [N] a digit touches when its contact force exceeds it
     stall_speed: float = 0.05         # [rad/s] a closing digit below it has stopped
