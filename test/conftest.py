@@ -15,7 +15,10 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = os.environ.get("MYO_HAND_TEST_DOMAIN_ID",
                                              str(5 + os.getpid() % 95))
 os.environ.setdefault("MPLBACKEND", "Agg")
-os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")   # as the graph's processes
+
+from emg_hand_sim.system.graph import TRANSPORTS, UDP_ONLY  # noqa: E402
+
+os.environ.setdefault(TRANSPORTS, UDP_ONLY)     # Fast DDS's transport, as the graph's processes
 
 
 @pytest.fixture(scope="session")

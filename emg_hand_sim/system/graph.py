@@ -59,8 +59,8 @@ def share(*parts: str) -> Path:
 
 
 def process_env(ros_home: Path) -> dict:
-    """The environment of every process of a graph: localhost-only discovery over UDP, log lines
-    that reach their file at once (a graph's start waits for some of them), and the
+    """The environment of every process of a graph: localhost-only discovery over UDP, log
+    lines that reach their file at once (a graph's start waits for some of them), and the
     graph's own ``ROS_HOME`` (what its nodes keep between restarts, such as the grasp
     controller's resume file, belongs to this graph alone)."""
     env = dict(os.environ)
