@@ -1,6 +1,9 @@
 """Grasp trials per minute: a fixed suite of 40 trials (every grasp of the default suite
 on a box or a bar, short phases), serially in this process and on a local Ray instance
-of 2 workers, in one run, with the same results trial by trial.
+of 2 workers, in one run, with the same results trial by trial. Besides the whole runs,
+the steady state: the rate from each run's first results to its last (on Ray, once every
+worker has delivered one, so without the instance's start, its workers' imports and its
+shut-down), and what the start and shut-down cost the Ray run.
 
 Ray runs inside a network namespace with only loopback up (tools/netns.sh): its
 processes talk over the machine's address otherwise.
@@ -37,10 +40,18 @@ SUITE = {
 
 
 def timed(rows, workers: int):
-    """(results, wall seconds) of the rows on ``workers`` (0: serial)."""
+    """(results, wall seconds, each result's arrival [s from the start]) of the rows on
+    ``workers`` (0: serial)."""
     t0 = time.perf_counter()
-    out = run_rows(rows, SUITE["objects"], base_spec(SUITE), workers, lambda r: None)
-    return out, time.perf_counter() - t0
+    arrivals = []
+    out = run_rows(rows, SUITE["objects"], base_spec(SUITE), workers,
+                   lambda r: arrivals.append(time.perf_counter() - t0))
+    return out, time.perf_counter() - t0, arrivals
+
+
+def steady_rate(arrivals: list, first: int) -> float:
+    """Trials per second between result ``first`` (0-based) and the last."""
+    return (len(arrivals) - 1 - first) / (arrivals[-1] - arrivals[first])
 
 
 def main() -> int:
@@ -50,12 +61,17 @@ def main() -> int:
         return subprocess.run([str(ROOT / "tools" / "netns.sh"), sys.executable,
                                __file__]).returncode
     rows = combinations(SUITE)
-    serial, t_serial = timed(rows, 0)
-    parallel, t_ray = timed(rows, WORKERS)
+    serial, t_serial, at_serial = timed(rows, 0)
+    parallel, t_ray, at_ray = timed(rows, WORKERS)
     n = len(rows)
     print(f"{n} trials ({sum(r['success'] for r in serial)} successes): serially "
           f"{t_serial:.0f} s ({60 * n / t_serial:.1f} trials/min), on Ray with {WORKERS} "
           f"workers {t_ray:.0f} s ({60 * n / t_ray:.1f} trials/min)")
+    r_serial, r_ray = steady_rate(at_serial, 0), steady_rate(at_ray, WORKERS - 1)
+    print(f"steady state: serially {60 * r_serial:.1f} trials/min, on Ray "
+          f"{60 * r_ray:.1f} trials/min, a speed-up of {r_ray / r_serial:.2f}x; Ray's start "
+          f"(until every worker's first result) and shut-down took "
+          f"{t_ray - (n - WORKERS) / r_ray:.1f} s of its run")
     same = rows_equal(parallel, serial)
     print(f"the same results trial by trial: {same}")
     print(f"parallel speed-up over the serial run: {t_serial / t_ray:.2f}x")
