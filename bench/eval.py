@@ -5,13 +5,11 @@ the steady state: the rate from each run's first results to its last (on Ray, on
 worker has delivered one, so without the instance's start, its workers' imports and its
 shut-down), and what the start and shut-down cost the Ray run.
 
-Ray runs inside a network namespace with only loopback up (tools/netns.sh): its
+Ray runs inside a network namespace with only loopback up (common.netns): its
 processes talk over the machine's address otherwise.
 
 Last line: ``eval_trials_per_min: X`` (the Ray run, this machine).
 """
-import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -19,6 +17,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from emg_hand_sim.common import netns  # noqa: E402
 from emg_hand_sim.evaluation.runner import rows_equal, run_rows  # noqa: E402
 from emg_hand_sim.evaluation.suite import base_spec, combinations  # noqa: E402
 
@@ -55,11 +54,7 @@ def steady_rate(arrivals: list, first: int) -> float:
 
 
 def main() -> int:
-    if os.environ.get("MYO_HAND_NETNS") != "1" and subprocess.run(
-            ["unshare", "-n", "true"], capture_output=True).returncode == 0:
-        # Into a namespace of our own, where Ray's sockets stay on loopback.
-        return subprocess.run([str(ROOT / "tools" / "netns.sh"), sys.executable,
-                               __file__]).returncode
+    netns.run_isolated([sys.executable, __file__])   # where Ray's sockets stay on loopback
     rows = combinations(SUITE)
     serial, t_serial, at_serial = timed(rows, 0)
     parallel, t_ray, at_ray = timed(rows, WORKERS)

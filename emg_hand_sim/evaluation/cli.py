@@ -13,7 +13,10 @@ grasp, default the hold force), and prints a summary: the success rate and the m
 metrics per grasp and object. ``--graph N`` also runs the first N trials the node graph
 can run through it (:mod:`emg_hand_sim.evaluation.graph_trial`), writes
 ``DIR/graph.csv`` and prints whether each agrees with the trial in one process. A suite
-file that cannot be run is one line and exit 2.
+file that cannot be run is one line and exit 2. Run as a program, it starts a local Ray
+instance only inside a network namespace with only loopback up where the system permits
+one (:mod:`emg_hand_sim.common.netns`): Ray's processes talk over the machine's address
+otherwise.
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from emg_hand_sim.common import netns
 from emg_hand_sim.evaluation.metrics import TrialMetrics
 from emg_hand_sim.evaluation.plots import plot_metric, plot_success
 from emg_hand_sim.evaluation.runner import run_rows
@@ -102,6 +106,9 @@ def _progress(total: int):
 
 
 def main(argv=None) -> int:
+    """The program (``argv`` None: this process's own arguments, and a local Ray
+    instance moves the process into a network namespace of its own first)."""
+    as_program = argv is None
     ap = argparse.ArgumentParser(prog="hand-eval", description=__doc__.split("\n\n")[0])
     ap.add_argument("suite", help="suite file (config/eval_*.yaml)")
     ap.add_argument("--workers", type=int, default=2,
@@ -133,6 +140,9 @@ def main(argv=None) -> int:
     except (SuiteError, ValueError, TypeError) as exc:
         print(f"hand-eval: {exc}", file=sys.stderr)
         return 2
+    if as_program and args.workers and not args.address:
+        netns.run_isolated([sys.executable, "-m", "emg_hand_sim.evaluation.cli",
+                            *sys.argv[1:]])
     bar, update = _progress(len(rows))
     with bar:
         results = run_rows(rows, suite.get("objects", {}), base, args.workers, update,

@@ -4,8 +4,9 @@ metrics. Pure Python; Ray is imported only for a parallel run.
 
 Ray and the network: a local Ray instance talks between its own processes over the
 machine's address even when told 127.0.0.1. Where no process may send beyond loopback,
-run it inside a network namespace with only loopback up (``tools/netns.sh``, as ``make
-eval`` does); the instance started here has no dashboard and no usage statistics.
+run it inside a network namespace with only loopback up (:mod:`emg_hand_sim.common.netns`,
+which ``hand-eval`` enters itself; ``tools/netns.sh``); the instance started here has no
+dashboard and no usage statistics.
 """
 from __future__ import annotations
 
