@@ -99,12 +99,14 @@ def test_the_models_integration_of_the_hand_is_bullets():
         bullet.close()
 
 
-def test_the_one_call_step_is_the_kernels_called_one_by_one():
+@pytest.mark.parametrize("normal", ["per_contact", "solved"])
+def test_the_one_call_step_is_the_kernels_called_one_by_one(normal):
     """The compiled one-call step (compiled_step) against the same kernels called one by
-    one from Python: four fingers and the thumb close on the box, with self contact, the
-    wrist turning; the joints, the object and the contacts agree step by step, also after
-    a reset."""
-    one, parts = HandSimulation(), HandSimulation()
+    one from Python, with either law of the normal forces: four fingers and the thumb
+    close on the box, with self contact, the wrist turning; the joints, the object and
+    the contacts agree step by step, also after a reset."""
+    cfg = SimConfig(contact_normal=normal)
+    one, parts = HandSimulation(cfg), HandSimulation(cfg)
     parts._compiled_step = None
     try:
         assert one._compiled_step is not None
@@ -131,6 +133,38 @@ def test_the_one_call_step_is_the_kernels_called_one_by_one():
     finally:
         one.close()
         parts.close()
+
+
+def static_penetrations(normal: str) -> list:
+    """Fingers pressing on a fixed box at 0.05 N m each (no gravity), after 3 s: each
+    contact's penetration over F / k, and the joints' largest speed over the last second
+    and at its start and end."""
+    sim = HandSimulation(SimConfig(gravity=0.0, contact_normal=normal),
+                         obj=ObjectSpec(mass=0.0))
+    try:
+        k = sim.cfg.contact.stiffness
+        for d in ("index", "middle", "ring", "little"):
+            sim.set_actuator_torque(d, 0.05)
+        speeds = []
+        for _ in range(3000):
+            assert sim.step()
+            speeds.append(np.abs(sim.joint_states()[1]).max())
+        assert len(sim.contacts) >= 2 and all(c.normal_force > 0.3 for c in sim.contacts)
+        ratios = [-c.delta * k / c.normal_force for c in sim.contacts]
+        return ratios, (max(speeds[-1000:]), speeds[-1000], speeds[-1])
+    finally:
+        sim.close()
+
+
+def test_solved_normal_forces_rest_a_static_load_at_f_over_k():
+    """With the normal forces solved together with the joints' step, every contact of
+    fingers pressing on a fixed box rests at Δ = -F / k, without chatter (the joints'
+    speeds small and falling); each over its own effective mass it is k / (1 + a)."""
+    ratios, (most, start, end) = static_penetrations("solved")
+    assert ratios == pytest.approx([1.0] * len(ratios), rel=1e-3)
+    assert most < 1e-3 and end < 0.5 * start
+    per_contact, _ = static_penetrations("per_contact")
+    assert min(per_contact) > 1.3             # the softer static stiffness k / (1 + a)
 
 
 def test_free_digit_under_gravity_balances_tendon_spring_and_weight():

@@ -9,6 +9,7 @@ import pytest
 
 from emg_hand_sim.evaluation.metrics import trial_metrics
 from emg_hand_sim.evaluation.trial import TrialSpec, TrialTiming, pose_offset, run_trial
+from emg_hand_sim.simulator.simulation import SimConfig
 from emg_hand_sim.system.grip import grip_force_needed
 from grasp_controller.controller import ControllerParams
 
@@ -17,9 +18,10 @@ from grasp_controller.controller import ControllerParams
 SHORT = TrialTiming(hold=0.5, disturbance=1.5, settle=0.5, open=0.5, end=0.3)
 
 
-@pytest.fixture(scope="module")
-def lateral():
-    rec = run_trial(TrialSpec(grasp="lateral"))
+@pytest.fixture(scope="module", params=["per_contact", "solved"])
+def lateral(request):
+    """The default lateral trial, with either law of the contacts' normal forces."""
+    rec = run_trial(TrialSpec(grasp="lateral", sim=SimConfig(contact_normal=request.param)))
     return rec, trial_metrics(rec)
 
 

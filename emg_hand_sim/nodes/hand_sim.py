@@ -42,6 +42,9 @@ PARAMS = [
           "possible)", low=0.0, high=100.0),
     Param("contact_model", "ellipsoid", "", "the paper's contact model or Bullet's own",
           choices=("ellipsoid", "bullet")),
+    Param("contact_normal", "per_contact", "", "the paper's contact model's normal forces: "
+          "each over its pair's own effective mass, or all solved together with the joints' "
+          "step (a static load at F / k)", choices=("per_contact", "solved")),
     Param("object_shape", _O.shape, "", "test object", choices=("box", "sphere", "none")),
     Param("object_size", list(_O.size), "m", "box half extents (x, y, z) or [radius]",
           low=0.001, high=0.2, min_len=1, max_len=3),
@@ -85,7 +88,8 @@ class HandSimNode(Node):
         contact = ContactParameters(params["contact_stiffness"], params["contact_damping"],
                                     params["friction"], _C.slip_velocity)
         cfg = SimConfig(physics_rate=params["physics_rate"], contact_model=params["contact_model"],
-                        contact=contact, gravity=params["gravity"],
+                        contact_normal=params["contact_normal"], contact=contact,
+                        gravity=params["gravity"],
                         hand_length=params["hand_length"], hand_breadth=params["hand_breadth"])
         self.sim = HandSimulation(cfg, obj, urdf_dir=params["urdf_dir"] or None)
         self.limits = CommandLimits(params["max_actuator_torque"], params["max_joint_speed"])

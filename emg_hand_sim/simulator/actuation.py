@@ -74,6 +74,9 @@ class JointActuation:
         self.servo_range, self.servo_limit = rows[:, 1:3].copy(), rows[:, 3].copy()
         self.default_speed = default_speed
         self.parent = parent     # the joints' tree (tree_ldl.joint_parents)
+        # The last step's factored system and the servos it held (joint_step).
+        self.system = np.zeros((parent.size, parent.size))
+        self.held = np.zeros(len(self.servo_names))
         self.reset()
 
     def reset(self) -> None:
@@ -111,19 +114,23 @@ class JointActuation:
                           self.damping, self.r_actuator, self.lower, self.upper, self.stop,
                           self.servo_joints, self.servo_mode, self.servo_target,
                           self.servo_speed, self.servo_range, self.servo_limit, self.dt,
-                          tau_a, pos, vel, mass_matrix, self.parent, external, out, effort)
+                          tau_a, pos, vel, mass_matrix, self.parent, external, out, effort,
+                          self.system, self.held)
 
 
 @kernel
 def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
                s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, pos, vel,
-               mass_matrix, parent, external, out, effort):
+               mass_matrix, parent, external, out, effort, system, held):
     """:meth:`JointActuation.torques` as machine code (its arrays as arguments; ``parent``
     the joints' tree, :func:`~emg_hand_sim.simulator.tree_ldl.joint_parents`). The stops
     that act and the servos that saturate are found by an active set: a stop acts where
     the joint ends the step beyond its range, and only while it pushes (a stop never
     pulls a joint back in); a servo saturates where its torque would exceed its limit, and
-    lets go when its joint would pass its target velocity."""
+    lets go when its joint would pass its target velocity. Afterwards ``system`` (n, n)
+    holds the last solve's system ``M + h D`` factored
+    (:func:`~emg_hand_sim.simulator.tree_ldl.factor`), and ``held`` (per servo) 1 where the
+    servo held its joint to its target (its row and column left the system), else 0."""
     n, nf, ns = pos.size, joints.size, s_joints.size
     e_base, d_base = np.zeros(n), np.zeros(n)
     theta, omega = pos[joints], vel[joints]
@@ -145,7 +152,7 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
                             bound, k_stop, b_stop)
     saturated = np.zeros(ns)
     e, d, tau_s = np.empty(n), np.empty(n), np.zeros(ns)
-    dw, system, dw_servo = np.zeros(n), np.empty((n, n)), v_goal - vel[s_joints]
+    dw, dw_servo = np.zeros(n), v_goal - vel[s_joints]
     for _ in range(nf + ns + 1):
         _elements(e_base, d_base, joints, acting, theta, omega, h, bound, k_stop, b_stop,
                   s_joints, saturated, s_limit, e, d)
@@ -166,7 +173,8 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
         out[a] = e[a] - d[a] * dw[a]
         effort[a] = out[a]
     for s in range(ns):
-        if saturated[s] == 0.0:
+        held[s] = 1.0 if saturated[s] == 0.0 else 0.0
+        if held[s] != 0.0:
             out[s_joints[s]] = effort[s_joints[s]] = tau_s[s]
     for m in range(nf):
         effort[joints[m]] = e_base[joints[m]] - d_base[joints[m]] * dw[joints[m]]

@@ -5,7 +5,9 @@ step>` otherwise does in five calls with Python between them.
 From the joints' state and the object's: the links' states, M, G and C
 (:func:`~emg_hand_sim.simulator.kinematics.state_kernel`), every fifth step the joints'
 apparent inertia, the contacts and their forces
-(:func:`~emg_hand_sim.simulator.contact_kernel.find_contacts`), their torques on the
+(:func:`~emg_hand_sim.simulator.contact_kernel.find_contacts`; with ``contact_normal:
+solved``, the joints' step without them and their normal forces solved together,
+:func:`~emg_hand_sim.simulator.contact_solve.resolve_normal_forces`), their torques on the
 joints and wrench on the object
 (:func:`~emg_hand_sim.simulator.kinematics.contact_wrenches`), the joints' implicit step
 (:func:`~emg_hand_sim.simulator.actuation.joint_step`), the joints' new state
@@ -24,7 +26,9 @@ from emg_hand_sim.common.jit import kernel
 from emg_hand_sim.hand import bond_graph
 from emg_hand_sim.simulator import actuation, dynamics, kinematics, object_body, tree_ldl
 from emg_hand_sim.simulator import contact_kernel as ck
+from emg_hand_sim.simulator import contact_solve
 from emg_hand_sim.simulator.actuation import joint_step
+from emg_hand_sim.simulator.contact_solve import resolve_normal_forces
 from emg_hand_sim.simulator.dynamics import apparent_inertia, runaway_joint
 from emg_hand_sim.simulator.kinematics import contact_wrenches, state_kernel
 from emg_hand_sim.simulator.object_body import (BODY_SIZE, MAX_OBJECT_SPEED, MAX_OBJECT_SPIN,
@@ -51,8 +55,8 @@ class CompiledStep:
             a.joints, a.digit, a.r, a.k, a.theta0, a.damping, a.r_actuator, a.lower,
             a.upper, a.stop, a.servo_joints, a.servo_mode, a.servo_target, a.servo_speed,
             a.servo_range, a.servo_limit, sim.dt, sim._tau_a, sim._torque, sim.applied,
-            sim.q, sim.qd, sim.cfg.max_speed, body, MAX_OBJECT_SPEED,
-            MAX_OBJECT_SPIN)
+            a.system, a.held, sim.q, sim.qd, sim.cfg.max_speed, body, MAX_OBJECT_SPEED,
+            MAX_OBJECT_SPIN, sim.cfg.contact_normal == "solved")
         # The arrays are the simulation's own for its life, so their types never change.
         self._call = jit.bound(hand_step, (False, False, *self.args))
 
@@ -70,8 +74,8 @@ def hand_step(inertia_due, object_free, parent, dof, joint_pos, joint_rot, axis,
               pair_j, pair_bound, pair_active, pair_u, pair_has, chain, prm, search, ij, vec, s,
               contact_torque, wrench, joints, digit, r, k, theta0, damping, r_actuator,
               lower, upper, stop, s_joints, s_mode, s_target, s_speed, s_range, s_limit, h,
-              tau_a, torque, effort, q, qd, max_speed, body, max_object_speed,
-              max_object_spin):
+              tau_a, torque, effort, system, held, q, qd, max_speed, body, max_object_speed,
+              max_object_spin, solve_normals):
     """The step's model work (module docstring), in place: the links' states and M, G, C
     in their buffers (the rows without their orientation columns), the contact rows in
     ``ij``/``vec``/``s``, their torques in ``contact_torque`` and wrench on the object in
@@ -87,13 +91,21 @@ def hand_step(inertia_due, object_free, parent, dof, joint_pos, joint_rot, axis,
     n = ck.find_contacts_in_frames(rows, R, seg_links, seg_radii, seg_bound, obj, obj_u,
                                    obj_has, pair_i, pair_j, pair_bound, pair_active, pair_u,
                                    pair_has, J, chain, prm, search, ij, vec, s)
+    if n > 0 and solve_normals:     # the joints' step without the contacts, then theirs
+        dw_free = joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper,
+                             stop, s_joints, s_mode, s_target, s_speed, s_range, s_limit, h,
+                             tau_a, q, qd, M, joint_parent, G - C, torque, effort, system,
+                             held)
+        n = resolve_normal_forces(parent, dof, axis, R, origin, rows, seg_links, chain, J,
+                                  obj, body, gravity, prm, system, joint_parent, s_joints,
+                                  held, dw_free, n, ij, vec, s)
     contact_torque[:] = 0.0
     contact_wrenches(parent, dof, axis, R, origin, seg_links, ij[:n], vec[:n],
                      obj[ck.OBJ_POS:ck.OBJ_POS + 3], contact_torque, wrench)
     external = G + contact_torque - C
     dw = joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, stop,
                     s_joints, s_mode, s_target, s_speed, s_range, s_limit, h, tau_a, q, qd,
-                    M, joint_parent, external, torque, effort)
+                    M, joint_parent, external, torque, effort, system, held)
     for a in range(q.size):
         qd[a] += dw[a]
         q[a] += h * qd[a]
@@ -104,5 +116,5 @@ def hand_step(inertia_due, object_free, parent, dof, joint_pos, joint_rot, axis,
     return n, runaway_joint(q, qd, max_speed), object_ok
 
 
-jit.refresh_if_stale(hand_step, jit, bond_graph, actuation, ck, dynamics, kinematics,
-                     object_body, tree_ldl)
+jit.refresh_if_stale(hand_step, jit, bond_graph, actuation, ck, contact_solve, dynamics,
+                     kinematics, object_body, tree_ldl)

@@ -46,19 +46,22 @@ from emg_hand_sim.simulator import contact_kernel as ck
 from emg_hand_sim.simulator import scene
 from emg_hand_sim.simulator.actuation import JointActuation
 from emg_hand_sim.simulator.compiled_step import CompiledStep
+from emg_hand_sim.simulator.contact_compiled import CompiledContacts
+from emg_hand_sim.simulator.contact_solve import resolve_normal_forces
 from emg_hand_sim.simulator.contact import ContactParameters
 from emg_hand_sim.simulator.contact_model import (ContactRecord, ContactScene, TrackedNormals,
                                                   no_contacts, segment_chains,
                                                   self_contact_pairs)
 from emg_hand_sim.simulator.dynamics import JointDynamics, runaway_joint
 from emg_hand_sim.simulator.geometry import dot3
-from emg_hand_sim.simulator.object_body import (MAX_OBJECT_SPEED, MAX_OBJECT_SPIN, ObjectBody,
-                                                free_flight)
+from emg_hand_sim.simulator.object_body import (BODY_SIZE, MAX_OBJECT_SPEED, MAX_OBJECT_SPIN,
+                                                ObjectBody, free_flight)
 from emg_hand_sim.simulator.scene import ObjectSpec
 
 GRAVITY = 9.81                  # [m/s^2]
 INERTIA_UPDATE_STEPS = 5        # the apparent inertia (for the contact model) every 5 steps
 BACKENDS = ("compiled", "numpy")
+CONTACT_NORMALS = ("per_contact", "solved")
 
 __all__ = ["ContactRecord", "HandSimulation", "ObjectSpec", "SimConfig", "GRAVITY"]
 
@@ -69,6 +72,10 @@ class SimConfig:
 
     physics_rate: float = 1000.0            # [Hz]
     contact_model: str = "ellipsoid"        # "ellipsoid" or "bullet"
+    # The ellipsoid model's normal forces: "per_contact", each over its pair's own
+    # effective mass, or "solved", all together with the joints' implicit step and the
+    # object (contact_solve: a static load rests at F / k)
+    contact_normal: str = "per_contact"
     contact: ContactParameters = field(default_factory=ContactParameters)
     gravity: float = GRAVITY                # [m/s^2]
     preshape_max_torque: float = 0.5        # [N m] of the position-controlled hand joints
@@ -97,6 +104,9 @@ class HandSimulation:
         if config.contact_backend not in BACKENDS:
             raise ValueError(f"contact_backend '{config.contact_backend}': "
                              "'compiled' or 'numpy'")
+        if config.contact_normal not in CONTACT_NORMALS:
+            raise ValueError(f"contact_normal '{config.contact_normal}': "
+                             "'per_contact' or 'solved'")
         self.pb = pybullet
         self.cfg = config
         self.model = HandModel(config.hand_length, config.hand_breadth)
@@ -203,6 +213,9 @@ class HandSimulation:
         self.contact_backend = None
         if self.cfg.contact_model == "ellipsoid":
             self.contact_backend = make_backend(self.cfg.contact_backend, cs)
+            # The scene packed for the contacts' solve (the compiled back-end's own arrays).
+            self._packed = self.contact_backend \
+                if isinstance(self.contact_backend, CompiledContacts) else CompiledContacts(cs)
         self._load_kernels()
 
     def _load_kernels(self) -> None:
@@ -224,8 +237,9 @@ class HandSimulation:
             self.dynamics.kinematics.add_force(-1, self._no_centre, self._no_centre,
                                                np.zeros(n))
         if self.contact_backend is not None:
-            self.contact_backend(links, self.object_state(), self.dynamics.apparent_inertia,
-                                 self.tracked.copy())
+            rows = self.contact_backend(links, self.object_state(),
+                                        self.dynamics.apparent_inertia, self.tracked.copy())
+            self._resolve_normal_forces(links, self.object_state(), rows)
 
     def _warm_compiled_step(self) -> None:
         """Compile (or load) the one-call step now, and undo what the call changed."""
@@ -456,13 +470,16 @@ class HandSimulation:
 
     def _apply_contacts(self, links, to_bullet: bool) -> None:
         """The paper's contact model for one step: every hand ellipsoid against the
-        object, and the fingertips of neighbouring digits against each other. Each
+        object, and the fingertips of neighbouring digits against each other, their normal
+        forces solved together (:mod:`~emg_hand_sim.simulator.contact_solve`). Each
         contact's force on the hand goes to the joints as their torques (J^T F); on the
         object, all of them as one force at its centre and one torque (:attr:`_wrench`,
         sent to Bullet if ``to_bullet``)."""
         obj_state = self.object_state()
         rows = self.contact_backend(links, obj_state, self.dynamics.apparent_inertia,
                                     self.tracked)
+        if len(rows[0]) and self.cfg.contact_normal == "solved":
+            rows = self._resolve_normal_forces(links, obj_state, rows)
         self._contact_rows, self._contacts = rows, None
         self._wrench[:] = 0.0
         ij, vec, _ = rows
@@ -474,6 +491,27 @@ class HandSimulation:
                                                   self._contact_torque, self._wrench)
         if obj_state is not None and to_bullet:
             self._apply_wrench(obj_state[0])
+
+    def _resolve_normal_forces(self, links, obj_state, rows):
+        """The contact rows with their normal forces solved together with the joints'
+        implicit step without them (:func:`~emg_hand_sim.simulator.contact_solve.
+        resolve_normal_forces`); those that push."""
+        pos, vel, _ = self._read_state()
+        d, a, packed = self.dynamics, self.actuation, self._packed
+        free = d.gravity_torque - d.velocity_torque
+        dw_free = a.torques(self.actuator_torque, pos, vel, d.mass_matrix, free,
+                            np.zeros(pos.size), np.zeros(pos.size))
+        if obj_state is not None:
+            packed.set_object(obj_state)
+        ij, vec, s = (np.ascontiguousarray(x) for x in rows)
+        c, k = d.kinematics.chain, d.kinematics
+        body = self.object_body.body if self.object_body else np.zeros(BODY_SIZE)
+        n = resolve_normal_forces(c.parent, c.dof, c.axis, k.R, k.origin, links,
+                                  packed.seg_links, packed.chain, d.apparent_inertia,
+                                  packed.obj, body, k.gravity, packed.prm, a.system,
+                                  d.joint_parent, a.servo_joints, a.held, dw_free, len(ij),
+                                  ij, vec, s)
+        return ij[:n], vec[:n], s[:n]
 
     def _apply_wrench(self, centre) -> None:
         """The contacts' force and torque on the object (:attr:`_wrench`) to Bullet, the
@@ -542,7 +580,6 @@ class HandSimulation:
 def make_backend(name: str, contact_scene: ContactScene):
     """The contact model's back-end ``name`` ('compiled' or 'numpy') for the scene."""
     if name == "compiled":
-        from emg_hand_sim.simulator.contact_compiled import CompiledContacts
         return CompiledContacts(contact_scene)
     from emg_hand_sim.simulator.contact_numpy import NumpyContacts
     return NumpyContacts(contact_scene)
