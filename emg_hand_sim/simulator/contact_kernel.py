@@ -327,22 +327,28 @@ def _contact_force(v, n, delta, inv_m, prm, f):
     fn = max(0.0, -prm[PRM_STIFFNESS] * delta - prm[PRM_DAMPING] * v_n)
     if fn <= 0:
         return 0.0
+    h = prm[PRM_H]
+    fn /= 1.0 + h * (prm[PRM_DAMPING] + h * prm[PRM_STIFFNESS]) * inv_m
+    force_on_b(v, n, fn, inv_m, prm, f)
+    return fn
+
+
+@kernel
+def force_on_b(v, n, fn, inv_m, prm, f):
+    """The force on b into f, for the normal force ``fn`` along n and the velocity v of
+    b's point relative to a's: ``fn n`` and regularised Coulomb friction against the
+    slip, at most what stops the slip within the step over the pair's mobility
+    ``inv_m``."""
+    v_n = n[0] * v[0] + n[1] * v[1] + n[2] * v[2]
     t0, t1, t2 = v[0] - v_n * n[0], v[1] - v_n * n[1], v[2] - v_n * n[2]     # slip velocity
     slip = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
-    ft0, ft1, ft2 = 0.0, 0.0, 0.0
+    gf = 0.0
     if slip >= 1e-12:
-        gf = -prm[PRM_FRICTION] * fn * math.tanh(slip / prm[PRM_SLIP]) / slip
-        ft0, ft1, ft2 = gf * t0, gf * t1, gf * t2
-    h = prm[PRM_H]
-    scale = 1.0 / (1.0 + h * (prm[PRM_DAMPING] + h * prm[PRM_STIFFNESS]) * inv_m)
-    fn *= scale
-    ft_max = slip / (h * max(inv_m, MOBILITY_FLOOR))
-    ft_norm = math.sqrt(ft0 * ft0 + ft1 * ft1 + ft2 * ft2) * scale
-    ft_scale = scale * (ft_max / ft_norm if ft_norm > ft_max else 1.0)
-    f[0] = fn * n[0] + ft_scale * ft0
-    f[1] = fn * n[1] + ft_scale * ft1
-    f[2] = fn * n[2] + ft_scale * ft2
-    return fn
+        ft_max = slip / (prm[PRM_H] * max(inv_m, MOBILITY_FLOOR))
+        gf = -min(prm[PRM_FRICTION] * fn * math.tanh(slip / prm[PRM_SLIP]), ft_max) / slip
+    f[0] = fn * n[0] + gf * t0
+    f[1] = fn * n[1] + gf * t1
+    f[2] = fn * n[2] + gf * t2
 
 
 @kernel

@@ -20,8 +20,6 @@ normal force, at most stopping the slip within the step
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from emg_hand_sim.common import jit
@@ -126,25 +124,14 @@ def _active_set_solve(A, d, rhs, F):
 
 @kernel
 def _friction(links, seg_links, chain, J, obj, prm, ij, vec, a, fn):
-    """Contact a's force on b with the normal force ``fn``: the normal part and friction
-    that at most stops the slip within the step, into ``vec[a, 3]``."""
+    """Contact a's force on b with the normal force ``fn`` and its friction
+    (:func:`~emg_hand_sim.simulator.contact_kernel.force_on_b`), into ``vec[a, 3]``."""
     v = np.empty(3)
     i, j = ij[a, 0], ij[a, 1]
     ck._relative_velocity(links, seg_links, obj, i, j, vec[a, 0], vec[a, 1], v)
-    n = vec[a, 2]
-    v_n = n[0] * v[0] + n[1] * v[1] + n[2] * v[2]
-    t0, t1, t2 = v[0] - v_n * n[0], v[1] - v_n * n[1], v[2] - v_n * n[2]
-    slip = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
-    gf = 0.0
-    if slip >= 1e-12:
-        inv_m = ck._pair_mobility(links, seg_links, chain, J, obj, i, j, vec[a, 0],
-                                  vec[a, 1], n)
-        ft_max = slip / (prm[ck.PRM_H] * max(inv_m, ck.MOBILITY_FLOOR))
-        gf = -min(prm[ck.PRM_FRICTION] * fn * math.tanh(slip / prm[ck.PRM_SLIP]),
-                  ft_max) / slip
-    vec[a, 3, 0] = fn * n[0] + gf * t0
-    vec[a, 3, 1] = fn * n[1] + gf * t1
-    vec[a, 3, 2] = fn * n[2] + gf * t2
+    inv_m = ck._pair_mobility(links, seg_links, chain, J, obj, i, j, vec[a, 0], vec[a, 1],
+                              vec[a, 2])
+    ck.force_on_b(v, vec[a, 2], fn, inv_m, prm, vec[a, 3])
 
 
 @kernel
