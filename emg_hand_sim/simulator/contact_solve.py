@@ -123,12 +123,11 @@ def _active_set_solve(A, d, rhs, F):
 
 
 @kernel
-def _friction(links, seg_links, chain, J, obj, prm, ij, vec, a, fn):
+def _friction(links, seg_links, chain, J, obj, prm, ij, vec, a, v, fn):
     """Contact a's force on b with the normal force ``fn`` and its friction
-    (:func:`~emg_hand_sim.simulator.contact_kernel.force_on_b`), into ``vec[a, 3]``."""
-    v = np.empty(3)
+    (:func:`~emg_hand_sim.simulator.contact_kernel.force_on_b`; ``v`` the velocity of b's
+    point relative to a's), into ``vec[a, 3]``."""
     i, j = ij[a, 0], ij[a, 1]
-    ck._relative_velocity(links, seg_links, obj, i, j, vec[a, 0], vec[a, 1], v)
     inv_m = ck._pair_mobility(links, seg_links, chain, J, obj, i, j, vec[a, 0], vec[a, 1],
                               vec[a, 2])
     ck.force_on_b(v, vec[a, 2], fn, inv_m, prm, vec[a, 3])
@@ -149,11 +148,12 @@ def resolve_normal_forces(parent, dof, axis, R, origin, links, seg_links, chain,
     h, k = prm[ck.PRM_H], prm[ck.PRM_STIFFNESS]
     d = prm[ck.PRM_DAMPING] + h * k
     g, x = np.empty((n, dw_free.size)), np.empty((n, dw_free.size))
-    rhs, v = np.empty(n), np.empty(3)
+    rhs, vel = np.empty(n), np.empty((n, 3))
     for a in range(n):
         _lever(parent, dof, axis, R, origin, seg_links, ij[a], vec[a], s_joints, held, g[a])
         x[a] = g[a]
         tree_ldl.solve_factored(system, joint_parent, x[a])
+        v = vel[a]
         ck._relative_velocity(links, seg_links, obj, ij[a, 0], ij[a, 1], vec[a, 0],
                               vec[a, 1], v)
         v_free = vec[a, 2, 0] * v[0] + vec[a, 2, 1] * v[1] + vec[a, 2, 2] * v[2] \
@@ -174,7 +174,7 @@ def resolve_normal_forces(parent, dof, axis, R, origin, links, seg_links, chain,
         ij[count, :] = ij[a, :]
         vec[count, :, :] = vec[a, :, :]
         s[count, 0], s[count, 1] = s[a, 0], F[a]
-        _friction(links, seg_links, chain, J, obj, prm, ij, vec, count, F[a])
+        _friction(links, seg_links, chain, J, obj, prm, ij, vec, count, vel[a], F[a])
         count += 1
     return count
 

@@ -213,6 +213,8 @@ class HandSimulation:
         self.contact_backend = None
         if self.cfg.contact_model == "ellipsoid":
             self.contact_backend = make_backend(self.cfg.contact_backend, cs)
+        self._packed = None
+        if self.contact_backend is not None and self.cfg.contact_normal == "solved":
             # The scene packed for the contacts' solve (the compiled back-end's own arrays).
             self._packed = self.contact_backend \
                 if isinstance(self.contact_backend, CompiledContacts) else CompiledContacts(cs)
@@ -239,7 +241,8 @@ class HandSimulation:
         if self.contact_backend is not None:
             rows = self.contact_backend(links, self.object_state(),
                                         self.dynamics.apparent_inertia, self.tracked.copy())
-            self._resolve_normal_forces(links, self.object_state(), rows)
+            if self.cfg.contact_normal == "solved":
+                self._resolve_normal_forces(links, self.object_state(), rows)
 
     def _warm_compiled_step(self) -> None:
         """Compile (or load) the one-call step now, and undo what the call changed."""
@@ -470,8 +473,9 @@ class HandSimulation:
 
     def _apply_contacts(self, links, to_bullet: bool) -> None:
         """The paper's contact model for one step: every hand ellipsoid against the
-        object, and the fingertips of neighbouring digits against each other, their normal
-        forces solved together (:mod:`~emg_hand_sim.simulator.contact_solve`). Each
+        object, and the fingertips of neighbouring digits against each other (with
+        ``contact_normal: solved``, their normal forces solved together,
+        :mod:`~emg_hand_sim.simulator.contact_solve`). Each
         contact's force on the hand goes to the joints as their torques (J^T F); on the
         object, all of them as one force at its centre and one torque (:attr:`_wrench`,
         sent to Bullet if ``to_bullet``)."""
