@@ -45,6 +45,8 @@ FACTORS = {
     "moment_arm_scale": ("sim", "tendon", "moment_arm"),
     "stiffness_scale": ("sim", "tendon", "stiffness"),
     "friction_scale": ("sim", "tendon", "friction"),
+    "contact_normal": ("sim", "contact_normal"),
+    "contact_damping": ("sim", "contact", "damping"),
     "max_torque": ("controller", "max_torque"),
     "closing_speed": ("controller", "closing_speed"),
     "slip_gain": ("controller", "slip_gain"),
@@ -168,4 +170,5 @@ def trial_spec(row: dict, objects: dict, base: TrialSpec = TrialSpec()) -> Trial
             raise SuiteError(f"trial {row['trial']}: factor '{name}': {exc}") from None
     if spec.disturbance not in DISTURBANCES or not math.isfinite(spec.level):
         raise SuiteError(f"trial {row['trial']}: bad disturbance or level")
+
     return spec

@@ -225,6 +225,14 @@ class ContactParameters:
     friction: float = 0.8         # [1] mu (skin on wood/plastic: 0.5-1)
     slip_velocity: float = 0.005  # [m/s] v_s of the regularised Coulomb friction
 
+    def __post_init__(self):
+        for name in ("stiffness", "damping", "friction", "slip_velocity"):
+            value = getattr(self, name)
+            positive = name in ("stiffness", "slip_velocity")
+            if not math.isfinite(value) or value < 0.0 or (positive and value == 0.0):
+                raise ValueError(f"contact {name} = {value!r}: in "
+                                 f"{'(0' if positive else '[0'}, inf)")
+
 
 def viscoelastic_force(delta: float, normal, v_rel, prm: ContactParameters):
     """The force law on plain floats (the simulator calls it per contact and step):

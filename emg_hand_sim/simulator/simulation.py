@@ -94,6 +94,11 @@ class SimConfig:
     # ignores it)
     table_height: float = -0.08
 
+    def __post_init__(self):
+        if self.contact_normal not in CONTACT_NORMALS:
+            raise ValueError(f"contact_normal '{self.contact_normal}': one of "
+                             f"{list(CONTACT_NORMALS)}")
+
 
 class HandSimulation:
     """The simulated hand: commands in, one physics step at a time, state out."""
@@ -104,9 +109,6 @@ class HandSimulation:
         if config.contact_backend not in BACKENDS:
             raise ValueError(f"contact_backend '{config.contact_backend}': "
                              "'compiled' or 'numpy'")
-        if config.contact_normal not in CONTACT_NORMALS:
-            raise ValueError(f"contact_normal '{config.contact_normal}': "
-                             "'per_contact' or 'solved'")
         self.pb = pybullet
         self.cfg = config
         self.model = HandModel(config.hand_length, config.hand_breadth)
