@@ -5,11 +5,18 @@ the steady state: the rate from each run's first results to its last (on Ray, on
 worker has delivered one, so without the instance's start, its workers' imports and its
 shut-down), and what the start and shut-down cost the Ray run.
 
+The reference for the parallel runs is the machine's own: the same trials on a plain
+pool of 2 processes (multiprocessing, no Ray) in the same run. Two trials at once on
+this machine's two cores each run slower than one alone, so the pool's speed-up is what
+2 cores give this work here, and Ray's share of it is what Ray costs.
+
 Ray runs inside a network namespace with only loopback up (common.netns): its
 processes talk over the machine's address otherwise.
 
 Last line: ``eval_trials_per_min: X`` (the Ray run, this machine).
 """
+import functools
+import multiprocessing
 import sys
 import time
 from pathlib import Path
@@ -18,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from emg_hand_sim.common import netns  # noqa: E402
-from emg_hand_sim.evaluation.runner import rows_equal, run_rows  # noqa: E402
+from emg_hand_sim.evaluation.runner import rows_equal, run_row, run_rows  # noqa: E402
 from emg_hand_sim.evaluation.suite import base_spec, combinations  # noqa: E402
 
 WORKERS = 2
@@ -48,6 +55,19 @@ def timed(rows, workers: int):
     return out, time.perf_counter() - t0, arrivals
 
 
+def pooled(rows):
+    """(results, wall seconds, arrivals) of the rows on a plain pool of ``WORKERS``
+    processes (started afresh, as Ray's workers are)."""
+    t0 = time.perf_counter()
+    arrivals, results = [], {}
+    trial = functools.partial(run_row, objects=SUITE["objects"], base=base_spec(SUITE))
+    with multiprocessing.get_context("spawn").Pool(WORKERS) as pool:
+        for result in pool.imap_unordered(trial, rows):
+            arrivals.append(time.perf_counter() - t0)
+            results[result["trial"]] = result
+    return [results[r["trial"]] for r in rows], time.perf_counter() - t0, arrivals
+
+
 def steady_rate(arrivals: list, first: int) -> float:
     """Trials per second between result ``first`` (0-based) and the last."""
     return (len(arrivals) - 1 - first) / (arrivals[-1] - arrivals[first])
@@ -58,17 +78,22 @@ def main() -> int:
     rows = combinations(SUITE)
     serial, t_serial, at_serial = timed(rows, 0)
     parallel, t_ray, at_ray = timed(rows, WORKERS)
+    pool, t_pool, at_pool = pooled(rows)
     n = len(rows)
     print(f"{n} trials ({sum(r['success'] for r in serial)} successes): serially "
           f"{t_serial:.0f} s ({60 * n / t_serial:.1f} trials/min), on Ray with {WORKERS} "
-          f"workers {t_ray:.0f} s ({60 * n / t_ray:.1f} trials/min)")
+          f"workers {t_ray:.0f} s ({60 * n / t_ray:.1f} trials/min), on a plain pool of "
+          f"{WORKERS} processes {t_pool:.0f} s ({60 * n / t_pool:.1f} trials/min)")
     r_serial, r_ray = steady_rate(at_serial, 0), steady_rate(at_ray, WORKERS - 1)
+    r_pool = steady_rate(at_pool, WORKERS - 1)
     print(f"steady state: serially {60 * r_serial:.1f} trials/min, on Ray "
-          f"{60 * r_ray:.1f} trials/min, a speed-up of {r_ray / r_serial:.2f}x; Ray's start "
-          f"(until every worker's first result) and shut-down took "
-          f"{t_ray - (n - WORKERS) / r_ray:.1f} s of its run")
-    same = rows_equal(parallel, serial)
+          f"{60 * r_ray:.1f} trials/min ({r_ray / r_serial:.2f}x), on the pool "
+          f"{60 * r_pool:.1f} ({r_pool / r_serial:.2f}x); Ray's start (until every worker's "
+          f"first result) and shut-down took {t_ray - (n - WORKERS) / r_ray:.1f} s of its run")
+    same = rows_equal(parallel, serial) and rows_equal(pool, serial)
     print(f"the same results trial by trial: {same}")
+    print(f"what {WORKERS} cores give this work here (the pool over the serial run): "
+          f"{t_serial / t_pool:.2f}x; Ray reaches {t_pool / t_ray:.2f} of it")
     print(f"parallel speed-up over the serial run: {t_serial / t_ray:.2f}x")
     print(f"eval_trials_per_min: {60 * n / t_ray:.1f}")
     return 0 if same else 1
