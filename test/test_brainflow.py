@@ -48,8 +48,9 @@ def test_the_synthetic_board_streams_its_emg_channels_in_volts_on_a_sample_clock
     assert [q for _, q, _ in chunks] == list(range(len(chunks)))
     data = np.vstack([rows for _, _, rows in chunks])
     assert data.shape[1] == len(c.channels)
-    # BrainFlow's synthetic EMG is tens of microvolts: volts now.
-    assert 1e-6 < np.abs(data).max() < 1e-3
+    # BrainFlow gives microvolts (its synthetic EMG peaks near 1000 uV): volts now, under
+    # the 10 mV no surface EMG reaches (in microvolts the peak would be hundreds).
+    assert 1e-6 < np.abs(data).max() < 1e-2
     # The chunks hold the samples read, in order.
     read = np.vstack([r.data for r in reads])
     assert np.array_equal(data, read[:len(data)])
