@@ -69,13 +69,16 @@ def test_a_design_factor_out_of_its_range_is_refused_naming_it(tmp_path):
         trial_spec(combinations(suite)[0], {}, base_spec(suite))
 
 
-def test_the_contact_law_and_its_damping_are_factors_bad_values_refused_naming_them(tmp_path):
+def test_the_contact_law_stiffness_and_damping_are_factors_bad_values_refused(tmp_path):
     suite = load_suite(write(tmp_path, {"factors": {"contact_normal": ["solved"],
-                                                    "contact_damping": [3.0]}}))
+                                                    "contact_damping": [3.0],
+                                                    "contact_stiffness": [800.0]}}))
     spec = trial_spec(combinations(suite)[0], {}, base_spec(suite))
     assert spec.sim.contact_normal == "solved" and spec.sim.contact.damping == 3.0
-    assert spec.sim.contact.stiffness == base_spec(suite).sim.contact.stiffness
+    assert spec.sim.contact.stiffness == 800.0
+    assert spec.sim.contact.friction == base_spec(suite).sim.contact.friction
     for factor, value, says in (("contact_normal", "exact", "one of"),
+                                ("contact_stiffness", 0.0, "in \\(0, inf\\)"),
                                 ("contact_damping", -1.0, "in \\[0, inf\\)")):
         suite = load_suite(write(tmp_path, {"factors": {factor: [value]}}))
         with pytest.raises(SuiteError, match=f"factor '{factor}'.*{says}"):

@@ -46,6 +46,7 @@ FACTORS = {
     "stiffness_scale": ("sim", "tendon", "stiffness"),
     "friction_scale": ("sim", "tendon", "friction"),
     "contact_normal": ("sim", "contact_normal"),
+    "contact_stiffness": ("sim", "contact", "stiffness"),
     "contact_damping": ("sim", "contact", "damping"),
     "max_torque": ("controller", "max_torque"),
     "closing_speed": ("controller", "closing_speed"),
