@@ -39,6 +39,25 @@ def test_free_digit_reaches_the_bond_graph_equilibrium_proximal_first():
         sim.close()
 
 
+@pytest.mark.parametrize("contact_model", ["ellipsoid", "bullet"])
+def test_each_actuators_power_is_its_torque_times_its_bond_graphs_speed(contact_model):
+    sim = HandSimulation(SimConfig(contact_model=contact_model), obj=None)
+    try:
+        torques = {"thumb": 0.05, "index": 0.08, "middle": 0.0, "ring": 0.06, "little": 0.04}
+        for d, tau in torques.items():
+            sim.set_actuator_torque(d, tau)
+        run(sim, 0.05)                                  # the digits closing
+        _, vel, _ = sim.joint_states()
+        w = dict(zip(sim.joint_names, vel))
+        expected = [torques[d] * sim.digits[d].actuator_velocity([w[j] for j in
+                                                                  sim.digits[d].joints])
+                    for d in sim.digits]
+        assert min(abs(p) for p, d in zip(expected, sim.digits) if torques[d]) > 1e-4
+        np.testing.assert_allclose(sim.actuator_power(), expected, rtol=1e-12, atol=1e-15)
+    finally:
+        sim.close()
+
+
 def potential_energy_gradient(sim, joints, h=1e-5):
     """dV/dtheta of the hand's gravitational potential V = sum m g z_com by central
     differences, each joint moved in a copy of the hand (brute force, independent of the

@@ -320,14 +320,10 @@ class TrialLoop:
             self.sim.set_joint_target(joint, mode, position, velocity)
 
     def _add_work(self) -> None:
-        """The actuators' positive work over the coming step: each digit's torque times
-        its actuator's speed, the tendon's speed over the actuator's moment arm."""
-        a, sim = self.sim.actuation, self.sim
-        _, vel, _ = sim.joint_states()
-        speed = np.bincount(a.digit, a.r * vel[a.joints] / a.r_actuator,
-                            minlength=len(a.digits))
-        torque = np.array([sim.actuator_torque[d] for d in a.digits])
-        self.record.actuator_work += sim.dt * float(np.sum(np.maximum(torque * speed, 0.0)))
+        """The actuators' positive work over the coming step: each one's power (its torque
+        times its speed) while it drives its digit."""
+        power = self.sim.actuator_power()
+        self.record.actuator_work += self.sim.dt * float(np.maximum(power, 0.0).sum())
 
 
 def run_trial(spec: TrialSpec) -> TrialRecord:

@@ -91,6 +91,12 @@ class JointActuation:
         self.servo_target[:] = 0.0
         self.servo_speed[:] = self.default_speed
 
+    def actuator_speeds(self, vel) -> np.ndarray:
+        """Each actuator's speed [rad/s] (by :attr:`digits`) at the joints' velocities
+        ``vel`` (by joint position): its tendon's speed sum_i r_i w_i over its moment arm."""
+        return np.bincount(self.digit, self.r * vel[self.joints] / self.r_actuator,
+                           minlength=len(self.digits))
+
     def set_target(self, joint: str, mode: str, position: float, velocity: float) -> None:
         """A position target [rad], reached at most at ``velocity`` [rad/s] (0: the default
         speed), or a velocity target [rad/s], of the driven joint ``joint``."""

@@ -296,6 +296,13 @@ class HandSimulation:
         pos, vel, _ = self._read_state()
         return pos.copy(), vel.copy(), self.applied.copy()
 
+    def actuator_power(self) -> np.ndarray:
+        """Each flexion actuator's mechanical power [W] now (by :data:`DIGITS`): its
+        commanded torque times its speed. Reads no more of the state than the joints'
+        velocities."""
+        vel = self._read_state()[1] if self.bullet_contact else self.qd
+        return self._tau_a * self.actuation.actuator_speeds(vel)
+
     def set_joint_positions(self, positions: dict) -> None:
         """Put joints (name -> angle [rad]) where given, at rest (for a picture, or a
         test's initial pose)."""
