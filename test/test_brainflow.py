@@ -207,13 +207,18 @@ def test_the_synthetic_board_drives_the_features_and_the_classifier(graph, ros_n
     assert np.abs(np.diff(stamps) - 6 / 250.0).max() < 1e-6
     assert np.all(np.diff([m.sequence for m in raw]) == 1)
     # The window increment is 6 samples at 250 Hz (24 ms): a window every 24 ms of the
-    # stream, none missing, as many as the board sent chunks of 6 samples (the features
-    # node keeps up; up to a few chunks in flight at either end of the 3 s).
+    # stream, none missing, one per chunk of 6 samples the board sent; and the features
+    # node keeps up: its last window ends at most 0.5 s of the stream before the last
+    # chunk does. (How many arrive within the 3 s is no measure of that: a node that lags
+    # at the start catches up within them, 130 windows for 101 chunks on a loaded
+    # machine.)
     last = feats.msgs[-100:]
     assert np.all(np.diff([m.window_index for m in last]) == 1)
     ends = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in last])
     assert np.abs(np.diff(ends) - 6 / 250.0).max() < 1e-6
-    assert chunks > 40 and abs(windows - chunks) <= 0.1 * chunks + 3, (windows, chunks)
+    assert chunks > 40 and windows > 40, (windows, chunks)
+    behind = stamps[-1] + 6 / 250.0 - ends[-1]
+    assert -6 / 250.0 < behind < 0.5, behind
     assert feats.msgs[-1].sample_rate == 250.0
     assert len(svs.msgs) > 100
     for p in procs:                     # no warning while streaming
