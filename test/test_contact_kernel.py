@@ -110,6 +110,7 @@ def test_step_contacts_match_the_reference(scenario):
     assert kinds[kind] > least, kinds
 
 
-def test_unknown_backend_is_refused():
-    with pytest.raises(ValueError, match="contact_backend 'fortran'"):
-        HandSimulation(SimConfig(contact_backend="fortran"))
+@pytest.mark.parametrize("field", ["contact_backend", "contact_model", "contact_normal"])
+def test_an_unknown_backend_model_or_normal_law_is_refused_naming_it(field):
+    with pytest.raises(ValueError, match=f"{field} 'fortran': one of"):
+        SimConfig(**{field: "fortran"})

@@ -171,5 +171,4 @@ def trial_spec(row: dict, objects: dict, base: TrialSpec = TrialSpec()) -> Trial
             raise SuiteError(f"trial {row['trial']}: factor '{name}': {exc}") from None
     if spec.disturbance not in DISTURBANCES or not math.isfinite(spec.level):
         raise SuiteError(f"trial {row['trial']}: bad disturbance or level")
-
     return spec

@@ -61,6 +61,7 @@ from emg_hand_sim.simulator.scene import ObjectSpec
 GRAVITY = 9.81                  # [m/s^2]
 INERTIA_UPDATE_STEPS = 5        # the apparent inertia (for the contact model) every 5 steps
 BACKENDS = ("compiled", "numpy")
+CONTACT_MODELS = ("ellipsoid", "bullet")
 CONTACT_NORMALS = ("per_contact", "solved")
 
 __all__ = ["ContactRecord", "HandSimulation", "ObjectSpec", "SimConfig", "GRAVITY"]
@@ -95,9 +96,11 @@ class SimConfig:
     table_height: float = -0.08
 
     def __post_init__(self):
-        if self.contact_normal not in CONTACT_NORMALS:
-            raise ValueError(f"contact_normal '{self.contact_normal}': one of "
-                             f"{list(CONTACT_NORMALS)}")
+        for name, choices in (("contact_model", CONTACT_MODELS), ("contact_normal",
+                                                                  CONTACT_NORMALS),
+                              ("contact_backend", BACKENDS)):
+            if getattr(self, name) not in choices:
+                raise ValueError(f"{name} '{getattr(self, name)}': one of {list(choices)}")
 
 
 class HandSimulation:
@@ -106,9 +109,6 @@ class HandSimulation:
     def __init__(self, config: SimConfig = SimConfig(), obj: ObjectSpec | None = ObjectSpec(),
                  urdf_dir=None):
         import pybullet
-        if config.contact_backend not in BACKENDS:
-            raise ValueError(f"contact_backend '{config.contact_backend}': "
-                             "'compiled' or 'numpy'")
         self.pb = pybullet
         self.cfg = config
         self.model = HandModel(config.hand_length, config.hand_breadth)
