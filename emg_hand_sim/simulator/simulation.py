@@ -298,8 +298,8 @@ class HandSimulation:
 
     def actuator_power(self) -> np.ndarray:
         """Each flexion actuator's mechanical power [W] now (by :data:`DIGITS`): its
-        commanded torque times its speed. Reads no more of the state than the joints'
-        velocities."""
+        commanded torque times its speed, from the joints' velocities (under the paper's
+        contact model, without a Bullet call)."""
         vel = self._read_state()[1] if self.bullet_contact else self.qd
         return self._tau_a * self.actuation.actuator_speeds(vel)
 
