@@ -25,7 +25,8 @@ from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.stamps import sec_to_stamp
 from emg_hand_sim.simulator.commands import CommandLimits, command_fault
 from emg_hand_sim.simulator.contact import ContactParameters
-from emg_hand_sim.simulator.simulation import HandSimulation, ObjectSpec, SimConfig
+from emg_hand_sim.simulator.simulation import (CONTACT_MODELS, CONTACT_NORMALS, HandSimulation,
+                                               ObjectSpec, SimConfig)
 from myo_hand.msg import ActuatorCommand, Contact, Contacts
 
 _O = ObjectSpec()
@@ -41,10 +42,10 @@ PARAMS = [
     Param("real_time_factor", 1.0, "1", "simulated seconds per wall second (0: as fast as "
           "possible)", low=0.0, high=100.0),
     Param("contact_model", "ellipsoid", "", "the paper's contact model or Bullet's own",
-          choices=("ellipsoid", "bullet")),
+          choices=CONTACT_MODELS),
     Param("contact_normal", "per_contact", "", "the paper's contact model's normal forces: "
           "each over its pair's own effective mass, or all solved together with the joints' "
-          "step (a static load at F / k)", choices=("per_contact", "solved")),
+          "step (a static load at F / k)", choices=CONTACT_NORMALS),
     Param("object_shape", _O.shape, "", "test object", choices=("box", "sphere", "none")),
     Param("object_size", list(_O.size), "m", "box half extents (x, y, z) or [radius]",
           low=0.001, high=0.2, min_len=1, max_len=3),

@@ -96,9 +96,9 @@ class SimConfig:
     table_height: float = -0.08
 
     def __post_init__(self):
-        for name, choices in (("contact_model", CONTACT_MODELS), ("contact_normal",
-                                                                  CONTACT_NORMALS),
-                              ("contact_backend", BACKENDS)):
+        allowed = {"contact_model": CONTACT_MODELS, "contact_normal": CONTACT_NORMALS,
+                   "contact_backend": BACKENDS}
+        for name, choices in allowed.items():
             if getattr(self, name) not in choices:
                 raise ValueError(f"{name} '{getattr(self, name)}': one of {list(choices)}")
 
