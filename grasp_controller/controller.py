@@ -28,6 +28,11 @@ Per update (the node calls it at a fixed rate):
   the user still closes sets up the Hold first, and the Squeeze rests on it.
 * A closing digit that touches the object before ``CONTACT`` gets Hold's torque.
 * Neutral, Extend, Opening: closing digits at 0 torque (their springs open them).
+* Release: Opening releases the flexed digits too (0 torque), and they stay released in
+  the Neutral after it, until the next Closing or the selection of a grasp: the open
+  hand lets go of the object the preshape would otherwise clamp onto the palm. A
+  controller that starts afresh (a restart of the hand, a resume in Neutral) starts with
+  them released: a restart flexes no digit.
 * Wrist: velocity commands, sensing vector x ``max_wrist_speed``, 0 at a joint limit in
   the direction of motion.
 * Safety: without a sensing vector for ``input_timeout``, the controller starts no new
@@ -139,6 +144,7 @@ class GraspController:
         self._touch_since = {}
         self._contact_seen = t
         self.hand_input = 0.0
+        self.flexed_released = True    # the flexed digits at 0 until a Closing or a grasp
         self._resumed_at = None        # [s] a resumed Hold not yet confirmed, timed from
         # None, or a resumed Hold's "pending", "confirmed", "dropped" or "released"
         self.resume_status = None
@@ -170,6 +176,7 @@ class GraspController:
                     f"{snap.state})")
         self.sm.state = self.sm.previous = State.HOLD
         self.sm.entered_at = t
+        self.flexed_released = False       # the Hold's flexed digits hold the object too
         top = self.params.max_torque
         for d in g.closing:
             self.spring[d] = min(snap.spring.get(d, 0.0), top)
@@ -224,6 +231,8 @@ class GraspController:
         if not self.timed_out:
             if inp.grasp and inp.grasp != self.sm.grasp and inp.grasp in self.grasps:
                 self.sm.feed(Input.GRASP, t, inp.grasp)
+                if self.sm.grasp == inp.grasp:      # selected: its preshape flexes
+                    self.flexed_released = False
             self.hand_input = inp.hand if inp.hand is not None else 0.0
         changed = self._contact_events(inp, touching)
         if changed:
@@ -289,9 +298,12 @@ class GraspController:
             all(d in in_c or d in stalled for d in closing) or settled)
 
     def _entered(self, inp: Inputs) -> None:
-        """What entering the new state resets: a Closing starts its digits from 0; a Hold
-        reached from Closing fixes each closing digit's hold torque and spring share."""
+        """What entering the new state resets: a Closing starts its digits from 0 and
+        flexes the flexed ones, an Opening releases them; a Hold reached from Closing fixes
+        each closing digit's hold torque and spring share."""
         g, state = self.grasp, self.sm.state
+        if state in (State.CLOSING, State.OPENING):
+            self.flexed_released = state == State.OPENING
         if state == State.CLOSING:
             self._stalled_since, self._touch_since = {}, {}
             for d in (g.closing if g else ()):
@@ -314,8 +326,8 @@ class GraspController:
         tq = dict(self.torque)
         for d in DIGITS:
             if g is not None and d in g.flexed:
-                tq[d] = 0.0 if state == State.EXTEND else min(prm.flexed_torque,
-                                                              prm.max_torque)
+                released = state == State.EXTEND or self.flexed_released
+                tq[d] = 0.0 if released else min(prm.flexed_torque, prm.max_torque)
                 continue
             if not g or d not in g.closing:
                 tq[d] = 0.0

@@ -120,6 +120,50 @@ def test_digits_held_flexed_never_get_more_than_max_torque():
     assert [cmd.actuator_torque[d] for d in ("index", "middle", "ring", "little")] == [0.1] * 4
 
 
+def test_an_open_signal_releases_the_flexed_digits_until_the_hand_closes_again():
+    """Over every state: the flexed digits are flexed in the selected grasp's Neutral,
+    Closing, Hold and Squeeze, released in Extend and from Opening until the next
+    Closing (or a grasp's selection), flexed again in the Neutral after an Extend."""
+    c = GraspController(GRASPS)
+    flexed = c.params.flexed_torque
+    t = [0.0]
+
+    def step(hand, grasp="lateral", force=None):
+        t[0] += 0.01
+        cmd = c.update(inputs(t[0], hand, grasp, force=force))
+        return cmd.state, cmd.actuator_torque["index"], cmd.actuator_torque["ring"]
+
+    assert step(0.0) == (State.NEUTRAL, flexed, flexed)        # selected: preshaped
+    assert step(-0.5) == (State.EXTEND, 0.0, 0.0)
+    assert step(0.0) == (State.NEUTRAL, flexed, flexed)        # back to the preshape
+    assert step(0.5) == (State.CLOSING, flexed, flexed)
+    assert step(-0.5) == (State.NEUTRAL, flexed, flexed)       # an interrupted Closing
+    assert step(0.5)[0] == State.CLOSING
+    for _ in range(40):                                        # the thumb stops on it
+        state, index, _ = step(0.0, force={"thumb": 0.5})
+    assert (state, index) == (State.HOLD, flexed)
+    assert step(0.5, force={"thumb": 0.5}) == (State.SQUEEZE, flexed, flexed)
+    assert step(-0.5, force={"thumb": 0.5}) == (State.OPENING, 0.0, 0.0)   # released
+    assert step(0.0) == (State.NEUTRAL, 0.0, 0.0)              # and stays released
+    assert step(-0.5) == (State.EXTEND, 0.0, 0.0)
+    assert step(0.0) == (State.NEUTRAL, 0.0, 0.0)
+    # Another grasp's selection preshapes it: the tripod's ring and little flex, its
+    # closing index does not.
+    assert step(0.0, "tripod") == (State.NEUTRAL, 0.0, flexed)
+    assert step(-0.5, "tripod") == (State.EXTEND, 0.0, 0.0)
+    assert step(0.0, "tripod") == (State.NEUTRAL, 0.0, flexed)
+    assert step(0.5, "tripod") == (State.CLOSING, 0.0, flexed)   # index before its delay
+
+
+def test_a_regrasp_during_opening_flexes_the_released_digits_again():
+    c = GraspController(GRASPS)
+    _hold(c)
+    assert c.update(inputs(10.5, -0.5, force={"thumb": 0.5})).actuator_torque["index"] == 0.0
+    cmd = c.update(inputs(10.51, 0.5))
+    assert cmd.state == State.CLOSING
+    assert cmd.actuator_torque["index"] == c.params.flexed_torque
+
+
 def test_contact_ends_closing_only_once_the_object_stops_the_digit():
     """A closing digit that touches the object while it still moves (resting against it
     when Closing began, or sliding along it) is not yet contact; stopped by it, it is."""
@@ -344,7 +388,7 @@ def test_a_clock_that_goes_back_restarts_the_controller_in_neutral_without_torqu
     assert c.clock_restarts == 1
     assert cmd.state == State.NEUTRAL and c.sm.grasp == "lateral"
     assert cmd.actuator_torque["thumb"] == 0.0            # no torque on the new hand
-    assert cmd.actuator_torque["index"] == fingers        # the preshape's flexed fingers
+    assert fingers > 0 and cmd.actuator_torque["index"] == 0.0   # nor on its flexed ones
     assert cmd.timed_out and cmd.state_stale              # stamps from the future: none
     # Nothing moves until input comes on the new timeline; then a close signal closes.
     for k in range(1, 20):

@@ -71,6 +71,7 @@ def test_a_resumed_hold_keeps_the_grip_and_the_hand_confirms_it(state):
     cmd = c.update(inputs(20.02, 0.0, force={"thumb": 0.5}))
     assert c.resume_status == "confirmed" and cmd.state == State.HOLD
     assert cmd.actuator_torque["thumb"] == pytest.approx(hold_torque)
+    assert cmd.actuator_torque["index"] == held["index"] > 0    # the flexed fingers too
     # The user's open signal is obeyed.
     cmd = c.update(inputs(20.03, -0.5, force={"thumb": 0.5}))
     assert cmd.state == State.OPENING and cmd.actuator_torque["thumb"] == 0.0
@@ -126,6 +127,13 @@ def test_a_snapshot_of_an_open_hand_keeps_only_the_grasp():
     d = GraspController(GRASPS)
     assert "Neutral with grasp tripod" in d.resume(snap, 2.0, WALL, 30.0)
     assert d.sm.state == State.NEUTRAL and d.sm.grasp == "tripod" and d.resume_status is None
+    # The predecessor held ring and little flexed; the restart flexes nothing, whatever
+    # the preshape or the release it was in, until the user closes.
+    assert c.torque["ring"] == c.params.flexed_torque
+    cmd = d.update(inputs(2.01, 0.0, "tripod"))
+    assert all(v == 0.0 for v in cmd.actuator_torque.values())
+    cmd = d.update(inputs(2.02, 0.5, "tripod"))
+    assert cmd.state == State.CLOSING and cmd.actuator_torque["ring"] == d.params.flexed_torque
 
 
 def test_resumed_torques_never_exceed_the_maximum():
