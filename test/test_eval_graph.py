@@ -16,9 +16,11 @@ from emg_hand_sim.simulator.simulation import SimConfig
 from emg_hand_sim.system.grip import grip_force_needed
 from harness import ROOT
 
-# The tripod on the box, held and opened: a close cue shorter than the closing, so that
-# the Hold comes after it in both (no Squeeze that the graph's later Hold would miss).
-TIMING = TrialTiming(close=0.4, hold=1.0, disturbance=0.5, settle=0.5, open=0.6, end=0.5)
+# The tripod on the box, held and opened: a brief close cue (the Closing goes on by itself),
+# so that the Hold comes after the classifier's close decisions in both (no Squeeze that
+# the graph's later Hold would miss): they last about 0.3 s beyond the cue, and the
+# tripod makes contact 0.4 s after the Closing begins.
+TIMING = TrialTiming(close=0.1, hold=1.0, disturbance=0.5, settle=0.5, open=0.6, end=0.5)
 
 
 @pytest.mark.graph

@@ -19,26 +19,19 @@ from harness import ROOT, Collector, share, spin_until, wait_linked, wait_matche
 GRASPS = list(yaml.safe_load((ROOT / "config" / "grasps.yaml").read_text()))
 SIM = yaml.safe_load((ROOT / "config" / "hand_sim.yaml").read_text())["hand_sim"][
     "ros__parameters"]
-CONTROLLER = yaml.safe_load((ROOT / "config" / "grasp_controller.yaml").read_text())[
-    "grasp_controller"]["ros__parameters"]
 
 
-def grip_force(grasp):
-    """[N] The digits' force that grips the test object: for the grasps that press it from
-    two sides, what carries its weight by friction; for those that wrap around the bar
-    (they press it onto the palm with 0.1-0.2 N, and would carry it by their shape, which
-    contacts do not show), a touch (the controller's contact_force) from two sides."""
-    if grasp in OBJECT:
-        return CONTROLLER["contact_force"]
-    return grip_force_needed(SIM["object_mass"], SIM["friction"])
+#: [N] The digits' force that grips the test object (box or bar, of the same mass): what
+#: carries its weight by friction on two sides.
+GRIP_FORCE = grip_force_needed(SIM["object_mass"], SIM["friction"])
 
 
-def gripped(contacts, t0, t1, grasp):
+def gripped(contacts, t0, t1):
     """The share of the contacts messages received in [t0, t1] (monotonic time) that grip
     the object (emg_hand_sim.system.grip), and how many there were."""
     msgs = [[(c.body_a, c.body_b, c.normal_force) for c in m.contacts]
             for m, t in zip(contacts.msgs, contacts.times) if t0 <= t <= t1]
-    return gripped_fraction(msgs, HandModel(), grip_force(grasp)), len(msgs)
+    return gripped_fraction(msgs, HandModel(), GRIP_FORCE), len(msgs)
 
 
 def drive(ros_node, pub, plan, collectors_ok=lambda: True):
@@ -127,7 +120,7 @@ def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
     assert all(max(m.actuator_torque) <= 0.15 + 1e-9 for m in states.msgs)
     # Held: gripped from two sides over the Hold, and not moved; let go once open (the
     # object still lies on the palm then: a criterion a released object fails).
-    share, n = gripped(contacts, t_hold, t_hold_end, grasp)
+    share, n = gripped(contacts, t_hold, t_hold_end)
     assert n > 20 and share >= 0.9, (share, n)
     xyz = xyz_at(poses, t_hold, t_hold_end)
     assert np.linalg.norm(xyz - xyz[0], axis=1).max() < 0.02
@@ -135,7 +128,7 @@ def test_grasp_closes_holds_and_opens(graph, ros_node, grasp):
     # hand's contacts messages (in Neutral the hand stays open).
     spin_until(ros_node, lambda: sum(t >= t_open - 0.4 for t in contacts.times) > 10, 10,
                "contacts of the open hand", [sim, ctl])
-    share, n = gripped(contacts, t_open - 0.4, time.monotonic(), grasp)
+    share, n = gripped(contacts, t_open - 0.4, time.monotonic())
     assert n > 10 and share == 0.0, (share, n)
     assert "reset" not in sim.output()
 
@@ -159,7 +152,7 @@ def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     first = list(during[0][0].actuator_torque)
     assert all(list(m.actuator_torque) == first for m, _ in during)
     assert max(first) > 0
-    share, n = gripped(contacts, t_lost, time.monotonic(), "power")     # not let go
+    share, n = gripped(contacts, t_lost, time.monotonic())     # not let go
     assert n > 50 and share >= 0.9, (share, n)
     xyz = xyz_at(poses, t_lost, time.monotonic())
     assert np.linalg.norm(xyz - xyz[0], axis=1).max() < 0.02

@@ -161,19 +161,20 @@ class TendonDesign:
 
 def default_digit(digit: str, joints, lower, design: TendonDesign = TendonDesign()
                   ) -> DigitBondGraph:
-    """Default parameters: moment arms decreasing distally, stiffness increasing
-    distally, each spring pre-loaded 0.2 rad beyond its joint's extension stop ``lower``,
-    so that the proximal joint leads (the order of a human digit closing); each scaled
-    by ``design``. Stiffness of the order of the passive joint stiffness of the fingers
-    (0.03-0.3 N m/rad, e.g. Kamper et al. 2002; Esteki & Mansour 1996) and of prosthetic
-    finger springs."""
+    """Default parameters: moment arms decreasing distally, each spring pre-loaded 0.2 rad
+    beyond its joint's extension stop ``lower``, so that the proximal joint leads (the
+    order of a human digit closing); the thumb's stiffness increasing distally, the
+    fingers' equal, so that 0.14 N m (within the actuator's 0.15) holds a finger at all
+    its flexion stops, Section IV's fully flexed finger; each scaled by ``design``.
+    Stiffness of the order of the passive joint stiffness of the fingers (0.03-0.3 N m/rad,
+    e.g. Kamper et al. 2002; Esteki & Mansour 1996) and of prosthetic finger springs."""
     n = len(joints)
     if digit == "thumb":
         r = np.array([0.012, 0.009, 0.007])[:n]
         k = np.array([0.08, 0.10, 0.12])[:n]
     else:
         r = np.array([0.010, 0.008, 0.006])[:n]
-        k = np.array([0.05, 0.08, 0.10])[:n]
+        k = np.array([0.05, 0.05, 0.05])[:n]
     theta0 = np.asarray(lower, float) - 0.2
     # Joint friction (viscous) of the order measured for human finger joints, 0.005-0.03
     # N m s/rad (Kamper et al. 2002, MCP): with the phalanges' small inertia it sets the
