@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from emg_hand_sim.evaluation.metrics import trial_metrics
-from emg_hand_sim.evaluation.trial import TrialSpec, TrialTiming, pose_offset, run_trial
+from emg_hand_sim.evaluation.trial import (TrialRecord, TrialSpec, TrialTiming, pose_offset,
+                                           run_trial)
 from emg_hand_sim.simulator.simulation import SimConfig
 from emg_hand_sim.system.grip import grip_force_needed
 from grasp_controller.controller import ControllerParams
@@ -78,6 +79,31 @@ def test_an_object_pulled_out_of_the_hand_fails():
     assert m.unintended_transitions >= 1   # the hand lost the object: Hold left uncued
     held = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 0.3), timing=SHORT))
     assert trial_metrics(held).success
+
+
+def test_a_hold_first_reached_after_the_settle_phase_has_no_slip_and_fails():
+    """The metrics of a record whose first Hold comes after the grip is judged (a late
+    contact): no slip is measured, and the trial fails; nothing raises."""
+    spec = TrialSpec(timing=SHORT)
+    rec = TrialRecord(spec)
+    t_phase = 0.0
+    for name in ("rest", "select", "preshape", "close", "hold", "disturbance", "settle",
+                 "open", "end"):
+        rec.cues.append((t_phase, name, "rest"))
+        t_phase += getattr(spec.timing, name)
+    settle_end = sum(getattr(spec.timing, n) for n in (
+        "rest", "select", "preshape", "close", "hold", "disturbance", "settle"))
+    for k in range(int(t_phase * 100)):
+        t = k * 0.01
+        rec.t.append(t)
+        rec.state.append("HOLD" if t > settle_end + 0.1 else "CLOSING")
+        rec.grasp.append(spec.grasp)
+        rec.object_in_palm.append(np.zeros(3))
+        rec.contacts.append([])
+        rec.wrist.append(0.0)
+    m = trial_metrics(rec)
+    assert math.isnan(m.slip) and not m.success
+    assert m.time_to_hold > spec.timing.close
 
 
 def test_an_unknown_disturbance_is_refused():

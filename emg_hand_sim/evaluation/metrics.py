@@ -76,10 +76,10 @@ def trial_metrics(rec: TrialRecord, model: HandModel | None = None) -> TrialMetr
 
 def _slip(rec: TrialRecord, t, close: float, end: float) -> float:
     """The object's largest distance [m], in the palm's frame, from where it was when the
-    hand first held it, until ``end``."""
+    hand first held it, until ``end``; nan if the hand first held it after ``end``."""
     start = next((k for k, (tt, s) in enumerate(zip(t, rec.state))
                   if tt >= close and s == "HOLD"), None)
-    if start is None or rec.object_in_palm[start] is None:
+    if start is None or t[start] > end or rec.object_in_palm[start] is None:
         return float("nan")
     p0 = rec.object_in_palm[start]
     return max(float(np.linalg.norm(p - p0))
