@@ -91,12 +91,13 @@ def main() -> int:
           f"{60 * r_pool:.1f} ({r_pool / r_serial:.2f}x); Ray's start (until every worker's "
           f"first result) and shut-down took {t_ray - (n - WORKERS) / r_ray:.1f} s of its run")
     same = rows_equal(parallel, serial) and rows_equal(pool, serial)
-    print(f"the same results trial by trial: {same}")
+    raised = sum(bool(r["error"]) for r in serial)
+    print(f"the same results trial by trial: {same}; trials that raised: {raised}")
     print(f"what {WORKERS} cores give this work here (the pool over the serial run): "
           f"{t_serial / t_pool:.2f}x; Ray reaches {t_pool / t_ray:.2f} of it")
     print(f"parallel speed-up over the serial run: {t_serial / t_ray:.2f}x")
     print(f"eval_trials_per_min: {60 * n / t_ray:.1f}")
-    return 0 if same else 1
+    return 0 if same and not raised else 1
 
 
 if __name__ == "__main__":

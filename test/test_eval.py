@@ -1,6 +1,7 @@
 """Suites of grasp trials (hand-eval): suite files expanded into trials, bad ones refused
 in one line; the serial run and the run on a local Ray instance give the same results
 trial by trial, with every socket of the Ray run on loopback; the table written."""
+import math
 import subprocess
 import sys
 import threading
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
+from emg_hand_sim.common import netns
 from emg_hand_sim.evaluation import cli
 from emg_hand_sim.evaluation.plots import plot_metric, plot_success, success_grid
 from emg_hand_sim.evaluation.runner import rows_equal, run_rows
@@ -121,6 +123,32 @@ def test_the_command_says_a_bad_suite_in_one_line_and_exits_2(tmp_path):
     assert cli.main([good, "--workers", "0", "--metric", "beauty"]) == 2
 
 
+def test_a_trial_that_raises_is_a_failed_row_and_the_others_run_on(tmp_path):
+    """One trial's error (here a model of other channels, found when the trial runs)
+    loses no other row: it is a failed row saying the error, the table is written, and
+    the command exits 1 naming the trial."""
+    import dataclasses
+    from emg_classifier.model import ClassifierModel
+    from emg_hand_sim.common.paths import config_path
+    model = ClassifierModel.load(config_path("", "default_model.json"))
+    other = tmp_path / "other.json"
+    dataclasses.replace(model, channel_names=[f"emg{i}" for i in range(8)]).save(other)
+    suite = write(tmp_path, {"factors": {"grasp": ["tripod"], "model_file": ["", str(other)]},
+                             "timing": SHORT})
+    r = subprocess.run([sys.executable, "-m", "emg_hand_sim.evaluation.cli", suite,
+                        "--workers", "0", "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    said = [line for line in r.stderr.splitlines() if line.startswith("hand-eval:")]
+    assert len(said) == 1 and said[0].startswith("hand-eval: trial 1 (seed 1) raised "
+                                                 "ModelMismatch: "), said
+    import pyarrow.parquet as pq
+    rows = pq.read_table(tmp_path / "out" / "trials.parquet").to_pylist()
+    assert [r["error"] == "" for r in rows] == [True, False]
+    assert "channels" in rows[1]["error"] and not rows[1]["success"]
+    assert math.isnan(rows[1]["hold_force"]) and not math.isnan(rows[0]["hold_force"])
+
+
 def sockets_of_ray() -> list:
     """Every TCP/UDP socket of a Ray process now (ss -tunap): (local, peer)."""
     out = subprocess.run(["ss", "-tunap"], capture_output=True, text=True).stdout
@@ -135,6 +163,16 @@ def sockets_of_ray() -> list:
 def on_loopback(address: str) -> bool:
     host = address.rsplit(":", 1)[0].strip("[]")
     return host in ("127.0.0.1", "::1", "::ffff:127.0.0.1", "0.0.0.0", "::", "*")
+
+
+def test_a_local_ray_instance_is_refused_outside_a_network_namespace(monkeypatch):
+    if not netns.permitted():
+        pytest.skip("this system permits no network namespace: nothing to refuse")
+    monkeypatch.delenv(netns.INSIDE, raising=False)
+    monkeypatch.delenv(netns.OPT_OUT, raising=False)
+    rows = combinations({"factors": {"grasp": ["lateral"]}})
+    with pytest.raises(RuntimeError, match="network namespace"):
+        run_rows(rows, {}, base_spec({}), 2, lambda r: None)
 
 
 def test_serial_and_ray_agree_trial_by_trial_and_ray_stays_on_loopback(tmp_path):

@@ -3,6 +3,7 @@ modules grips through the default disturbance and its metrics say so; a trial is
 same for the same seed; an object the hand never gripped, or one pulled out of it, fails
 though it may rest on the palm."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -73,11 +74,14 @@ def test_an_object_never_gripped_fails_though_it_rests_on_the_hand():
 
 
 def test_an_object_pulled_out_of_the_hand_fails():
-    rec = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 5.0), timing=SHORT))
+    # The pull begins once the lateral grasp holds (about 1.2 s after the close cue).
+    timing = replace(SHORT, hold=1.5)
+    rec = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 5.0), timing=timing))
     m = trial_metrics(rec)
+    assert m.time_to_hold < timing.close + timing.hold
     assert not m.success and m.slip > 0.05
     assert m.unintended_transitions >= 1   # the hand lost the object: Hold left uncued
-    held = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 0.3), timing=SHORT))
+    held = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 0.3), timing=timing))
     assert trial_metrics(held).success
 
 

@@ -13,10 +13,11 @@ grasp, default the hold force), and prints a summary: the success rate and the m
 metrics per grasp and object. ``--graph N`` also runs the first N trials the node graph
 can run through it (:mod:`emg_hand_sim.evaluation.graph_trial`), writes
 ``DIR/graph.csv`` and prints whether each agrees with the trial in one process. A suite
-file that cannot be run is one line and exit 2. Run as a program, it starts a local Ray
-instance only inside a network namespace with only loopback up where the system permits
-one (:mod:`emg_hand_sim.common.netns`): Ray's processes talk over the machine's address
-otherwise.
+file that cannot be run is one line and exit 2; a trial that raises is a failed row whose
+``error`` says why, the others run on, and the exit status is 1. Run as a program, it
+starts a local Ray instance only inside a network namespace with only loopback up where
+the system permits one (:mod:`emg_hand_sim.common.netns`): Ray's processes talk over the
+machine's address otherwise.
 """
 from __future__ import annotations
 
@@ -157,7 +158,16 @@ def main(argv=None) -> int:
     print(summary(results))
     if args.graph:
         _compare_with_graph(rows, suite.get("objects", {}), base, args.graph, out)
-    return 0
+    return _report_errors(results)
+
+
+def _report_errors(results: list) -> int:
+    """Say each trial that raised, one line each; the exit status: 1 if any did."""
+    raised = [r for r in results if r["error"]]
+    for r in raised:
+        print(f"hand-eval: trial {r['trial']} (seed {r['seed']}) raised {r['error']}",
+              file=sys.stderr)
+    return 1 if raised else 0
 
 
 def _compare_with_graph(rows: list, objects: dict, base, n: int, out: Path) -> None:

@@ -36,6 +36,12 @@ class TrialMetrics:
         """The metrics by name."""
         return asdict(self)
 
+    @classmethod
+    def of_a_trial_that_raised(cls) -> "TrialMetrics":
+        """The metrics of a trial that stopped with an error: failed, nothing measured."""
+        nan = float("nan")
+        return cls(False, nan, nan, nan, nan, 0, 0, nan, nan, nan)
+
 
 def _phase_times(rec: TrialRecord) -> dict:
     """Each phase's (start, end) [s]."""

@@ -14,15 +14,22 @@ import math
 import os
 from typing import Callable, Iterable
 
-from emg_hand_sim.evaluation.metrics import trial_metrics
+from emg_hand_sim.common import netns
+from emg_hand_sim.evaluation.metrics import TrialMetrics, trial_metrics
 from emg_hand_sim.evaluation.suite import trial_spec
 from emg_hand_sim.evaluation.trial import TrialSpec, run_trial
 
 
 def run_row(row: dict, objects: dict, base: TrialSpec) -> dict:
-    """One trial of a suite: its factor values and its metrics, as one row."""
-    metrics = trial_metrics(run_trial(trial_spec(row, objects, base)))
-    return {**{k: _plain(v) for k, v in row.items()}, **metrics.as_dict()}
+    """One trial of a suite: its factor values, its metrics and ``error`` as one row.
+    ``error`` is "" unless the trial raised: then it is the exception in one line and the
+    trial failed with nothing measured, so that one trial's error loses no other row."""
+    try:
+        metrics, error = trial_metrics(run_trial(trial_spec(row, objects, base))), ""
+    except Exception as exc:    # noqa: BLE001 - any error of one trial is its row's
+        metrics = TrialMetrics.of_a_trial_that_raised()
+        error = f"{type(exc).__name__}: {exc}".splitlines()[0]
+    return {**{k: _plain(v) for k, v in row.items()}, **metrics.as_dict(), "error": error}
 
 
 def _plain(value):
@@ -47,7 +54,13 @@ def run_serial(rows: list, objects: dict, base: TrialSpec,
 def run_on_ray(rows: list, objects: dict, base: TrialSpec, done: Callable[[dict], None],
                workers: int, address: str | None = None) -> list:
     """Every row's trial as a Ray task on ``workers`` CPUs of a local instance (or on the
-    cluster at ``address``); ``done`` hears each result as it comes; rows in order."""
+    cluster at ``address``); ``done`` hears each result as it comes; rows in order. A
+    local instance is refused outside a network namespace of its own where the system
+    permits one (``MYO_HAND_NO_NETNS=1`` to start it anyway)."""
+    if not address and not netns.inside() and netns.permitted():
+        raise RuntimeError("a local Ray instance talks over the machine's address: run it "
+                           "inside a network namespace (hand-eval enters one itself; "
+                           "tools/netns.sh), or set MYO_HAND_NO_NETNS=1")
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     import ray
     if address:
