@@ -9,6 +9,7 @@ grasp_controller:
     closing_gain: 0.1         # [N m/rad]
     max_torque: 0.15          # [N m]
     flexed_torque: 0.15       # [N m] (at most max_torque)
+    flexing_rate: 0.15        # [N m/s] the flexed digits' torque rises to flexed_torque
     preshape_speed: 2.0       # [rad/s]
     contact_force: 0.01       # [N]
     slip_speed: 0.01          # [m/s]

@@ -5,8 +5,9 @@ Per update (the node calls it at a fixed rate):
 
 * Preshape: the grasp's preshape joints are driven to their targets (position mode, at
   ``preshape_speed``) in every state; ``Extend`` opens wider (thumb fully abducted,
-  fingers spread); the digits the grasp holds flexed get ``flexed_torque`` (at most
-  ``max_torque``).
+  fingers spread); the digits the grasp holds flexed get a torque rising at
+  ``flexing_rate`` to ``flexed_torque`` (at most ``max_torque``): they flex onto what
+  lies in the hand rather than strike it.
 * Closing: each closing actuator starts after its delay (the grasp's relative timing) and
   is driven at a fixed closing speed (the sum of its flexion joints' velocities follows
   ``closing_speed``): the torque that holds its springs at its posture, fed forward, plus
@@ -76,6 +77,7 @@ class ControllerParams:
     closing_gain: float = 0.1         # [N m / rad] integral gain of the speed loop
     max_torque: float = 0.15          # [N m] never exceeded
     flexed_torque: float = 0.15       # [N m] digits held flexed (at most max_torque)
+    flexing_rate: float = 0.15        # [N m/s] how fast the flexed digits' torque rises
     preshape_speed: float = 2.0       # [rad/s]
     contact_force: float = 0.01       # [N] a digit touches when its contact force exceeds it
     stall_speed: float = 0.05         # [rad/s] a closing digit below it has stopped
@@ -145,6 +147,7 @@ class GraspController:
         self._contact_seen = t
         self.hand_input = 0.0
         self.flexed_released = True    # the flexed digits at 0 until a Closing or a grasp
+        self.flexing = 0.0             # [N m] the flexed digits' torque, rising to its level
         self._resumed_at = None        # [s] a resumed Hold not yet confirmed, timed from
         # None, or a resumed Hold's "pending", "confirmed", "dropped" or "released"
         self.resume_status = None
@@ -154,7 +157,7 @@ class GraspController:
         closing = self.grasp.closing if self.grasp else ()
         return Snapshot(self.sm.state.title, self.sm.grasp,
                         {d: self.spring[d] for d in closing},
-                        {d: self.hold[d] for d in closing}, t, wall_time)
+                        {d: self.hold[d] for d in closing}, t, wall_time, self.flexing)
 
     def resume(self, snap: Snapshot, t: float, wall_time: float, max_age: float) -> str:
         """Take over a predecessor's snapshot at ``t`` [s] (wall clock ``wall_time`` [s]);
@@ -176,8 +179,9 @@ class GraspController:
                     f"{snap.state})")
         self.sm.state = self.sm.previous = State.HOLD
         self.sm.entered_at = t
-        self.flexed_released = False       # the Hold's flexed digits hold the object too
         top = self.params.max_torque
+        self.flexed_released = False       # the Hold's flexed digits hold the object too
+        self.flexing = min(snap.flexed, self.params.flexed_torque, top)
         for d in g.closing:
             self.spring[d] = min(snap.spring.get(d, 0.0), top)
             self.hold[d] = min(snap.hold.get(d, 0.0), top - self.spring[d])
@@ -324,10 +328,10 @@ class GraspController:
         """Every actuator's torque [N m] in the current state, within [0, max_torque]."""
         g, state, prm = self.grasp, self.sm.state, self.params
         tq = dict(self.torque)
+        self.flexing = self._flexing_torque(dt)
         for d in DIGITS:
             if g is not None and d in g.flexed:
-                released = state == State.EXTEND or self.flexed_released
-                tq[d] = 0.0 if released else min(prm.flexed_torque, prm.max_torque)
+                tq[d] = self.flexing
                 continue
             if not g or d not in g.closing:
                 tq[d] = 0.0
@@ -345,6 +349,15 @@ class GraspController:
             tq[d] = float(np.clip(tq[d], 0.0, prm.max_torque))
             self.hold[d] = min(self.hold[d], prm.max_torque)
         return tq
+
+    def _flexing_torque(self, dt: float) -> float:
+        """The flexed digits' torque [N m]: 0 in Extend and while released, else rising at
+        ``flexing_rate`` to ``flexed_torque`` (at most ``max_torque``), so that the digits
+        flex onto what lies in the hand rather than strike it."""
+        prm = self.params
+        if self.sm.state == State.EXTEND or self.flexed_released:
+            return 0.0
+        return min(self.flexing + prm.flexing_rate * dt, prm.flexed_torque, prm.max_torque)
 
     def _closing_torque(self, d: str, inp: Inputs, touching: list, dt: float,
                         current: float) -> float:

@@ -21,7 +21,7 @@ from pathlib import Path
 from emg_hand_sim.hand.model import DIGITS
 
 #: The file's format version.
-FORMAT = 1
+FORMAT = 2
 
 
 class ResumeFileError(Exception):
@@ -30,8 +30,9 @@ class ResumeFileError(Exception):
 
 @dataclass(frozen=True)
 class Snapshot:
-    """What a controller holds: its state's name, the grasp, per digit the springs' share
-    and the grip [N m], the time [s] on its clock and on the wall clock."""
+    """What a controller holds: its state's name, the grasp, per closing digit the
+    springs' share and the grip [N m], the time [s] on its clock and on the wall clock,
+    and the torque [N m] of the digits the grasp holds flexed."""
 
     state: str
     grasp: str
@@ -39,6 +40,7 @@ class Snapshot:
     hold: dict
     clock_time: float
     wall_time: float
+    flexed: float = 0.0
 
     @property
     def holding(self) -> bool:
@@ -94,3 +96,6 @@ def _check(snap: Snapshot) -> None:
             raise ValueError("torques must be finite and not negative")
     if not all(math.isfinite(float(v)) for v in (snap.clock_time, snap.wall_time)):
         raise ValueError("times must be finite")
+    if not (isinstance(snap.flexed, (int, float)) and math.isfinite(snap.flexed)
+            and snap.flexed >= 0):
+        raise ValueError("the flexed digits' torque must be finite and not negative")

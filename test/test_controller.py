@@ -61,7 +61,7 @@ def test_lateral_sequence_torques():
     c = GraspController(GRASPS)
     cmd = c.update(inputs(0.0, 0.0, "lateral"))
     assert cmd.state == State.NEUTRAL and c.sm.grasp == "lateral"
-    assert cmd.actuator_torque["index"] == c.params.flexed_torque       # fingers held flexed
+    assert cmd.actuator_torque["index"] == 0.0      # the flexed fingers' torque starts at 0
     assert dict((j, q) for j, m, q, _ in cmd.joints if m == "position")["thumb_cmc_abd"] == 0.15
     cmd = c.update(inputs(0.01, 0.5))
     assert cmd.state == State.CLOSING
@@ -114,9 +114,24 @@ def test_a_contact_made_while_the_user_still_closes_sets_up_the_hold_under_the_s
     assert cmd.actuator_torque["thumb"] == pytest.approx(base)
 
 
+def test_the_flexed_digits_torque_rises_at_the_flexing_rate_to_the_flexed_torque():
+    c = GraspController(GRASPS, ControllerParams(flexed_torque=0.12, flexing_rate=0.2))
+    fingers = ("index", "middle", "ring", "little")
+    seen = []
+    for k in range(101):                                    # 1 s at 100 Hz
+        cmd = c.update(inputs(k * 0.01, 0.0, "lateral"))
+        assert len({cmd.actuator_torque[d] for d in fingers}) == 1     # all four alike
+        seen.append(cmd.actuator_torque["index"])
+    assert seen[0] == 0.0 and np.allclose(np.diff(seen[:60]), 0.2 * 0.01)
+    assert seen[59] == pytest.approx(0.118) and seen[60:] == pytest.approx([0.12] * 41)
+    assert cmd.actuator_torque["thumb"] == 0.0
+
+
 def test_digits_held_flexed_never_get_more_than_max_torque():
     c = GraspController(GRASPS, ControllerParams(flexed_torque=0.2, max_torque=0.1))
-    cmd = c.update(inputs(0.0, 0.0, "lateral"))
+    for k in range(201):
+        cmd = c.update(inputs(k * 0.01, 0.0, "lateral"))
+        assert max(cmd.actuator_torque.values()) <= 0.1
     assert [cmd.actuator_torque[d] for d in ("index", "middle", "ring", "little")] == [0.1] * 4
 
 
@@ -125,16 +140,17 @@ def test_an_open_signal_releases_the_flexed_digits_until_the_hand_closes_again()
     Closing, Hold and Squeeze, released in Extend and from Opening until the next
     Closing (or a grasp's selection), flexed again in the Neutral after an Extend."""
     c = GraspController(GRASPS)
-    flexed = c.params.flexed_torque
-    t = [0.0]
+    flexed, t = True, [0.0]
 
     def step(hand, grasp="lateral", force=None):
+        """The state, and whether index and ring are flexing (their torque above 0)."""
         t[0] += 0.01
         cmd = c.update(inputs(t[0], hand, grasp, force=force))
-        return cmd.state, cmd.actuator_torque["index"], cmd.actuator_torque["ring"]
+        return cmd.state, cmd.actuator_torque["index"] > 0, cmd.actuator_torque["ring"] > 0
 
+    step(0.0)
     assert step(0.0) == (State.NEUTRAL, flexed, flexed)        # selected: preshaped
-    assert step(-0.5) == (State.EXTEND, 0.0, 0.0)
+    assert step(-0.5) == (State.EXTEND, False, False)
     assert step(0.0) == (State.NEUTRAL, flexed, flexed)        # back to the preshape
     assert step(0.5) == (State.CLOSING, flexed, flexed)
     assert step(-0.5) == (State.NEUTRAL, flexed, flexed)       # an interrupted Closing
@@ -143,16 +159,16 @@ def test_an_open_signal_releases_the_flexed_digits_until_the_hand_closes_again()
         state, index, _ = step(0.0, force={"thumb": 0.5})
     assert (state, index) == (State.HOLD, flexed)
     assert step(0.5, force={"thumb": 0.5}) == (State.SQUEEZE, flexed, flexed)
-    assert step(-0.5, force={"thumb": 0.5}) == (State.OPENING, 0.0, 0.0)   # released
-    assert step(0.0) == (State.NEUTRAL, 0.0, 0.0)              # and stays released
-    assert step(-0.5) == (State.EXTEND, 0.0, 0.0)
-    assert step(0.0) == (State.NEUTRAL, 0.0, 0.0)
+    assert step(-0.5, force={"thumb": 0.5}) == (State.OPENING, False, False)   # released
+    assert step(0.0) == (State.NEUTRAL, False, False)          # and stays released
+    assert step(-0.5) == (State.EXTEND, False, False)
+    assert step(0.0) == (State.NEUTRAL, False, False)
     # Another grasp's selection preshapes it: the tripod's ring and little flex, its
     # closing index does not.
-    assert step(0.0, "tripod") == (State.NEUTRAL, 0.0, flexed)
-    assert step(-0.5, "tripod") == (State.EXTEND, 0.0, 0.0)
-    assert step(0.0, "tripod") == (State.NEUTRAL, 0.0, flexed)
-    assert step(0.5, "tripod") == (State.CLOSING, 0.0, flexed)   # index before its delay
+    assert step(0.0, "tripod") == (State.NEUTRAL, False, flexed)
+    assert step(-0.5, "tripod") == (State.EXTEND, False, False)
+    assert step(0.0, "tripod") == (State.NEUTRAL, False, flexed)
+    assert step(0.5, "tripod") == (State.CLOSING, False, flexed)   # index before its delay
 
 
 def test_a_regrasp_during_opening_flexes_the_released_digits_again():
@@ -161,7 +177,7 @@ def test_a_regrasp_during_opening_flexes_the_released_digits_again():
     assert c.update(inputs(10.5, -0.5, force={"thumb": 0.5})).actuator_torque["index"] == 0.0
     cmd = c.update(inputs(10.51, 0.5))
     assert cmd.state == State.CLOSING
-    assert cmd.actuator_torque["index"] == c.params.flexed_torque
+    assert cmd.actuator_torque["index"] == pytest.approx(c.params.flexing_rate * 0.01)
 
 
 def test_contact_ends_closing_only_once_the_object_stops_the_digit():

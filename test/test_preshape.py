@@ -36,14 +36,17 @@ def test_the_flexed_torque_holds_every_joint_of_a_finger_at_its_flexion_stop():
     ("tripod", {"ring", "little"})])                        # ring and little fully flexed
 def test_the_preshapes_flexed_digits_rest_at_their_flexion_stops(grasp, flexed):
     controller = GraspController(GRASPS)
-    cmd = controller.update(Inputs(t=0.0, hand=0.0, grasp=grasp, sensing_time=0.0))
-    assert {d for d, tq in cmd.actuator_torque.items() if tq > 0} == flexed
     sim = HandSimulation(SimConfig(), obj=None)        # with gravity, the palm up
     try:
-        for digit, torque in cmd.actuator_torque.items():
-            sim.set_actuator_torque(digit, torque)
-        for _ in range(int(1.5 * sim.cfg.physics_rate)):
-            assert sim.step()
+        for k in range(200):                           # 2 s, the controller at 100 Hz
+            cmd = controller.update(Inputs(t=sim.time, hand=0.0, grasp=grasp,
+                                           sensing_time=sim.time))
+            for digit, torque in cmd.actuator_torque.items():
+                sim.set_actuator_torque(digit, torque)
+            for _ in range(int(sim.cfg.physics_rate / 100)):
+                assert sim.step()
+        assert {d for d, tq in cmd.actuator_torque.items() if tq > 0} == flexed
+        assert cmd.actuator_torque[next(iter(flexed))] == ControllerParams().flexed_torque
         pos, vel, _ = sim.joint_states()
         at = dict(zip(sim.joint_names, zip(pos, vel)))
         hand = HandModel()

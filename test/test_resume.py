@@ -32,17 +32,23 @@ def test_a_snapshot_reads_back_exactly(tmp_path):
     assert load(tmp_path / "none.json") is None
 
 
+GOOD = ('{"format": 2, "state": "Hold", "grasp": "lateral", "spring": {"thumb": 0.1}, '
+        '"hold": {}, "clock_time": 1.0, "wall_time": 1.0, "flexed": 0.1}')
+
+
 @pytest.mark.parametrize("text", [
     "", "{", "[1, 2]", '{"format": 2}',
-    '{"format": 1, "state": "Hold"}',
-    '{"format": 1, "state": "Hold", "grasp": "lateral", "spring": {"sixth": 0.1}, '
-    '"hold": {}, "clock_time": 1.0, "wall_time": 1.0}',
-    '{"format": 1, "state": "Hold", "grasp": "lateral", "spring": {"thumb": -0.1}, '
-    '"hold": {}, "clock_time": 1.0, "wall_time": 1.0}',
-    '{"format": 1, "state": "Hold", "grasp": "lateral", "spring": {"thumb": NaN}, '
-    '"hold": {}, "clock_time": 1.0, "wall_time": 1.0}'])
+    '{"format": 2, "state": "Hold"}',
+    GOOD.replace('"format": 2', '"format": 1'),       # before the flexed digits' torque
+    GOOD.replace('"thumb"', '"sixth"'),
+    GOOD.replace('"thumb": 0.1', '"thumb": -0.1'),
+    GOOD.replace('"thumb": 0.1', '"thumb": NaN'),
+    GOOD.replace('"flexed": 0.1', '"flexed": -0.1'),
+    GOOD.replace('"flexed": 0.1', '"flexed": Infinity')])
 def test_a_file_that_is_not_a_snapshot_is_an_error_naming_it(tmp_path, text):
     path = tmp_path / "grip.json"
+    path.write_text(GOOD)
+    assert load(path).flexed == 0.1                     # the good file reads
     path.write_text(text)
     with pytest.raises(ResumeFileError, match="grip.json"):
         load(path)
@@ -68,10 +74,10 @@ def test_a_resumed_hold_keeps_the_grip_and_the_hand_confirms_it(state):
     # No input yet, no hand state yet: the grip is kept.
     cmd = c.update(inputs(20.01, None, sensing_time=None, state_time=None))
     assert cmd.state == State.HOLD and cmd.actuator_torque["thumb"] == pytest.approx(hold_torque)
+    assert cmd.actuator_torque["index"] == held["index"] > 0    # the flexed fingers too
     cmd = c.update(inputs(20.02, 0.0, force={"thumb": 0.5}))
     assert c.resume_status == "confirmed" and cmd.state == State.HOLD
     assert cmd.actuator_torque["thumb"] == pytest.approx(hold_torque)
-    assert cmd.actuator_torque["index"] == held["index"] > 0    # the flexed fingers too
     # The user's open signal is obeyed.
     cmd = c.update(inputs(20.03, -0.5, force={"thumb": 0.5}))
     assert cmd.state == State.OPENING and cmd.actuator_torque["thumb"] == 0.0
@@ -121,7 +127,8 @@ def test_a_snapshot_that_is_unsafe_to_resume_is_not(change, why):
 
 def test_a_snapshot_of_an_open_hand_keeps_only_the_grasp():
     c = GraspController(GRASPS)
-    c.update(inputs(1.0, 0.0, "tripod"))
+    for k in range(101):                    # 1 s: ring and little fully flexing
+        c.update(inputs(0.01 * k, 0.0, "tripod"))
     snap = c.snapshot(1.0, WALL)
     assert json.loads(json.dumps(snap.__dict__))["state"] == "Neutral"
     d = GraspController(GRASPS)
@@ -133,7 +140,7 @@ def test_a_snapshot_of_an_open_hand_keeps_only_the_grasp():
     cmd = d.update(inputs(2.01, 0.0, "tripod"))
     assert all(v == 0.0 for v in cmd.actuator_torque.values())
     cmd = d.update(inputs(2.02, 0.5, "tripod"))
-    assert cmd.state == State.CLOSING and cmd.actuator_torque["ring"] == d.params.flexed_torque
+    assert cmd.state == State.CLOSING and cmd.actuator_torque["ring"] > 0
 
 
 def test_resumed_torques_never_exceed_the_maximum():

@@ -25,7 +25,8 @@ from grasp_controller.state_machine import State
 HOLD_FORCE_TOLERANCE = (0.5, 0.35)
 #: The controller's parameters the node takes.
 CONTROLLER_ARGS = ("threshold", "closing_speed", "closing_gain", "max_torque",
-                   "flexed_torque", "preshape_speed", "slip_speed", "slip_gain")
+                   "flexed_torque", "flexing_rate", "preshape_speed", "slip_speed",
+                   "slip_gain")
 TOPICS = ("/emg/intent", "/grasp_controller/state", "/joint_states", "/hand/contacts",
           "/object/pose", "/sensing_vector")
 

@@ -50,6 +50,8 @@ FACTORS = {
     "contact_damping": ("sim", "contact", "damping"),
     "max_torque": ("controller", "max_torque"),
     "closing_speed": ("controller", "closing_speed"),
+    "flexed_torque": ("controller", "flexed_torque"),
+    "flexing_rate": ("controller", "flexing_rate"),
     "slip_gain": ("controller", "slip_gain"),
 }
 DESIGNS = ("grid", "random")

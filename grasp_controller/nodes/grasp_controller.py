@@ -61,6 +61,8 @@ PARAMS = [
           high=5.0),
     Param("flexed_torque", _P.flexed_torque, "N m", "torque of digits held flexed in a "
           "preshape (at most max_torque)", low=0.0, high=5.0),
+    Param("flexing_rate", _P.flexing_rate, "N m/s", "how fast the torque of digits held "
+          "flexed rises to flexed_torque", low=0.001, high=100.0),
     Param("preshape_speed", _P.preshape_speed, "rad/s", "speed of the preshape joints",
           low=0.01, high=20.0),
     Param("contact_force", _P.contact_force, "N", "contact force above which a digit touches",
