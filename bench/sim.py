@@ -9,9 +9,10 @@ alone (no bond graphs, no custom contact, no state read-back): the hand's multib
 the model loads it (no joint limits, no collision shapes) with the same object and table,
 and the hand's URDF with its joint limits and collision shapes, as Bullet would simulate
 it by itself.
-The same scenario also runs with the contacts' normal forces solved together
-(``contact_normal="solved"``) and on the contact model's numpy reference path
-(``contact_backend="numpy"``), to show what the compiled kernel
+The model runs as configured by default (the contacts' normal forces solved together,
+``contact_normal="solved"``); the same scenario also runs with each contact's normal
+force over its own pair (``contact_normal="per_contact"``) and on the contact model's
+numpy reference path (``contact_backend="numpy"``), to show what the compiled kernel
 (emg_hand_sim.simulator.contact_kernel) saves.
 
 Each timing is the fastest of REPEATS runs of the same deterministic work, so that
@@ -116,10 +117,10 @@ def bare_urdf_with_limits(n: int) -> float:
             pb.disconnect(client)
 
 
-def model_run(n: int, normal: str = "per_contact") -> tuple[float, int, int]:
+def model_run(n: int, normal: str = SimConfig().contact_normal) -> tuple[float, int, int]:
     """The wall time [s] of the scenario on a fresh simulation with the contacts' normal
-    forces by ``normal`` (SimConfig.contact_normal), its contacts at the end and its
-    resets."""
+    forces by ``normal`` (SimConfig.contact_normal, by default its default), its contacts
+    at the end and its resets."""
     sim = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid",
                                    contact_normal=normal))
     try:
@@ -131,7 +132,7 @@ def model_run(n: int, normal: str = "per_contact") -> tuple[float, int, int]:
 def main() -> None:
     n = int(SECONDS * 1000)
     t_model, contacts, resets = min(model_run(n) for _ in range(REPEATS))
-    t_solved, _, solved_resets = min(model_run(n, "solved") for _ in range(REPEATS))
+    t_each, _, each_resets = min(model_run(n, "per_contact") for _ in range(REPEATS))
     sim_numpy = HandSimulation(SimConfig(physics_rate=1000.0, contact_model="ellipsoid",
                                          contact_backend="numpy"))
     t_numpy = run_scenario(sim_numpy, n)
@@ -149,9 +150,9 @@ def main() -> None:
           f"{t_model:.2f} s wall "
           f"({t_model / n * 1e6:.0f} us per step, {contacts} contacts at the end, "
           f"{resets} resets)")
-    print(f"the same with the normal forces solved together (contact_normal: solved): "
-          f"{t_solved:.2f} s wall ({t_solved / n * 1e6:.0f} us per step, "
-          f"{t_solved / t_model:.2f}x, {solved_resets} resets)")
+    print(f"the same with each contact's normal force on its own (contact_normal: "
+          f"per_contact): {t_each:.2f} s wall ({t_each / n * 1e6:.0f} us per step, "
+          f"{t_each / t_model:.2f}x, {each_resets} resets)")
     print(f"the same on the contact model's numpy reference path: {t_numpy:.2f} s wall "
           f"({t_numpy / n * 1e6:.0f} us per step, {t_numpy / t_model:.2f}x the compiled)")
     print(f"bare Bullet stepping of the same multibody: {t_bare:.2f} s wall "

@@ -5,7 +5,7 @@ hand_sim:
     publish_rate: 100.0                     # [Hz] joint states, contacts, object pose
     real_time_factor: 1.0                   # [1] 0 = as fast as possible
     contact_model: ellipsoid                # ellipsoid (the paper's) | bullet
-    contact_normal: per_contact             # per_contact | solved (docs/hand_simulator.md)
+    contact_normal: solved                  # per_contact | solved (docs/hand_simulator.md)
     object_shape: box                       # box | sphere | none
     object_size: [0.02, 0.025, 0.015]       # [m] box half extents, or [radius]
     object_mass: 0.05                       # [kg]

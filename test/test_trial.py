@@ -40,8 +40,8 @@ def test_a_lateral_trial_grips_through_the_wrist_turn(lateral):
     assert m.hold_force >= grip_force_needed(spec.obj.mass, spec.sim.contact.friction)
     assert m.peak_force >= m.hold_force
     # The wrist turned to the end of its range (80 degrees) with the object held in place
-    # (with the solved normal forces, the box slides 14 mm along the fully flexed fingers
-    # in the turn, held: docs/hand_simulator.md).
+    # (with the solved normal forces, the default, the box slides 23 mm along the fully
+    # flexed fingers in the turn, held: docs/hand_simulator.md).
     assert m.wrist_turn > math.radians(75)
     assert m.slip < (0.01 if spec.sim.contact_normal == "per_contact" else 0.03)
     assert m.accuracy > 0.85
@@ -76,7 +76,8 @@ def test_an_object_never_gripped_fails_though_it_rests_on_the_hand():
 def test_an_object_pulled_out_of_the_hand_fails():
     # The pull begins once the lateral grasp holds (about 1.2 s after the close cue).
     timing = replace(SHORT, hold=1.5)
-    rec = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 5.0), timing=timing))
+    # 20 N: twice what friction at the hold force (about 12 N, mu 0.8) can resist.
+    rec = run_trial(TrialSpec(disturbance="pull", pull=(0.0, 0.0, 20.0), timing=timing))
     m = trial_metrics(rec)
     assert m.time_to_hold < timing.close + timing.hold
     assert not m.success and m.slip > 0.05

@@ -43,7 +43,7 @@ PARAMS = [
           "possible)", low=0.0, high=100.0),
     Param("contact_model", "ellipsoid", "", "the paper's contact model or Bullet's own",
           choices=CONTACT_MODELS),
-    Param("contact_normal", "per_contact", "", "the paper's contact model's normal forces: "
+    Param("contact_normal", "solved", "", "the paper's contact model's normal forces: "
           "each over its pair's own effective mass, or all solved together with the joints' "
           "step (a static load at F / k)", choices=CONTACT_NORMALS),
     Param("object_shape", _O.shape, "", "test object", choices=("box", "sphere", "none")),

@@ -76,7 +76,7 @@ class SimConfig:
     # The ellipsoid model's normal forces: "per_contact", each over its pair's own
     # effective mass, or "solved", all together with the joints' implicit step and the
     # object (contact_solve: a static load rests at F / k)
-    contact_normal: str = "per_contact"
+    contact_normal: str = "solved"
     contact: ContactParameters = field(default_factory=ContactParameters)
     gravity: float = GRAVITY                # [m/s^2]
     preshape_max_torque: float = 0.5        # [N m] of the position-controlled hand joints
