@@ -1,8 +1,10 @@
 """Every custom message, fully populated, published by one process and received by another."""
 import importlib
+import time
 from pathlib import Path
 
 import numpy as np
+import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from harness import Collector, ROOT, spin_until, wait_for_publishers, wait_for_subscribers
@@ -54,16 +56,26 @@ def test_every_message_crosses_processes(graph, ros_node):
     spin_until(ros_node, lambda: all(
         ros_node.get_publishers_info_by_topic(f"/roundtrip/out/{t}") for t in MSG_TYPES), 10,
         "echo publishers", [peer])
-    spin_until(ros_node, lambda: all(ros_node.count_subscribers(f"/roundtrip/out/{t}") >= 2
-                                     or ros_node.count_subscribers(f"/roundtrip/out/{t}") >= 1
-                                     for t in MSG_TYPES), 10, "matched echo", [peer])
-    for t in MSG_TYPES:
-        for m in sent[t]:
-            pubs[t].publish(m)
-    spin_until(ros_node, lambda: all(len(collectors[t].msgs) >= 3 for t in MSG_TYPES), 20,
-               "every echoed message", [peer])
-    for t in MSG_TYPES:
-        got = collectors[t].msgs[:3]
-        for a, b in zip(sent[t], got):
-            assert differences(a, b) == [], f"{t}: {differences(a, b)}"
-            assert a == b
+
+    # Discovery matches each pair of endpoints on its own time, and a message sent before
+    # the peer's subscription (or our echo subscription) is matched is not delivered: the
+    # messages go out again every second until each has come back exactly as sent.
+    def missing():
+        return {t: [m for m in sent[t] if not any(m == b for b in collectors[t].msgs)]
+                for t in MSG_TYPES}
+
+    def report():
+        """What came back instead, field by field, for each type still missing one."""
+        return {t: [differences(m, b) for b in collectors[t].msgs[:3]]
+                for t, ms in missing().items() for m in ms[:1]}
+
+    deadline = time.monotonic() + 20.0
+    while any(missing().values()):
+        assert time.monotonic() < deadline, report()
+        assert peer.alive(), peer.output()[-4000:]
+        for t in MSG_TYPES:
+            for m in sent[t]:
+                pubs[t].publish(m)
+        resend = time.monotonic() + 1.0
+        while time.monotonic() < resend and any(missing().values()):
+            rclpy.spin_once(ros_node, timeout_sec=0.05)
