@@ -1,7 +1,11 @@
-"""Grasp trials per minute: a fixed suite of 40 trials (every grasp of the default suite
+"""Grasp trials per minute: a fixed suite of 80 trials (five grasps of the default suite
 on a box or a bar, short phases), serially in this process and on a local Ray instance
-of 2 workers, in one run, with the same results trial by trial. Besides the whole runs,
-the steady state: the rate from each run's first results to its last (on Ray, once every
+of 2 workers, in one run, with the same results trial by trial (the serial run in two
+halves, before and after the parallel ones). Ray's start, its workers' imports and its
+shut-down cost a fixed 8-11 s whatever the suite's length, which a sweep of hundreds of
+trials hardly notices and a short suite does: with 40 of these trials the Ray run's
+speed-up was 1.58x where its steady state gave 2.15x. Besides the whole runs, the
+steady state: the rate from each run's first results to its last (on Ray, once every
 worker has delivered one, so without the instance's start, its workers' imports and its
 shut-down), and what the start and shut-down cost the Ray run.
 
@@ -35,7 +39,7 @@ SUITE = {
                "settle": 0.5, "open": 0.5, "end": 0.3},
     "factors": {"grasp": ["lateral", "tripod", "pinch", "point", "power"],
                 "subject_seed": [1, 2], "pose_offset": 0.003},
-    "repetitions": 4,
+    "repetitions": 8,
     "objects_for": {"lateral": ["box"], "tripod": ["box"], "pinch": ["box"],
                     "point": ["box"], "power": ["bar"]},
     "objects": {"box": {"shape": "box", "size": [0.02, 0.025, 0.015],
@@ -76,15 +80,21 @@ def steady_rate(arrivals: list, first: int) -> float:
 def main() -> int:
     netns.run_isolated([sys.executable, __file__])   # where Ray's sockets stay on loopback
     rows = combinations(SUITE)
-    serial, t_serial, at_serial = timed(rows, 0)
+    # The serial run in two halves, one before the parallel runs and one after, so that
+    # a change of the shared machine's speed during the run weighs on both sides alike.
+    half = len(rows) // 2
+    first, t_first, at_first = timed(rows[:half], 0)
     parallel, t_ray, at_ray = timed(rows, WORKERS)
     pool, t_pool, at_pool = pooled(rows)
+    second, t_second, at_second = timed(rows[half:], 0)
+    serial, t_serial = first + second, t_first + t_second
     n = len(rows)
     print(f"{n} trials ({sum(r['success'] for r in serial)} successes): serially "
           f"{t_serial:.0f} s ({60 * n / t_serial:.1f} trials/min), on Ray with {WORKERS} "
           f"workers {t_ray:.0f} s ({60 * n / t_ray:.1f} trials/min), on a plain pool of "
           f"{WORKERS} processes {t_pool:.0f} s ({60 * n / t_pool:.1f} trials/min)")
-    r_serial, r_ray = steady_rate(at_serial, 0), steady_rate(at_ray, WORKERS - 1)
+    r_serial = (n - 2) / (at_first[-1] - at_first[0] + at_second[-1] - at_second[0])
+    r_ray = steady_rate(at_ray, WORKERS - 1)
     r_pool = steady_rate(at_pool, WORKERS - 1)
     print(f"steady state: serially {60 * r_serial:.1f} trials/min, on Ray "
           f"{60 * r_ray:.1f} trials/min ({r_ray / r_serial:.2f}x), on the pool "
