@@ -6,8 +6,9 @@ Per update (the node calls it at a fixed rate):
 * Preshape: the grasp's preshape joints are driven to their targets (position mode, at
   ``preshape_speed``) in every state; ``Extend`` opens wider (thumb fully abducted,
   fingers spread); the digits the grasp holds flexed get a torque rising at
-  ``flexing_rate`` to ``flexed_torque`` (at most ``max_torque``): they flex onto what
-  lies in the hand rather than strike it.
+  ``flexing_rate`` to ``flexed_torque`` (at most ``max_torque``; held where it is
+  without input or the hand's state): they flex onto what lies in the hand rather than
+  strike it.
 * Closing: each closing actuator starts after its delay (the grasp's relative timing) and
   is driven at a fixed closing speed (the sum of its flexion joints' velocities follows
   ``closing_speed``): the torque that holds its springs at its posture, fed forward, plus
@@ -353,10 +354,13 @@ class GraspController:
     def _flexing_torque(self, dt: float) -> float:
         """The flexed digits' torque [N m]: 0 in Extend and while released, else rising at
         ``flexing_rate`` to ``flexed_torque`` (at most ``max_torque``), so that the digits
-        flex onto what lies in the hand rather than strike it."""
+        flex onto what lies in the hand rather than strike it; held where it is without
+        input or the hand's state."""
         prm = self.params
         if self.sm.state == State.EXTEND or self.flexed_released:
             return 0.0
+        if self.timed_out or self.state_stale:
+            return self.flexing
         return min(self.flexing + prm.flexing_rate * dt, prm.flexed_torque, prm.max_torque)
 
     def _closing_torque(self, d: str, inp: Inputs, touching: list, dt: float,

@@ -127,6 +127,30 @@ def test_the_flexed_digits_torque_rises_at_the_flexing_rate_to_the_flexed_torque
     assert cmd.actuator_torque["thumb"] == 0.0
 
 
+def test_the_flexed_digits_torque_is_held_without_input_or_the_hands_state():
+    c = GraspController(GRASPS)
+    prm = c.params
+    for k in range(11):
+        c.update(inputs(k * 0.01, 0.0, "lateral"))
+
+    def held(t0, t1, **missing):
+        """The flexed fingers' torques from t0 to t1 [s] with the input or the hand's
+        state last heard at t0, once that is over its timeout."""
+        out = []
+        for k in range(round(t0 * 100), round(t1 * 100)):
+            cmd = c.update(inputs(k * 0.01, 0.0, **{m: t0 for m in missing}))
+            if cmd.timed_out or cmd.state_stale:
+                out.append(cmd.actuator_torque["index"])
+        return out
+
+    no_input = held(0.1, 0.9, sensing_time=True)                # 0.3 s of it timed out
+    assert len(no_input) > 20 and len(set(no_input)) == 1 and no_input[0] < prm.flexed_torque
+    rises = c.update(inputs(0.9, 0.0)).actuator_torque["index"]
+    assert rises > no_input[0]                                  # input again: it rises
+    no_state = held(0.91, 1.1, state_time=True)
+    assert len(no_state) > 5 and len(set(no_state)) == 1 and no_state[0] < prm.flexed_torque
+
+
 def test_digits_held_flexed_never_get_more_than_max_torque():
     c = GraspController(GRASPS, ControllerParams(flexed_torque=0.2, max_torque=0.1))
     for k in range(201):

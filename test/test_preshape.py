@@ -40,7 +40,7 @@ def test_the_preshapes_flexed_digits_rest_at_their_flexion_stops(grasp, flexed):
     try:
         for k in range(200):                           # 2 s, the controller at 100 Hz
             cmd = controller.update(Inputs(t=sim.time, hand=0.0, grasp=grasp,
-                                           sensing_time=sim.time))
+                                           sensing_time=sim.time, state_time=sim.time))
             for digit, torque in cmd.actuator_torque.items():
                 sim.set_actuator_torque(digit, torque)
             for _ in range(int(sim.cfg.physics_rate / 100)):
