@@ -91,11 +91,14 @@ def _check(snap: Snapshot) -> None:
     for field in (snap.spring, snap.hold):
         if set(field) - set(DIGITS):
             raise ValueError(f"unknown digits {sorted(set(field) - set(DIGITS))}")
-        if not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
-                   for v in field.values()):
+        if not all(_usable_torque(v) for v in field.values()):
             raise ValueError("torques must be finite and not negative")
     if not all(math.isfinite(float(v)) for v in (snap.clock_time, snap.wall_time)):
         raise ValueError("times must be finite")
-    if not (isinstance(snap.flexed, (int, float)) and math.isfinite(snap.flexed)
-            and snap.flexed >= 0):
+    if not _usable_torque(snap.flexed):
         raise ValueError("the flexed digits' torque must be finite and not negative")
+
+
+def _usable_torque(value) -> bool:
+    """Whether ``value`` is a torque a resumed controller may apply: a finite number >= 0."""
+    return isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
