@@ -73,3 +73,14 @@ class Collector:
     def _cb(self, msg):
         self.msgs.append(msg)
         self.times.append(time.monotonic())
+
+
+def model_of_other_channels(folder: Path) -> Path:
+    """The default classifier model saved in ``folder`` with channels no stream here has
+    (emg0..emg7): a model every trial and node must refuse as of another stream."""
+    import dataclasses
+    from emg_classifier.model import ClassifierModel
+    model = ClassifierModel.load(share("config", "default_model.json"))
+    path = folder / "other.json"
+    dataclasses.replace(model, channel_names=[f"emg{i}" for i in range(8)]).save(path)
+    return path

@@ -17,7 +17,7 @@ from emg_hand_sim.evaluation.plots import plot_metric, plot_success, success_gri
 from emg_hand_sim.evaluation.runner import rows_equal, run_rows
 from emg_hand_sim.evaluation.suite import (SuiteError, base_spec, combinations, load_suite,
                                            trial_spec)
-from harness import ROOT
+from harness import ROOT, model_of_other_channels
 
 SHORT = {"rest": 0.5, "preshape": 0.8, "hold": 0.5, "disturbance": 1.5, "settle": 0.5,
          "open": 0.5, "end": 0.3}
@@ -127,12 +127,7 @@ def test_a_trial_that_raises_is_a_failed_row_and_the_others_run_on(tmp_path):
     """One trial's error (here a model of other channels, found when the trial runs)
     loses no other row: it is a failed row saying the error, the table is written, and
     the command exits 1 naming the trial."""
-    import dataclasses
-    from emg_classifier.model import ClassifierModel
-    from emg_hand_sim.common.paths import config_path
-    model = ClassifierModel.load(config_path("", "default_model.json"))
-    other = tmp_path / "other.json"
-    dataclasses.replace(model, channel_names=[f"emg{i}" for i in range(8)]).save(other)
+    other = model_of_other_channels(tmp_path)
     suite = write(tmp_path, {"factors": {"grasp": ["tripod"], "model_file": ["", str(other)]},
                              "timing": SHORT})
     r = subprocess.run([sys.executable, "-m", "emg_hand_sim.evaluation.cli", suite,

@@ -14,6 +14,7 @@ from emg_hand_sim.evaluation.trial import (TrialRecord, TrialSpec, TrialTiming, 
 from emg_hand_sim.simulator.simulation import SimConfig
 from emg_hand_sim.system.grip import grip_force_needed
 from grasp_controller.controller import ControllerParams
+from harness import model_of_other_channels
 
 
 # A shorter task where the full one is not the point (6.5 s of simulated time, not 10).
@@ -119,12 +120,8 @@ def test_an_unknown_disturbance_is_refused():
 def test_a_model_of_another_stream_stops_the_trial_as_it_stops_the_node(tmp_path):
     """The trial checks the model against its features as emg_classifier does: a model of
     other channels is a clear ModelMismatch, not a trial of garbage decisions."""
-    import dataclasses
-    from emg_classifier.model import ClassifierModel, ModelMismatch
-    from emg_hand_sim.common.paths import config_path
-    model = ClassifierModel.load(config_path("", "default_model.json"))
-    other = tmp_path / "other.json"
-    dataclasses.replace(model, channel_names=[f"emg{i}" for i in range(8)]).save(other)
+    from emg_classifier.model import ModelMismatch
+    other = model_of_other_channels(tmp_path)
     with pytest.raises(ModelMismatch, match="channels"):
         run_trial(TrialSpec(grasp="tripod", model_file=str(other), timing=SHORT))
 
