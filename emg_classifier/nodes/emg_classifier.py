@@ -56,8 +56,8 @@ class EmgClassifierNode(Node):
         self.warn = warner(self)
         self.nonnegative = [i for i, f in enumerate(self.model.feature_names) if f in NONNEGATIVE]
         self.pub = self.create_publisher(SensingVector, "sensing_vector", qos.STREAM)
-        self.sub = linked_subscription(self, EmgFeatures, "emg/features", self.on_features,
-                                       qos.STREAM_IN)
+        linked_subscription(self, EmgFeatures, "emg/features", self.on_features, qos.STREAM_IN,
+                            silent_after=qos.STREAM_SILENCE)
         ev = self.model.evaluation.get("heldout", {})
         self.get_logger().info(
             f"model {path}: {len(self.model.classes)} classes, features "

@@ -68,7 +68,8 @@ class EmgFeaturesNode(Node):
         self.pipeline = FeaturePipeline(self.cfg)
         self.warn = warner(self)
         self.pub = self.create_publisher(EmgFeatures, "emg/features", qos.STREAM)
-        self.sub = linked_subscription(self, EmgRaw, "emg/raw", self.on_raw, qos.STREAM_IN)
+        linked_subscription(self, EmgRaw, "emg/raw", self.on_raw, qos.STREAM_IN,
+                            silent_after=qos.STREAM_SILENCE)
         self.frame_id = ""
         self.chunks_in = 0
         self.first_sequence = None

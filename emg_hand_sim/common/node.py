@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import time
 from typing import Callable, Iterable
 
 import rclpy
@@ -28,39 +29,84 @@ class _InputLinks:
     before a node on simulated time has a clock) and logs each change
     (:mod:`emg_hand_sim.common.discovery`). Polled, not a matched-event handler per
     subscription: each handler is one more waitable that the executor sets up in every
-    wait, before every callback of the node."""
+    wait, before every callback of the node.
 
-    PERIOD = 0.25    # [s]
+    A stream subscription (``silent_after``) that has a matched publisher and has taken no
+    message for ``silent_after`` seconds is created anew, at WARN: a subscriber of a node
+    restarted after a kill -9 was seen to match its publisher and take nothing from it
+    (the publisher's other readers being served). A new subscription is matched afresh;
+    while the stream stays silent, it is created anew after twice as long each time, up
+    to :attr:`MAX_SILENCE`."""
+
+    PERIOD = 0.25        # [s]
+    MAX_SILENCE = 60.0   # [s] the longest wait between two subscriptions anew
 
     def __init__(self, node: Node):
         self._node = node
-        self._subs = []            # [resolved topic, subscription, last count]
+        self._links = []
         self._timer = node.create_timer(self.PERIOD, self.poll,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def add(self, topic: str, sub) -> None:
-        self._subs.append([self._node.resolve_topic_name(topic), sub, 0])
+    def add(self, link: "_Link") -> None:
+        self._links.append(link)
 
     def poll(self) -> None:
-        for entry in self._subs:
-            name, sub, last = entry
-            n = sub.get_publisher_count()
-            if n != last:
-                entry[2] = n
-                self._node.get_logger().info(link_line(name, n))
+        now = time.monotonic()
+        for link in self._links:
+            n = link.sub.get_publisher_count()
+            if n != link.count:
+                link.count = n
+                self._node.get_logger().info(link_line(link.name, n))
+            if link.silent(now):
+                self._node.get_logger().warning(
+                    f"no message on {link.name} for {now - link.heard:.1f} s from {n} "
+                    f"matched publisher(s): subscribing to it anew")
+                link.subscribe_anew(now, self.MAX_SILENCE)
 
 
-def linked_subscription(node: Node, msg_type, topic: str, callback, qos, **kwargs):
+class _Link:
+    """One logged subscription: its topic, its matched publisher count as last logged,
+    and for a stream, when it last took a message."""
+
+    def __init__(self, node: Node, msg_type, topic: str, callback, qos, silent_after, kwargs):
+        self.node, self.name, self.count = node, node.resolve_topic_name(topic), 0
+        self.heard = time.monotonic()
+        self.silent_after = self.wait = silent_after
+        take = callback if silent_after is None else self._take
+        self._create = lambda: node.create_subscription(msg_type, topic, take, qos, **kwargs)
+        self._callback = callback
+        self.sub = self._create()
+
+    def _take(self, msg) -> None:
+        self.heard, self.wait = time.monotonic(), self.silent_after
+        self._callback(msg)
+
+    def silent(self, now: float) -> bool:
+        """A stream with a matched publisher and no message for its wait."""
+        return self.wait is not None and self.count > 0 and now - self.heard > self.wait
+
+    def subscribe_anew(self, now: float, longest: float) -> None:
+        """The subscription replaced by a new one; the next wait twice as long."""
+        old, self.sub = self.sub, self._create()
+        self.node.destroy_subscription(old)
+        self.heard, self.count = now, 0
+        self.wait = min(2.0 * self.wait, longest)
+
+
+def linked_subscription(node: Node, msg_type, topic: str, callback, qos,
+                        silent_after: float | None = None, **kwargs):
     """``node.create_subscription`` whose link is logged: each change in the number of
     publishers the subscription takes messages from, at INFO
     (:mod:`emg_hand_sim.common.discovery`), the subscriber's own view of its link, which
-    whoever starts the graph waits for."""
+    whoever starts the graph waits for. For a stream (``silent_after`` [s]), the
+    subscription is created anew when a matched publisher sends nothing that long
+    (:class:`_InputLinks`); the node then holds no handle to it."""
     links = getattr(node, "_input_links", None)
     if links is None:
         links = node._input_links = _InputLinks(node)
-    sub = node.create_subscription(msg_type, topic, callback, qos, **kwargs)
-    links.add(topic, sub)
-    return sub
+    link = _Link(node, msg_type, topic, callback, qos, silent_after, kwargs)
+    links.add(link)
+    return link.sub if silent_after is None else None
 
 
 def declare_validated(node: Node, specs: Iterable[Param]) -> dict:

@@ -114,7 +114,7 @@ class GraspControllerNode(Node):
         self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state",
                                                qos.CONTROL)
         linked_subscription(self, SensingVector, "sensing_vector", self.on_sensing,
-                            qos.STREAM_IN)
+                            qos.STREAM_IN, silent_after=qos.STREAM_SILENCE)
         linked_subscription(self, JointState, "joint_states", self.on_joints, qos.LATEST)
         linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, qos.LATEST)
         linked_subscription(self, PoseStamped, "object/pose", self.on_pose, qos.LATEST)
