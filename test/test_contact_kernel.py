@@ -114,3 +114,28 @@ def test_step_contacts_match_the_reference(scenario):
 def test_an_unknown_backend_model_or_normal_law_is_refused_naming_it(field):
     with pytest.raises(ValueError, match=f"{field} 'fortran': one of"):
         SimConfig(**{field: "fortran"})
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_active_set_solves_the_contacts_complementarity_problem(seed):
+    """The solved normal forces (contact_solve._active_set_solve): F >= 0 of (1 + d A) F
+    = rhs over the contacts that push, against scipy's non-negative least squares of
+    the same problem (min F^T K F / 2 - rhs . F over F >= 0, K = 1 + d A symmetric
+    positive definite), on random mobilities with contacts that would pull."""
+    from scipy.linalg import cholesky, solve_triangular
+    from scipy.optimize import nnls
+    from emg_hand_sim.simulator.contact_solve import _active_set_solve
+    rng = np.random.default_rng(seed)
+    n, d = int(rng.integers(1, 9)), 80.0
+    levers = rng.standard_normal((n, 5)) * 0.05
+    A = levers @ levers.T                      # a mobility: symmetric, semi-definite
+    rhs = rng.standard_normal(n)
+    F = np.empty(n)
+    _active_set_solve(A, d, rhs, F)
+    K = np.eye(n) + d * A
+    L = cholesky(K, lower=True)                # |L^T F - L^-1 rhs|^2 = 2 (the above) + c
+    expected, _ = nnls(L.T, solve_triangular(L, rhs, lower=True))
+    assert F == pytest.approx(expected, abs=1e-9)
+    assert np.all(F >= 0) and np.all(K @ F - rhs >= -1e-9)        # no contact pulls
+    if seed == 0:
+        assert (F == 0).any() and (F > 0).any(), "the case has no contact that lets go"

@@ -26,7 +26,7 @@ from emg_hand_sim.common import jit
 from emg_hand_sim.common.jit import kernel
 from emg_hand_sim.simulator import contact_kernel as ck
 from emg_hand_sim.simulator import kinematics, tree_ldl
-from emg_hand_sim.simulator.kinematics import add_generalised_force
+from emg_hand_sim.simulator.kinematics import add_scaled_generalised_force
 from emg_hand_sim.simulator.object_body import BODY_INERTIA, BODY_LOAD, BODY_MASS
 
 
@@ -35,43 +35,53 @@ def _lever(parent, dof, axis, R, origin, seg_links, ij, row, s_joints, held, g):
     """A contact's lever on the joints into ``g`` (zeroed first): the joints' torques of
     a unit normal pair, +n on b at its point and -n on a at its; 0 on held servos."""
     g[:] = 0.0
-    minus = -row[2]
-    add_generalised_force(parent, dof, axis, R, origin, seg_links[ij[0]], row[0], minus, g)
+    add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[0]], row[0],
+                                 row[2], -1.0, g)
     if ij[1] >= 0:
-        add_generalised_force(parent, dof, axis, R, origin, seg_links[ij[1]], row[1], row[2],
-                              g)
+        add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[1]], row[1],
+                                     row[2], 1.0, g)
     for s in range(s_joints.size):
         if held[s] != 0.0:
             g[s_joints[s]] = 0.0
 
 
 @kernel
-def _arm_cross_normal(obj, vec, q, u):
-    """(r x n) of contact q into u, r its point on the object less the object's centre."""
-    r0 = vec[q, 1, 0] - obj[ck.OBJ_POS]
-    r1 = vec[q, 1, 1] - obj[ck.OBJ_POS + 1]
-    r2 = vec[q, 1, 2] - obj[ck.OBJ_POS + 2]
-    n = vec[q, 2]
-    u[0], u[1], u[2] = r1 * n[2] - r2 * n[1], r2 * n[0] - r0 * n[2], r0 * n[1] - r1 * n[0]
+def _object_arms(obj, body, ij, vec, n, on, w):
+    """Which of the first ``n`` contacts are on the object (``on``; none unless it has a
+    mass) and, for each, ``w = diag(I)^-1/2 Ro^T (r x n)`` (r its point less the object's
+    centre, Ro the object's orientation), so that ``w_a . w_b = (r_a x n_a) . I^-1 (r_b
+    x n_b)``, the rotational share of two contacts' mobility through the object."""
+    Ro = np.empty((3, 3))
+    ck.quat_to_matrix(obj[ck.OBJ_QUAT:ck.OBJ_QUAT + 4], Ro)
+    for a in range(n):
+        on[a] = body[BODY_MASS] > 0.0 and ij[a, 1] < 0
+        if not on[a]:
+            continue
+        r0 = vec[a, 1, 0] - obj[ck.OBJ_POS]
+        r1 = vec[a, 1, 1] - obj[ck.OBJ_POS + 1]
+        r2 = vec[a, 1, 2] - obj[ck.OBJ_POS + 2]
+        nv = vec[a, 2]
+        u0, u1, u2 = r1 * nv[2] - r2 * nv[1], r2 * nv[0] - r0 * nv[2], r0 * nv[1] - r1 * nv[0]
+        for p in range(3):
+            w[a, p] = (Ro[0, p] * u0 + Ro[1, p] * u1 + Ro[2, p] * u2) \
+                / np.sqrt(body[BODY_INERTIA + p])
 
 
 @kernel
-def _object_mobility(obj, body, Ro, ij, vec, a, b):
-    """1/m n_a . n_b + (r_a x n_a) . I^-1 (r_b x n_b) of two contacts on the object (0
-    unless both are on it and it has a mass)."""
-    m = body[BODY_MASS]
-    if m <= 0.0 or ij[a, 1] >= 0 or ij[b, 1] >= 0:
-        return 0.0
-    ua, ub = np.empty(3), np.empty(3)
-    _arm_cross_normal(obj, vec, a, ua)
-    _arm_cross_normal(obj, vec, b, ub)
-    total = 0.0
-    for p in range(3):              # I^-1 = Ro diag(1 / I) Ro^T
-        pa = Ro[0, p] * ua[0] + Ro[1, p] * ua[1] + Ro[2, p] * ua[2]
-        pb = Ro[0, p] * ub[0] + Ro[1, p] * ub[1] + Ro[2, p] * ub[2]
-        total += pa * pb / body[BODY_INERTIA + p]
-    na, nb = vec[a, 2], vec[b, 2]
-    return total + (na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]) / m
+def _mobility_matrix(g, x, vec, body, on, w, h, A):
+    """The contact-space mobility ``A`` (n, n) over the step (module docstring): through
+    the joints, ``h g_a . x_b`` (``x_b = S^-1 g_b``), and for two contacts on the object,
+    ``h (n_a . n_b / m + w_a . w_b)`` (:func:`_object_arms`); symmetric, so each pair is
+    computed once."""
+    n = A.shape[0]
+    for a in range(n):
+        for b in range(a, n):
+            value = np.dot(g[a], x[b])
+            if on[a] and on[b]:
+                na, nb = vec[a, 2], vec[b, 2]
+                value += (na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]) / body[BODY_MASS] \
+                    + w[a, 0] * w[b, 0] + w[a, 1] * w[b, 1] + w[a, 2] * w[b, 2]
+            A[a, b] = A[b, a] = h * value
 
 
 @kernel
@@ -89,23 +99,44 @@ def _object_free_change(obj, body, gravity, h, ij, vec, a):
 
 
 @kernel
+def _solve_active(A, d, rhs, active, K, idx, F):
+    """``F`` of ``(1 + d A) F = rhs`` over the ``active`` contacts, 0 for the others: the
+    system is symmetric positive definite (A is a mobility), solved by its Cholesky
+    factor in place in ``K``."""
+    m = 0
+    for a in range(rhs.size):
+        F[a] = 0.0
+        if active[a]:
+            idx[m] = a
+            m += 1
+    for p in range(m):                       # K = L L^T, L in the lower triangle
+        for q in range(p + 1):
+            total = d * A[idx[p], idx[q]] + (1.0 if p == q else 0.0)
+            for r in range(q):
+                total -= K[p, r] * K[q, r]
+            K[p, q] = np.sqrt(total) if p == q else total / K[q, q]
+    for p in range(m):                       # L y = rhs
+        total = rhs[idx[p]]
+        for r in range(p):
+            total -= K[p, r] * F[idx[r]]
+        F[idx[p]] = total / K[p, p]
+    for p in range(m - 1, -1, -1):           # L^T F = y
+        total = F[idx[p]]
+        for r in range(p + 1, m):
+            total -= K[r, p] * F[idx[r]]
+        F[idx[p]] = total / K[p, p]
+
+
+@kernel
 def _active_set_solve(A, d, rhs, F):
     """F >= 0 of ``(1 + d A) F = rhs`` over the contacts that push, into ``F``: a contact
     whose force would be negative lets go, one left out whose force would be positive
     pushes again."""
     n = rhs.size
     active = rhs > 0.0
+    K, idx = np.empty((n, n)), np.empty(n, dtype=np.int64)
     for _ in range(2 * n + 1):
-        idx = np.flatnonzero(active)
-        F[:] = 0.0
-        if idx.size:
-            K = np.empty((idx.size, idx.size))
-            for p in range(idx.size):
-                for q in range(idx.size):
-                    K[p, q] = d * A[idx[p], idx[q]] + (1.0 if p == q else 0.0)
-            sol = np.linalg.solve(K, rhs[idx])
-            for p in range(idx.size):
-                F[idx[p]] = sol[p]
+        _solve_active(A, d, rhs, active, K, idx, F)
         changed = False
         for a in range(n):
             if active[a] and F[a] < 0.0:
@@ -159,12 +190,10 @@ def resolve_normal_forces(parent, dof, axis, R, origin, links, seg_links, chain,
         v_free = vec[a, 2, 0] * v[0] + vec[a, 2, 1] * v[1] + vec[a, 2, 2] * v[2] \
             + np.dot(g[a], dw_free) + _object_free_change(obj, body, gravity, h, ij, vec, a)
         rhs[a] = -k * s[a, 0] - d * v_free
-    Ro = np.empty((3, 3))
-    ck.quat_to_matrix(obj[ck.OBJ_QUAT:ck.OBJ_QUAT + 4], Ro)
+    on, w = np.empty(n, dtype=np.bool_), np.empty((n, 3))
+    _object_arms(obj, body, ij, vec, n, on, w)
     A = np.empty((n, n))
-    for a in range(n):
-        for b in range(n):
-            A[a, b] = h * (np.dot(g[a], x[b]) + _object_mobility(obj, body, Ro, ij, vec, a, b))
+    _mobility_matrix(g, x, vec, body, on, w, h, A)
     F = np.empty(n)
     _active_set_solve(A, d, rhs, F)
     count = 0

@@ -404,15 +404,26 @@ def add_generalised_force(parent, dof, axis, R, origin, link, point, force, out)
     """Add to ``out`` (by joint position) the joints' torques of a ``force`` [N] on
     ``link`` at world ``point``: z_k . ((point - o_k) x force) for each revolute joint k
     on the link's way to the base."""
-    moment, d, z = np.empty(3), np.empty(3), np.empty(3)
+    add_scaled_generalised_force(parent, dof, axis, R, origin, link, point, force, 1.0, out)
+
+
+@inline_kernel
+def add_scaled_generalised_force(parent, dof, axis, R, origin, link, point, force, scale,
+                                 out):
+    """:func:`add_generalised_force` of ``scale`` times ``force`` (without a vector of
+    its own: the solved contacts take it at every step for every contact)."""
+    f0, f1, f2 = scale * force[0], scale * force[1], scale * force[2]
     a = link
     while a >= 0:
         if dof[a] >= 0:
-            for i in range(3):
-                d[i] = point[i] - origin[a, i]
-            _cross(d, force, moment)
-            _matvec(R[a], axis[a], z)
-            out[dof[a]] += _dot(z, moment)
+            d0, d1, d2 = point[0] - origin[a, 0], point[1] - origin[a, 1], \
+                point[2] - origin[a, 2]
+            m0, m1, m2 = d1 * f2 - d2 * f1, d2 * f0 - d0 * f2, d0 * f1 - d1 * f0
+            Ra, x = R[a], axis[a]
+            z0 = Ra[0, 0] * x[0] + Ra[0, 1] * x[1] + Ra[0, 2] * x[2]
+            z1 = Ra[1, 0] * x[0] + Ra[1, 1] * x[1] + Ra[1, 2] * x[2]
+            z2 = Ra[2, 0] * x[0] + Ra[2, 1] * x[1] + Ra[2, 2] * x[2]
+            out[dof[a]] += z0 * m0 + z1 * m1 + z2 * m2
         a = parent[a]
 
 
