@@ -40,7 +40,7 @@ class Snapshot:
     hold: dict
     clock_time: float
     wall_time: float
-    flexed: float = 0.0
+    flexed: float
 
     @property
     def holding(self) -> bool:

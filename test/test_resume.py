@@ -43,6 +43,7 @@ GOOD = ('{"format": 2, "state": "Hold", "grasp": "lateral", "spring": {"thumb": 
     GOOD.replace('"thumb"', '"sixth"'),
     GOOD.replace('"thumb": 0.1', '"thumb": -0.1'),
     GOOD.replace('"thumb": 0.1', '"thumb": NaN'),
+    GOOD.replace(', "flexed": 0.1', ''),                # a flexed lateral Hold released
     GOOD.replace('"flexed": 0.1', '"flexed": -0.1'),
     GOOD.replace('"flexed": 0.1', '"flexed": Infinity')])
 def test_a_file_that_is_not_a_snapshot_is_an_error_naming_it(tmp_path, text):
@@ -146,7 +147,7 @@ def test_a_snapshot_of_an_open_hand_keeps_only_the_grasp():
 def test_resumed_torques_never_exceed_the_maximum():
     snap, _ = held_snapshot()
     big = Snapshot(snap.state, snap.grasp, {"thumb": 1.0}, {"thumb": 1.0}, snap.clock_time,
-                   snap.wall_time)
+                   snap.wall_time, 1.0)
     c = GraspController(GRASPS)
     c.resume(big, 20.0, WALL, 30.0)
-    assert c.update(inputs(20.01, 0.0)).actuator_torque["thumb"] <= c.params.max_torque
+    assert max(c.update(inputs(20.01, 0.0)).actuator_torque.values()) <= c.params.max_torque
