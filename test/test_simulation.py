@@ -39,6 +39,14 @@ def test_free_digit_reaches_the_bond_graph_equilibrium_proximal_first():
         sim.close()
 
 
+def expected_power(sim, torques: dict) -> list:
+    """Each actuator's power from its torque and its bond graph's actuator speed."""
+    _, vel, _ = sim.joint_states()
+    w = dict(zip(sim.joint_names, vel))
+    return [torques[d] * sim.digits[d].actuator_velocity([w[j] for j in sim.digits[d].joints])
+            for d in sim.digits]
+
+
 @pytest.mark.parametrize("contact_model", ["ellipsoid", "bullet"])
 def test_each_actuators_power_is_its_torque_times_its_bond_graphs_speed(contact_model):
     sim = HandSimulation(SimConfig(contact_model=contact_model), obj=None)
@@ -47,13 +55,18 @@ def test_each_actuators_power_is_its_torque_times_its_bond_graphs_speed(contact_
         for d, tau in torques.items():
             sim.set_actuator_torque(d, tau)
         run(sim, 0.05)                                  # the digits closing
-        _, vel, _ = sim.joint_states()
-        w = dict(zip(sim.joint_names, vel))
-        expected = [torques[d] * sim.digits[d].actuator_velocity([w[j] for j in
-                                                                  sim.digits[d].joints])
-                    for d in sim.digits]
+        expected = expected_power(sim, torques)
         assert min(abs(p) for p, d in zip(expected, sim.digits) if torques[d]) > 1e-4
         np.testing.assert_allclose(sim.actuator_power(), expected, rtol=1e-12, atol=1e-15)
+        # The thumb let go and opened by its springs: its power negative, no drive.
+        torques["thumb"] = 0.001
+        sim.set_actuator_torque("thumb", torques["thumb"])
+        run(sim, 0.01)
+        expected = expected_power(sim, torques)
+        assert expected[0] < 0 < max(expected)
+        np.testing.assert_allclose(sim.actuator_power(), expected, rtol=1e-12, atol=1e-15)
+        assert sim.actuator_drive_power() == pytest.approx(
+            sum(p for p in expected if p > 0), rel=1e-12, abs=1e-15)
     finally:
         sim.close()
 

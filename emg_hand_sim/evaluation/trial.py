@@ -322,8 +322,7 @@ class TrialLoop:
     def _add_work(self) -> None:
         """The actuators' positive work over the coming step: each one's power (its torque
         times its speed) while it drives its digit."""
-        power = self.sim.actuator_power()
-        self.record.actuator_work += self.sim.dt * float(np.maximum(power, 0.0).sum())
+        self.record.actuator_work += self.sim.dt * self.sim.actuator_drive_power()
 
 
 def run_trial(spec: TrialSpec) -> TrialRecord:

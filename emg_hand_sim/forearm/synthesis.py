@@ -167,6 +167,36 @@ def _unit_variance_scale(sos: np.ndarray) -> float:
     return 1.0 / math.sqrt(max(float(np.mean(np.abs(h) ** 2)), 1e-300))
 
 
+class FilteredNoise:
+    """A stream of white noise from its own generator through a filter (second-order
+    sections), scaled, served in any chunks: the same samples as filtering each chunk as
+    it is asked for, filtered a block at a time (one filter call per :attr:`BLOCK`
+    samples, not one per chunk: the call's own cost exceeds a small chunk's filtering)."""
+
+    BLOCK = 1000    # samples
+
+    def __init__(self, rng: np.random.Generator, sos: np.ndarray, width: int, scale: float):
+        self._rng, self._sos, self._width, self._scale = rng, sos, width, scale
+        self._zi = np.zeros((sos.shape[0], 2, width))
+        self._block = np.empty((0, width))
+        self._used = 0
+
+    def take(self, n: int) -> np.ndarray:
+        """The next ``n`` samples, shape (n, width)."""
+        out, k = np.empty((n, self._width)), 0
+        while k < n:
+            if self._used == len(self._block):
+                y, self._zi = signal.sosfilt(self._sos, self._rng.standard_normal(
+                    (self.BLOCK, self._width)), axis=0, zi=self._zi)
+                y *= self._scale
+                self._block, self._used = y, 0
+            part = min(n - k, len(self._block) - self._used)
+            out[k:k + part] = self._block[self._used:self._used + part]
+            k += part
+            self._used += part
+        return out
+
+
 class SyntheticForearm:
     """Streaming generator of surface EMG from a user intent."""
 
@@ -199,11 +229,8 @@ class SyntheticForearm:
         self._src_sos = signal.butter(4, [20.0, hi], btype="bandpass", fs=fs, output="sos")
         # Unit-variance scaling of the band-passed white noise.
         self._src_scale = _unit_variance_scale(self._src_sos)
-        self._src_zi = np.zeros((self._src_sos.shape[0], 2, m))
         self._fluct_sos = signal.butter(2, 2.0, fs=fs, output="sos")
-        self._fluct_zi = np.zeros((self._fluct_sos.shape[0], 2, m))
         self._wander_sos = signal.butter(2, [0.05, 0.5], btype="bandpass", fs=fs, output="sos")
-        self._wander_zi = np.zeros((self._wander_sos.shape[0], 2, n))
         self._fluct_scale = _unit_variance_scale(self._fluct_sos)
         self._wander_scale = _unit_variance_scale(self._wander_sos)
         self._motion_sos = signal.butter(2, 8.0, fs=fs, output="sos")
@@ -218,8 +245,13 @@ class SyntheticForearm:
         # One random stream per use, so that any chunking draws the same numbers.
         seq = np.random.SeedSequence([config.session_seed, config.subject_seed, 13]
                                      + ([config.noise_seed] if config.noise_seed else []))
-        (self._src_rng, self._fluct_rng, self._wander_rng, self._hit_rng, self._sign_rng,
+        (src_rng, fluct_rng, wander_rng, self._hit_rng, self._sign_rng,
          self._pending_rng, self._amp_rng) = [np.random.default_rng(s) for s in seq.spawn(7)]
+        self._src = FilteredNoise(src_rng, self._src_sos, m, self._src_scale)
+        self._fluct = FilteredNoise(fluct_rng, self._fluct_sos, m,
+                                    config.fluctuation * self._fluct_scale)
+        self._wander = FilteredNoise(wander_rng, self._wander_sos, n,
+                                     config.baseline_wander_amplitude * self._wander_scale)
         self._activation = np.full(m, config.tonic_level)
         self._target = np.full(m, config.tonic_level)
         self._intent = ("rest", 0.0)
@@ -249,11 +281,7 @@ class SyntheticForearm:
         fs = cfg.sample_rate
         m, c = self.mixing.shape
         t = (self.samples_done + np.arange(n)) / fs
-        white = self._src_rng.standard_normal((n, m))
-        src, self._src_zi = signal.sosfilt(self._src_sos, white, axis=0, zi=self._src_zi)
-        src *= self._src_scale
-        fl, self._fluct_zi = signal.sosfilt(self._fluct_sos, self._fluct_rng.standard_normal(
-            (n, m)), axis=0, zi=self._fluct_zi)
+        src, fl = self._src.take(n), self._fluct.take(n)
         # Activation: first-order dynamics, exact per-sample update (vectorised by runs).
         act = np.empty((n, m))
         a = self._activation
@@ -262,7 +290,6 @@ class SyntheticForearm:
         decay = np.exp(-np.arange(1, n + 1)[:, None] / (fs * tau[None, :]))
         act[:] = self._target + (a - self._target) * decay
         self._activation = act[-1].copy()
-        fl *= cfg.fluctuation * self._fluct_scale
         amp = act * np.clip(1.0 + fl, 0.0, None)
         emg = (amp * src) @ self.mixing
         # Power line, with a third harmonic.
@@ -279,10 +306,7 @@ class SyntheticForearm:
             emg += cfg.ecg_amplitude * qrs[:, None] * self._ecg_gain[None, :]
         # Baseline wander.
         if cfg.baseline_wander_amplitude > 0:
-            noise = self._wander_rng.standard_normal((n, c))
-            bw, self._wander_zi = signal.sosfilt(self._wander_sos, noise, axis=0,
-                                                 zi=self._wander_zi)
-            emg += bw * (cfg.baseline_wander_amplitude * self._wander_scale)
+            emg += self._wander.take(n)
         # Motion artefacts: impulses (spontaneous, or pending from an intent change) shaped by
         # an 8 Hz low-pass into smooth transients.
         impulses = np.zeros((n, c))

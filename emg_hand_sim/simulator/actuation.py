@@ -97,6 +97,13 @@ class JointActuation:
         return np.bincount(self.digit, self.r * vel[self.joints] / self.r_actuator,
                            minlength=len(self.digits))
 
+    def drive_power(self, tau_a, vel) -> float:
+        """The actuators' power [W] summed over those that drive their digits (a positive
+        power), at the actuators' torques ``tau_a`` (by :attr:`digits`) and the joints'
+        velocities ``vel``: :meth:`actuator_speeds` without numpy's per-call cost (the
+        trials take it at every step)."""
+        return drive_power(tau_a, self.digit, self.r, self.joints, self.r_actuator, vel)
+
     def set_target(self, joint: str, mode: str, position: float, velocity: float) -> None:
         """A position target [rad], reached at most at ``velocity`` [rad/s] (0: the default
         speed), or a velocity target [rad/s], of the driven joint ``joint``."""
@@ -185,6 +192,18 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
     for m in range(nf):
         effort[joints[m]] = e_base[joints[m]] - d_base[joints[m]] * dw[joints[m]]
     return dw
+
+
+@kernel
+def drive_power(tau_a, digit, r, joints, r_actuator, vel):
+    """:meth:`JointActuation.drive_power` as machine code."""
+    speed = np.zeros(tau_a.size)
+    for m in range(joints.size):
+        speed[digit[m]] += r[m] * vel[joints[m]] / r_actuator[m]
+    total = 0.0
+    for a in range(tau_a.size):
+        total += max(0.0, tau_a[a] * speed[a])
+    return total
 
 
 @kernel

@@ -303,6 +303,12 @@ class HandSimulation:
         vel = self._read_state()[1] if self.bullet_contact else self.qd
         return self._tau_a * self.actuation.actuator_speeds(vel)
 
+    def actuator_drive_power(self) -> float:
+        """The flexion actuators' power [W] now, summed over those that drive their digits
+        (:meth:`actuator_power` where it is positive), in one compiled call."""
+        vel = self._read_state()[1] if self.bullet_contact else self.qd
+        return self.actuation.drive_power(self._tau_a, vel)
+
     def set_joint_positions(self, positions: dict) -> None:
         """Put joints (name -> angle [rad]) where given, at rest (for a picture, or a
         test's initial pose)."""
