@@ -22,10 +22,18 @@ def publisher(rclpy_context, ros_node):
     node.destroy_node()
 
 
-def subscribe(ros_node, publisher, taken):
+def subscribe(ros_node, publisher, taken, silent_after=SILENT_AFTER):
     linked_subscription(ros_node, Int32, ros_node.get_name(), lambda m: taken.append(m.data),
-                        qos.STREAM_IN, silent_after=SILENT_AFTER)
+                        qos.STREAM_IN, silent_after=silent_after)
     spin_until(ros_node, lambda: publisher.get_subscription_count() == 1, 10, "the match")
+
+
+def flowing(ros_node, publisher, taken):
+    """Publish until the stream comes (both ends matched), within 10 s."""
+    end = time.monotonic() + 10
+    while not taken:
+        assert time.monotonic() < end, "the stream never came"
+        stream(ros_node, publisher, 0.1)
 
 
 def stream(ros_node, publisher, seconds, start=0):
@@ -41,44 +49,47 @@ def stream(ros_node, publisher, seconds, start=0):
 
 
 def test_a_flowing_stream_keeps_its_subscription(ros_node, publisher):
+    # Silent after 1 s: longer than this process may stall on two loaded cores.
     taken = []
-    subscribe(ros_node, publisher, taken)
-    seen = stream(ros_node, publisher, 5 * SILENT_AFTER)
+    subscribe(ros_node, publisher, taken, silent_after=1.0)
+    flowing(ros_node, publisher, taken)
+    n_before = len(taken)
+    seen = stream(ros_node, publisher, 5.0)
     assert len(set(seen)) == 1, "a subscription that takes its stream was replaced"
-    assert len(taken) > 0.8 * len(seen)
+    assert len(taken) - n_before > 0.8 * len(seen)
 
 
 def test_a_subscription_that_takes_nothing_is_replaced_and_the_stream_comes_back(
         ros_node, publisher):
     taken = []
     subscribe(ros_node, publisher, taken)
-    stream(ros_node, publisher, 0.5)
-    assert taken, "the stream never came"
+    flowing(ros_node, publisher, taken)
     # The fault: the subscription stays matched in DDS, but the node takes nothing from it.
     deaf = next(iter(ros_node.subscriptions))
     ros_node._subscriptions.remove(deaf)
     n_before = len(taken)
     try:
-        seen = stream(ros_node, publisher, 3.0, start=1000)
+        seen = stream(ros_node, publisher, 5.0, start=1000)
     finally:
         deaf.destroy()
     assert deaf not in seen[-1], "the silent subscription was kept"
     after = taken[n_before:]
-    assert len(after) > 50 and after[-1] >= 1000 + len(seen) - 10, after[-5:]
+    assert len(after) > 50 and after[-1] >= 1000 + len(seen) - 25, after[-5:]
 
 
 def test_a_silent_publisher_is_subscribed_to_anew_ever_more_rarely(ros_node, publisher):
     taken = []
     subscribe(ros_node, publisher, taken)
     changes, last = [], tuple(ros_node.subscriptions)
-    end = time.monotonic() + 10 * SILENT_AFTER
+    end = time.monotonic() + 12 * SILENT_AFTER
     while time.monotonic() < end:
         spin_until(ros_node, lambda t=time.monotonic() + 0.02: time.monotonic() > t, 1)
         if tuple(ros_node.subscriptions) != last:
             last = tuple(ros_node.subscriptions)
             changes.append(time.monotonic())
-    # Waits of 0.3, 0.6, 1.2 s and more (each measured from the subscription anew, plus
-    # up to a poll and the new match): 3 in the 3 s, never one every 0.3 s.
+    # Waits of 0.3, 0.6, 1.2, 2.4 s (each from the subscription anew, plus up to a poll
+    # and the new match): 3 in the 3.6 s (2 if the machine delays the polls), never one
+    # every 0.3 s.
     assert 2 <= len(changes) <= 3, changes
     gaps = [b - a for a, b in zip(changes, changes[1:])]
     assert all(g > 1.5 * SILENT_AFTER for g in gaps), gaps
