@@ -199,6 +199,56 @@ def test_solved_normal_forces_rest_a_static_load_at_f_over_k():
     assert min(per_contact) > 1.3             # the softer static stiffness k / (1 + a)
 
 
+def test_a_digit_pressed_on_a_box_by_a_known_load_rests_at_f_over_k():
+    """A known load: the index finger alone pressed on a fixed box by its actuator
+    (0.1 N m, no gravity). At rest, each flexion joint's bond-graph torque (the paper's
+    1-junction at the joint's angle) is balanced by the contacts' forces, their joint
+    torques from Bullet's own frames of the same posture (not the model's kinematics);
+    and each contact rests at the penetration F / k of its normal force."""
+    import pybullet as pb
+    sim = HandSimulation(SimConfig(gravity=0.0), obj=ObjectSpec(mass=0.0))
+    try:
+        sim.set_actuator_torque("index", 0.1)
+        for _ in range(3000):
+            assert sim.step()
+        pos, vel, _ = sim.joint_states()
+        assert np.abs(vel).max() < 1e-3
+        on_index = [c for c in sim.contacts if c.body_a.startswith("index")]
+        assert on_index and len(on_index) == len(sim.contacts)
+        k = sim.cfg.contact.stiffness
+        for c in on_index:
+            assert -c.delta * k / c.normal_force == pytest.approx(1.0, rel=1e-3)
+        bg = sim.digits["index"]
+        theta = [pos[sim.joint_names.index(j)] for j in bg.joints]
+        bond = bg.joint_torques(0.1, theta, np.zeros(len(theta)))
+        for j, q in zip(sim.joint_ids, pos):
+            pb.resetJointState(sim.hand, j, q, physicsClientId=sim.hand_client)
+        for joint, tau in zip(bg.joints, bond):
+            ji = sim.joint_ids[sim.joint_names.index(joint)]
+            axis = pb.getJointInfo(sim.hand, ji, physicsClientId=sim.hand_client)[13]
+            origin, quat = pb.getLinkState(sim.hand, ji, computeForwardKinematics=True,
+                                           physicsClientId=sim.hand_client)[4:6]
+            z = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3) @ axis
+            below = {name for name in sim.link_index if is_distal_to(sim, name, ji)}
+            contact = sum(z @ np.cross(c.point_a - origin, -c.force)
+                          for c in on_index if c.body_a in below)
+            assert tau + contact == pytest.approx(0.0, abs=1e-6 + 2e-3 * abs(tau)), joint
+        assert sum(abs(tau) > 5e-3 for tau in bond) >= 2         # loaded: MCP and PIP
+    finally:
+        sim.close()
+
+
+def is_distal_to(sim, link: str, joint: int) -> bool:
+    """Whether the hand segment ``link`` is carried by Bullet joint ``joint``."""
+    import pybullet as pb
+    i = sim.link_index.get(link, -1)
+    while i >= 0:
+        if i == joint:
+            return True
+        i = pb.getJointInfo(sim.hand, i, physicsClientId=sim.hand_client)[16]
+    return False
+
+
 def test_free_digit_under_gravity_balances_tendon_spring_and_weight():
     """With gravity (balance_external, the default), a constant actuator torque settles where the
     bond graph's joint torques r F - k (theta - theta0) balance the digit's weight,
