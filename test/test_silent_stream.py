@@ -1,7 +1,8 @@
 """A stream's subscription that matches its publisher and takes nothing is created anew
 (emg_hand_sim.common.node.linked_subscription with ``silent_after``), as a restarted
-node's subscription was seen to do after a kill -9; a stream that flows is never
-touched, and a publisher that stays silent is subscribed to anew ever more rarely."""
+node's subscription was seen to do after a kill -9; a stream that flows, or stalls once
+it has flowed, is never touched, and a publisher that stays silent is subscribed to anew
+ever more rarely."""
 import time
 
 import pytest
@@ -62,19 +63,31 @@ def test_a_flowing_stream_keeps_its_subscription(ros_node, publisher):
 def test_a_subscription_that_takes_nothing_is_replaced_and_the_stream_comes_back(
         ros_node, publisher):
     taken = []
-    subscribe(ros_node, publisher, taken)
-    flowing(ros_node, publisher, taken)
-    # The fault: the subscription stays matched in DDS, but the node takes nothing from it.
+    linked_subscription(ros_node, Int32, ros_node.get_name(), lambda m: taken.append(m.data),
+                        qos.STREAM_IN, silent_after=SILENT_AFTER)
+    # The fault: the subscription matches in DDS, but the node takes nothing from it.
     deaf = next(iter(ros_node.subscriptions))
     ros_node._subscriptions.remove(deaf)
-    n_before = len(taken)
+    spin_until(ros_node, lambda: publisher.get_subscription_count() == 1, 10, "the match")
     try:
-        seen = stream(ros_node, publisher, 5.0, start=1000)
+        seen = stream(ros_node, publisher, 5.0)
     finally:
         deaf.destroy()
     assert deaf not in seen[-1], "the silent subscription was kept"
-    after = taken[n_before:]
-    assert len(after) > 50 and after[-1] >= 1000 + len(seen) - 25, after[-5:]
+    assert len(taken) > 50 and taken[-1] >= len(seen) - 25, taken[-5:]
+
+
+def test_a_stream_that_stalls_after_it_flowed_keeps_its_subscription(ros_node, publisher):
+    """What the subscription has yet to deliver (a reliable repair, a publisher's pause)
+    is not thrown away with it."""
+    taken = []
+    subscribe(ros_node, publisher, taken)
+    flowing(ros_node, publisher, taken)
+    before = tuple(ros_node.subscriptions)
+    spin_until(ros_node, lambda t=time.monotonic() + 6 * SILENT_AFTER: time.monotonic() > t, 5)
+    seen = stream(ros_node, publisher, 1.0, start=1000)
+    assert set(seen) == {before}
+    assert taken[-1] >= 1000
 
 
 def test_a_silent_publisher_is_subscribed_to_anew_ever_more_rarely(ros_node, publisher):

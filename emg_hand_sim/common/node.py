@@ -32,11 +32,13 @@ class _InputLinks:
     wait, before every callback of the node.
 
     A stream subscription (``silent_after``) that has a matched publisher and has taken no
-    message for ``silent_after`` seconds is created anew, at WARN: a subscriber of a node
-    restarted after a kill -9 was seen to match its publisher and take nothing from it
-    (the publisher's other readers being served). A new subscription is matched afresh;
-    while the stream stays silent, it is created anew after twice as long each time, up
-    to :attr:`MAX_SILENCE`."""
+    message at all in ``silent_after`` seconds is created anew, at WARN: a subscriber of a
+    node restarted after a kill -9 was seen to match its publisher and take nothing from
+    it (the publisher's other readers being served). A new subscription is matched
+    afresh; while it takes nothing, it is created anew after twice as long each time, up
+    to :attr:`MAX_SILENCE`. One that has taken a message is never replaced: a stream that
+    stalls later (its publisher's, or a reliable repair of lost datagrams) would lose what
+    the old subscription had yet to deliver."""
 
     PERIOD = 0.25        # [s]
     MAX_SILENCE = 60.0   # [s] the longest wait between two subscriptions anew
@@ -66,24 +68,26 @@ class _InputLinks:
 
 class _Link:
     """One logged subscription: its topic, its matched publisher count as last logged,
-    and for a stream, when it last took a message."""
+    and for a stream, since when it waits for its first message."""
 
     def __init__(self, node: Node, msg_type, topic: str, callback, qos, silent_after, kwargs):
         self.node, self.name, self.count = node, node.resolve_topic_name(topic), 0
-        self.heard = time.monotonic()
-        self.silent_after = self.wait = silent_after
+        self.heard, self.taken = time.monotonic(), False
+        self.wait = silent_after
         take = callback if silent_after is None else self._take
         self._create = lambda: node.create_subscription(msg_type, topic, take, qos, **kwargs)
         self._callback = callback
         self.sub = self._create()
 
     def _take(self, msg) -> None:
-        self.heard, self.wait = time.monotonic(), self.silent_after
+        self.taken = True
         self._callback(msg)
 
     def silent(self, now: float) -> bool:
-        """A stream with a matched publisher and no message for its wait."""
-        return self.wait is not None and self.count > 0 and now - self.heard > self.wait
+        """A stream's subscription with a matched publisher that has taken nothing in
+        its wait."""
+        return (self.wait is not None and not self.taken and self.count > 0
+                and now - self.heard > self.wait)
 
     def subscribe_anew(self, now: float, longest: float) -> None:
         """The subscription replaced by a new one; the next wait twice as long."""
@@ -99,8 +103,8 @@ def linked_subscription(node: Node, msg_type, topic: str, callback, qos,
     publishers the subscription takes messages from, at INFO
     (:mod:`emg_hand_sim.common.discovery`), the subscriber's own view of its link, which
     whoever starts the graph waits for. For a stream (``silent_after`` [s]), the
-    subscription is created anew when a matched publisher sends nothing that long
-    (:class:`_InputLinks`); the node then holds no handle to it."""
+    subscription is created anew while it has taken nothing that long from a matched
+    publisher (:class:`_InputLinks`); the node then holds no handle to it."""
     links = getattr(node, "_input_links", None)
     if links is None:
         links = node._input_links = _InputLinks(node)
