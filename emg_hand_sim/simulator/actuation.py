@@ -94,8 +94,9 @@ class JointActuation:
     def actuator_speeds(self, vel) -> np.ndarray:
         """Each actuator's speed [rad/s] (by :attr:`digits`) at the joints' velocities
         ``vel`` (by joint position): its tendon's speed sum_i r_i w_i over its moment arm."""
-        return np.bincount(self.digit, self.r * vel[self.joints] / self.r_actuator,
-                           minlength=len(self.digits))
+        speed = np.zeros(len(self.digits))
+        actuator_speeds(self.digit, self.r, self.joints, self.r_actuator, vel, speed)
+        return speed
 
     def drive_power(self, tau_a, vel) -> float:
         """The actuators' power [W] summed over those that drive their digits (a positive
@@ -195,11 +196,18 @@ def joint_step(joints, digit, r, k, theta0, damping, r_actuator, lower, upper, s
 
 
 @kernel
+def actuator_speeds(digit, r, joints, r_actuator, vel, speed):
+    """:meth:`JointActuation.actuator_speeds` as machine code, added into ``speed``
+    (zeroed, one per actuator)."""
+    for m in range(joints.size):
+        speed[digit[m]] += r[m] * vel[joints[m]] / r_actuator[m]
+
+
+@kernel
 def drive_power(tau_a, digit, r, joints, r_actuator, vel):
     """:meth:`JointActuation.drive_power` as machine code."""
     speed = np.zeros(tau_a.size)
-    for m in range(joints.size):
-        speed[digit[m]] += r[m] * vel[joints[m]] / r_actuator[m]
+    actuator_speeds(digit, r, joints, r_actuator, vel, speed)
     total = 0.0
     for a in range(tau_a.size):
         total += max(0.0, tau_a[a] * speed[a])

@@ -300,14 +300,17 @@ class HandSimulation:
         """Each flexion actuator's mechanical power [W] now (by :data:`DIGITS`): its
         commanded torque times its speed, from the joints' velocities (under the paper's
         contact model, without a Bullet call)."""
-        vel = self._read_state()[1] if self.bullet_contact else self.qd
-        return self._tau_a * self.actuation.actuator_speeds(vel)
+        return self._tau_a * self.actuation.actuator_speeds(self._joint_velocities())
 
     def actuator_drive_power(self) -> float:
         """The flexion actuators' power [W] now, summed over those that drive their digits
         (:meth:`actuator_power` where it is positive), in one compiled call."""
-        vel = self._read_state()[1] if self.bullet_contact else self.qd
-        return self.actuation.drive_power(self._tau_a, vel)
+        return self.actuation.drive_power(self._tau_a, self._joint_velocities())
+
+    def _joint_velocities(self) -> np.ndarray:
+        """The joints' velocities now: the model's own (under the paper's contact model,
+        without a Bullet call), or Bullet's."""
+        return self._read_state()[1] if self.bullet_contact else self.qd
 
     def set_joint_positions(self, positions: dict) -> None:
         """Put joints (name -> angle [rad]) where given, at rest (for a picture, or a
