@@ -61,7 +61,7 @@ class _InputLinks:
                 self._node.get_logger().info(link_line(link.name, n))
             if link.silent(now):
                 self._node.get_logger().warning(
-                    f"no message on {link.name} for {now - link.heard:.1f} s from {n} "
+                    f"no message on {link.name} for {now - link.since:.1f} s from {n} "
                     f"matched publisher(s): subscribing to it anew")
                 link.subscribe_anew(now, self.MAX_SILENCE)
 
@@ -72,7 +72,7 @@ class _Link:
 
     def __init__(self, node: Node, msg_type, topic: str, callback, qos, silent_after, kwargs):
         self.node, self.name, self.count = node, node.resolve_topic_name(topic), 0
-        self.heard, self.taken = time.monotonic(), False
+        self.since, self.taken = time.monotonic(), False    # waiting since
         self.wait = silent_after
         take = callback if silent_after is None else self._take
         self._create = lambda: node.create_subscription(msg_type, topic, take, qos, **kwargs)
@@ -87,13 +87,13 @@ class _Link:
         """A stream's subscription with a matched publisher that has taken nothing in
         its wait."""
         return (self.wait is not None and not self.taken and self.count > 0
-                and now - self.heard > self.wait)
+                and now - self.since > self.wait)
 
     def subscribe_anew(self, now: float, longest: float) -> None:
         """The subscription replaced by a new one; the next wait twice as long."""
         old, self.sub = self.sub, self._create()
         self.node.destroy_subscription(old)
-        self.heard, self.count = now, 0
+        self.since, self.count = now, 0
         self.wait = min(2.0 * self.wait, longest)
 
 

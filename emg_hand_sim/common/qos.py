@@ -24,8 +24,9 @@ STREAM = _reliable(400, latched=True)
 #: The same streams as the pipeline's nodes take them: only what comes after they
 #: subscribed (volatile), never a stale backlog of EMG to act on.
 STREAM_IN = _reliable(200)
-#: [s] A stream's subscription with a matched publisher and no message this long is created
-#: anew (:func:`emg_hand_sim.common.node.linked_subscription`): the streams come at 40 Hz.
+#: [s] A stream's subscription with a matched publisher that has taken no message at all
+#: this long is created anew (:func:`emg_hand_sim.common.node.linked_subscription`): the
+#: streams come at 40 Hz.
 STREAM_SILENCE = 5.0
 #: Intent cues: every change, the last ones kept for a late subscriber (the recorder).
 CUES = _reliable(10, latched=True)
