@@ -15,6 +15,7 @@ grasp_controller:
     slip_speed: 0.01          # [m/s]
     slip_gain: 0.05           # [N m/s]
     max_wrist_speed: 1.5      # [rad/s]
+    stale_after: 0.25         # [s] a sensing vector older than this by its EMG is not acted on
     input_timeout: 0.5        # [s]
     state_timeout: 0.1        # [s]
     clock_timeout: 0.5        # [s] of steady time: the clock still this long is said

@@ -64,6 +64,12 @@ class SensingVectorBuilder:
         self._votes: deque[str] = deque(maxlen=vote_window)
         self._classes = model.classes
 
+    def forget_votes(self) -> None:
+        """Forget the decisions voted on and the run towards a grasp selection (after a
+        stall: they are not the user's present ones); the grasp stays."""
+        self._votes.clear()
+        self._select_run = ("", 0)
+
     def update(self, values: np.ndarray) -> SensingVectorValues:
         """One features window (F, C) in message layout -> the sensing vector."""
         m = self.model

@@ -18,9 +18,10 @@ PACKAGE = "myo_hand"
 # (executable, parameter file in config/, extra parameters)
 NODES = [
     ("hand_sim", "hand_sim.yaml", {}),
-    # Features and classifier need no clock: they stamp their output with the EMG's stamps.
+    # The features node needs no clock: it stamps its output with the EMG's stamps. The
+    # classifier judges each window's age on its clock (stale_after).
     ("emg_features", "emg_features.yaml", {}),
-    ("emg_classifier", "emg_classifier.yaml", {}),
+    ("emg_classifier", "emg_classifier.yaml", {"use_sim_time": True}),
     ("grasp_controller", "grasp_controller.yaml", {"use_sim_time": True}),
     # The scenario starts 3 s (one discovery announcement period) after the source sees
     # its subscriber: the other nodes may find each other that late

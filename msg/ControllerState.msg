@@ -41,3 +41,8 @@ bool input_timed_out
 # True while no joint state has arrived from the hand within the state timeout (or none
 # yet): the closing digits' torques are held, no contact is decided, the wrist is stopped.
 bool hand_state_stale
+
+# True while the latest sensing vectors came too late to act on: their EMG window ended
+# more than the controller's stale_after before they arrived (a stalled node's backlog),
+# or they are stamped on another clock. They are not acted on, as if none had come.
+bool input_stale

@@ -151,6 +151,23 @@ def test_grasp_changes_only_after_confirmation():
     assert b.update(pinch[2]).grasp == "pinch"
 
 
+def test_forgotten_votes_neither_outvote_the_present_nor_finish_a_selection():
+    m = ClassifierModel.load(DEFAULT)
+    close = held_windows("hand_close", 0.7, 1.5)
+    opn = held_windows("hand_open", 0.7, 1.5)
+    pinch = held_windows("select_pinch", 0.6, 1.0)
+    b = SensingVectorBuilder(m, vote_window=3, grasp_confirm=3)
+    [b.update(v) for v in opn[:3]]
+    b.forget_votes()               # a stall: the open decisions are the backlog's
+    assert b.update(close[0]).decision == "hand_close"
+    kept = SensingVectorBuilder(m, vote_window=3)
+    [kept.update(v) for v in opn[:3]]
+    assert kept.update(close[0]).decision == "hand_open"     # without forgetting
+    [b.update(v) for v in pinch[:2]]
+    b.forget_votes()
+    assert [b.update(v).grasp for v in pinch[:3]] == ["", "", "pinch"]
+
+
 def test_metrics_on_a_known_example():
     true = ["rest", "rest", "close", "close", "close", "open", "open"]
     pred = ["rest", "close", "close", "open", "close", "open", "open"]

@@ -9,6 +9,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.discovery import linked
+from emg_hand_sim.common.stamps import sec_to_stamp
 from harness import Collector, share, spin_until, wait_linked, wait_matched
 
 
@@ -118,10 +119,14 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     rng = np.random.default_rng(4)
     base = np.array([1e-5] * 8 + [60.0] * 8 + [80.0] * 8 + [1e-4] * 8 + [1.2e-5] * 8)
 
-    def feat(k, values, names=None, channels=None, sec=None):
+    t0 = time.time()            # the classifier's clock: wall time
+
+    def feat(k, values, names=None, channels=None, age=None):
         f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
                         window_index=k)
-        f.header.stamp.sec = 100 + k if sec is None else sec    # to match decisions
+        # Stamped k ms after t0, to match decisions; or ``age`` [s] before now.
+        f.header.stamp = sec_to_stamp(t0 + k * 1e-3 if age is None else time.time() - age,
+                                      type(f.header.stamp))
         f.channel_names = channels or m.channel_names
         f.feature_names = names or m.feature_names
         f.values = list(values)
@@ -133,8 +138,9 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
     bad = [nan, np.r_[np.inf, base[1:]], base[:-1], [], np.zeros(10 ** 6), neg,
            dict(names=["MAV", "ZC", "SSC", "WL", "VAR"]),
            dict(channels=[f"emg{i}" for i in range(8)])]
-    # Between the good ones: each malformed message, and two that are taken (features of
-    # 1e308: a decision marked rejected; a stamp far back: its decision, stamped so).
+    # Between the good ones: each malformed message; then features of 1e308, taken (a
+    # decision marked rejected), and two not taken: a stalled backlog's window (3 s old)
+    # and one stamped on another clock (simulated time, a wall-clock classifier).
     sent = []                                     # (stamp sec, published, rejected)
     for k, values in enumerate(good):
         pub.publish(feat(k, values))
@@ -143,21 +149,23 @@ def test_classifier_rejects_bad_features_and_keeps_running(graph, ros_node):
             b = bad[k]
             pub.publish(feat(50 + k, base, **b) if isinstance(b, dict) else feat(50 + k, b))
     pub.publish(feat(70, np.full(base.size, 1e308)))
-    pub.publish(feat(71, good[0], sec=1))
+    pub.publish(feat(71, good[0], age=3.0))
+    pub.publish(feat(72, good[0], age=time.time() - 1.0))
     ref = SensingVectorBuilder(m, 1, 0.6, "", 8)
     want = [ref.update(np.asarray(v).reshape(len(m.feature_names), -1)) for v in good]
-    spin_until(ros_node, lambda: len(svs.msgs) >= len(good) + 2, 10, "the sensing vectors",
+    spin_until(ros_node, lambda: len(svs.msgs) >= len(good) + 1, 10, "the sensing vectors",
                [cl])
     quiet(ros_node, [cl])
     assert cl.alive()
-    assert [v.header.stamp.sec for v in svs.msgs] == [100 + k for k in range(12)] + [170, 1]
+    assert [round((stamp(v.header) - t0) * 1e3) for v in svs.msgs] == list(range(12)) + [70]
     # The good messages' decisions are those of the good messages alone.
     assert [(v.decision, v.rejected) for v in svs.msgs[:12]] == \
         [(w.decision, w.rejected) for w in want]
     assert svs.msgs[12].rejected and svs.msgs[12].confidence == 0.0
     cl.stop()
     log = cl.output()
-    for said in ("NaN or infinite", "39 values, expected 40", "'VAR'", "negative values"):
+    for said in ("NaN or infinite", "39 values, expected 40", "'VAR'", "negative values",
+                 "old by its EMG", "use_sim_time"):
         assert said in log, (said, log)
     assert "rejected features message 50" in log, log
 
@@ -195,15 +203,16 @@ def test_one_stray_first_message_is_rejected_and_the_stream_goes_on(graph, ros_n
     from myo_hand.msg import EmgFeatures
     m, svs, pub, cl = start_classifier(graph, ros_node)
     pub.publish(_mismatched(0))
+    t0 = time.time()
     for k in range(1, 4):
         f = EmgFeatures(window_length=0.2, window_increment=0.025, sample_rate=1000.0,
                         window_index=k, channel_names=m.channel_names,
                         feature_names=m.feature_names, values=[1e-5] * 40)
-        f.header.stamp.sec = k
+        f.header.stamp = sec_to_stamp(t0 + k * 1e-3, type(f.header.stamp))
         pub.publish(f)
     spin_until(ros_node, lambda: len(svs.msgs) >= 3, 10, "three sensing vectors", [cl])
     quiet(ros_node, [cl])
-    assert cl.alive() and [m.header.stamp.sec for m in svs.msgs] == [1, 2, 3]
+    assert cl.alive() and [round((stamp(m.header) - t0) * 1e3) for m in svs.msgs] == [1, 2, 3]
     assert "rejected features message 0" in cl.output()
 
 

@@ -288,6 +288,52 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     assert t_cue < t_open < t_cue + OPEN_CUE_BOUND, (t_cue, t_open)
 
 
+#: [s] How long a pipeline node is stopped (SIGSTOP) in Hold, and when, into the stop,
+#: the user cues an open that the node's backlog then carries.
+STOPPED, CUE_INTO_STOP = 3.0, 0.5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("node", [
+    "emg_source", "emg_features", "emg_classifier", "grasp_controller"])
+def test_a_pipeline_node_stopped_during_hold_acts_on_none_of_its_backlog(
+        graph, ros_node, held_graph, request, node):
+    """SIGSTOP of a pipeline node in Hold for 3 s, an open cued and taken back during the
+    stop: when the node runs again, its backlog of old EMG (an open seconds old) is not
+    acted on; the Hold stays, the object held; the graph then obeys a fresh open cue."""
+    cmds, states, user, poses = held_graph
+    request.node.user_properties.append(("tried", f"SIGSTOP {node} in Hold for "
+                                         f"{STOPPED:g} s, an open cued during the stop"))
+    victim = proc_of(graph, node)
+    src = proc_of(graph, "emg_source")
+    t_hold = time.monotonic()
+    os.killpg(victim.popen.pid, signal.SIGSTOP)
+    try:
+        spin_until(ros_node, lambda: time.monotonic() > t_hold + CUE_INTO_STOP, 2, "the stop")
+        user.pub.publish(user.msg_type(intent="hand_open", level=0.6))
+        spin_until(ros_node, lambda: time.monotonic() > t_hold + CUE_INTO_STOP + 0.6, 2,
+                   "the open cue")
+        user.pub.publish(user.msg_type(intent="rest", level=0.0))
+        spin_until(ros_node, lambda: time.monotonic() > t_hold + STOPPED, 3, "the stop's end")
+    finally:
+        os.killpg(victim.popen.pid, signal.SIGCONT)
+    t_cont = time.monotonic()
+    # The backlog arrives at once and is judged within a second or two; the Hold stays.
+    spin_until(ros_node, lambda: time.monotonic() > t_cont + 4.0, 6, "the backlog", graph.procs)
+    after = [m for m, t in zip(states.msgs, states.times) if t > t_hold]
+    assert after and all(m.state_name == "Hold" for m in after), transitions(states)
+    assert drift(object_at(poses, t_hold - REST_SPAN)) < HELD_DRIFT
+    judge = "emg_classifier" if node != "grasp_controller" else node
+    assert "old by its EMG" in proc_of(graph, judge).output()
+    # Not deaf: the graph obeys a fresh open cue.
+    wait_recovered(ros_node, states, t_cont, "Hold", graph.procs)
+    t_cue = time.monotonic()
+    user.cue(OPEN_CUES, src, graph.procs)
+    spin_until(ros_node, lambda: any(m.state_name == "Opening" for m, t in
+                                     zip(states.msgs, states.times) if t > t_cue), 30,
+               "Opening on the fresh open cue", graph.procs, detail=lambda: transitions(states))
+
+
 def sequences(bag, topic, field, read):
     """The ``field`` of every ``topic`` message in ``bag`` as read by ``read``."""
     from rclpy.serialization import deserialize_message

@@ -42,8 +42,10 @@ def drive(ros_node, pub, plan, collectors_ok=lambda: True):
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             if grasp is not None:
-                pub.publish(SensingVector(grasp=grasp, hand=hand, decision="scripted",
-                                          confidence=1.0))
+                msg = SensingVector(grasp=grasp, hand=hand, decision="scripted",
+                                    confidence=1.0)
+                msg.header.stamp = ros_node.get_clock().now().to_msg()
+                pub.publish(msg)
             t_next = time.monotonic() + 0.05
             while time.monotonic() < t_next:
                 rclpy.spin_once(ros_node, timeout_sec=0.01)
@@ -199,8 +201,10 @@ def test_no_closing_and_no_decisions_without_the_hands_joint_states(graph, ros_n
         end, next_sv = time.monotonic() + seconds, 0.0
         while time.monotonic() < end:
             if time.monotonic() >= next_sv:
-                sv_pub.publish(SensingVector(grasp="lateral", hand=hand, decision="scripted",
-                                             confidence=1.0))
+                msg = SensingVector(grasp="lateral", hand=hand, decision="scripted",
+                                    confidence=1.0)
+                msg.header.stamp = ros_node.get_clock().now().to_msg()
+                sv_pub.publish(msg)
                 next_sv = time.monotonic() + 0.05
             if with_state:
                 js_pub.publish(state())

@@ -16,6 +16,7 @@ pytestmark = pytest.mark.faults
 HUGE = 10 ** 6          # elements of an oversized array
 HUGE_CONTACTS = 10 ** 4  # contacts of an oversized contacts message (each a message)
 SETTLE = 0.2            # [s] after a bad message, before the good ones
+STAMPED_WRONG = 3       # the first bad messages: sensing vectors of old or other EMG time
 
 
 @pytest.fixture
@@ -59,10 +60,15 @@ def pose(t, x=0.06):
     return p
 
 
-def sensing(grasp="", hand=0.0, wrist=0.0):
+def sensing(grasp="", hand=0.0, wrist=0.0, age=0.0, stamp=None):
+    """A sensing vector whose EMG is ``age`` [s] old on the controller's clock (wall
+    time), or stamped ``stamp`` [s]."""
     from myo_hand.msg import SensingVector
-    return SensingVector(grasp=grasp, hand=hand, wrist_rotation=wrist, decision="probe",
-                         confidence=1.0)
+    msg = SensingVector(grasp=grasp, hand=hand, wrist_rotation=wrist, decision="probe",
+                        confidence=1.0)
+    t = time.time() - age if stamp is None else stamp
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int((t % 1) * 1e9)
+    return msg
 
 
 def bad_inputs():
@@ -70,6 +76,9 @@ def bad_inputs():
     unknown names, stamps far ahead and back."""
     n = len(HandModel().joint_names)
     return [
+        ("/sensing_vector", sensing("tripod", 1.0, age=-30.0)),      # its clock went back
+        ("/sensing_vector", sensing("tripod", 1.0, age=3.0)),        # a stalled backlog
+        ("/sensing_vector", sensing("tripod", 1.0, stamp=12.5)),     # simulated time
         ("/sensing_vector", sensing("tripod", math.nan)),
         ("/sensing_vector", sensing("tripod", math.inf)),
         ("/sensing_vector", sensing("tripod", 1e308)),
@@ -107,6 +116,7 @@ def taken(state, grasp: str) -> bool:
     """Whether a controller state shows the good messages taken: the hand heard, the grasp
     selected, input fresh, and the digit of the good contacts in contact."""
     return (not state.hand_state_stale and state.grasp == grasp and not state.input_timed_out
+            and not state.input_stale
             and list(state.digits_in_contact) == [TOUCHING[grasp]])
 
 
@@ -117,6 +127,9 @@ def test_every_good_message_after_a_malformed_one_is_taken(controller, ros_node,
     for k, (topic, bad) in enumerate(bad_inputs()):
         grasp = ("tripod", "lateral")[k % 2]
         pubs[topic].publish(bad)
+        if k < STAMPED_WRONG:      # not acted on, and the controller's state says so
+            latest(states, ros_node, ctl, f"input_stale after bad {topic} #{k}",
+                   lambda m: m.input_stale and m.hand_input != 1.0)
         # The hand's inputs keep only their newest message: let the node take the bad one.
         t_bad = time.monotonic()
         spin_until(ros_node, lambda: time.monotonic() > t_bad + SETTLE, 2, "settle", [ctl])
@@ -132,5 +145,6 @@ def test_every_good_message_after_a_malformed_one_is_taken(controller, ros_node,
     out = ctl.output()
     for said in ("rejected sensing vector: NaN", "outside [-1, 1]", "unknown grasp",
                  "rejected joint state: NaN", "positions do not match names", "outside its range",
-                 "rejected contacts: normal force", "rejected object pose"):
+                 "rejected contacts: normal force", "rejected object pose",
+                 "ahead of this node's clock", "old by its EMG", "use_sim_time"):
         assert said in out, said

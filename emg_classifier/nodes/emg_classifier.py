@@ -6,7 +6,10 @@ The model file (``model_file``) is checked against every features message: a mes
 another feature set, channel order, window or sample rate is rejected with a
 rate-limited warning saying what differs, like every other bad message (NaN, wrong
 length). A stream that has never matched the model for ``mismatch_stop`` messages in a
-row is a configuration error: the node stops with exit code 2.
+row is a configuration error: the node stops with exit code 2. A features message whose
+EMG window ended more than ``stale_after`` before it arrives (a stalled node's backlog;
+emg_hand_sim.common.freshness) is not classified, with a rate-limited warning; the first
+fresh one after such messages votes afresh.
 """
 from __future__ import annotations
 
@@ -18,9 +21,11 @@ from emg_classifier.features import NONNEGATIVE
 from emg_classifier.model import ClassifierModel, ModelFileError, ModelMismatch
 from emg_classifier.sensing import SensingVectorBuilder
 from emg_hand_sim.common import qos
+from emg_hand_sim.common.freshness import OTHER, Freshness
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
+from emg_hand_sim.common.stamps import header_sec
 from myo_hand.msg import EmgFeatures, SensingVector
 
 PARAMS = [
@@ -32,6 +37,8 @@ PARAMS = [
     Param("grasp_confirm", 8, "1", "consecutive decisions of one grasp selection needed to "
           "change the grasp", low=1, high=100),
     Param("initial_grasp", "", "", "grasp before any selection ('' none)"),
+    Param("stale_after", 0.25, "s", "a features message whose EMG window ended longer ago "
+          "than this is not classified (a stalled node's backlog)", low=0.01, high=10.0),
     Param("mismatch_stop", 40, "1", "features messages in a row that do not match the model, "
           "with none matching before, after which the node stops (exit 2; 0: never)",
           low=0, high=1000000),
@@ -53,6 +60,8 @@ class EmgClassifierNode(Node):
         self.checked = False        # a features message has matched the model
         self.mismatches = 0         # in a row
         self.mismatch_stop = params["mismatch_stop"]
+        self.freshness = Freshness(params["stale_after"])
+        self._other_clock_said = False
         self.warn = warner(self)
         self.nonnegative = [i for i, f in enumerate(self.model.feature_names) if f in NONNEGATIVE]
         self.pub = self.create_publisher(SensingVector, "sensing_vector", qos.STREAM)
@@ -97,6 +106,8 @@ class EmgClassifierNode(Node):
             self.warn.warn("negative", f"rejected features message {msg.window_index}: "
                            f"negative values of {', '.join(NONNEGATIVE & set(m.feature_names))}")
             return
+        if not self._fresh(msg):
+            return
         sv = self.builder.update(values)
         out = SensingVector()
         out.header = msg.header
@@ -107,6 +118,31 @@ class EmgClassifierNode(Node):
         out.confidence = sv.confidence
         out.rejected = sv.rejected
         self.pub.publish(out)
+
+    def _say_other_clock(self) -> None:
+        """Say once, at WARN, that the input is stamped on another clock (it is not acted
+        on, every time: the rejections are counted)."""
+        if not self._other_clock_said:
+            self._other_clock_said = True
+            self.get_logger().warning(self.freshness.explain(OTHER, "features window"))
+
+    def _fresh(self, msg: EmgFeatures) -> bool:
+        """Whether the window's EMG is recent enough to decide on; said when not. The
+        first fresh window after stale ones votes afresh: no decision of the backlog
+        carries into the user's present ones."""
+        was_stale = self.freshness.stale
+        verdict = self.freshness.judge(header_sec(msg.header), self.now())
+        if verdict == OTHER:
+            self._say_other_clock()
+        elif verdict != "fresh":
+            self.warn.warn(verdict, self.freshness.explain(verdict, "features window"))
+        if was_stale and not self.freshness.stale:
+            self.builder.forget_votes()
+            self.get_logger().info("features windows are fresh again: deciding afresh")
+        return not self.freshness.stale
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
 
 
 def main() -> None:

@@ -56,11 +56,12 @@ def start_pipeline(graph: Graph, bag: Path, priority: int, sim_nice: int,
     # simulated time slows down for every node alike.
     start_node(graph, "hand_sim", *extra.get("hand_sim", ()), nice=sim_nice)
     start_node(graph, "bag_recorder", "-p", f"output:={bag}", *SIM_TIME, params_file=False)
-    # Features and classifier answer messages only and stamp their output with the EMG's
-    # own stamps: they need no clock (and so no /clock subscription to wake them 200 times
-    # a second).
+    # The features node answers messages only and stamps its output with the EMG's own
+    # stamps: it needs no clock (and so no /clock subscription to wake it 200 times a
+    # second). The classifier judges each window's age on its clock (stale_after).
     start_node(graph, "emg_features", priority=priority)
-    start_node(graph, "emg_classifier", *extra.get("emg_classifier", ()), priority=priority)
+    start_node(graph, "emg_classifier", *SIM_TIME, *extra.get("emg_classifier", ()),
+               priority=priority)
     start_node(graph, "grasp_controller", *SIM_TIME, *extra.get("grasp_controller", ()),
                priority=priority)
     # The scenario starts once every link between the nodes above is up as its subscriber

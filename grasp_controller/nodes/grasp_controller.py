@@ -10,7 +10,10 @@ at ``rate`` and at once on every accepted sensing vector, and ``grasp_controller
 Invalid input (unknown grasp, H out of [-1, 1], NaN, joint states whose sizes, names or
 values are wrong, contact forces outside [0, 1000] N, object poses with NaN) is rejected
 with a rate-limited warning and changes nothing; a rejected joint state does not count as
-hearing from the hand.
+hearing from the hand. A sensing vector whose EMG window ended more than ``stale_after``
+before it arrives (a stalled node's backlog; emg_hand_sim.common.freshness) is not acted
+on: the controller holds as it does without input, says so (rate-limited) and sets
+``input_stale`` in its state until a fresh one comes.
 Its grip survives a restart of its process: it saves what it holds to ``resume_file`` and a
 new controller resumes from it (grasp_controller.resume); while the hand has not yet
 confirmed a resumed Hold, it commands nothing (the hand keeps its last command).
@@ -30,6 +33,7 @@ from sensor_msgs.msg import JointState
 
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.clock import ClockWatch
+from emg_hand_sim.common.freshness import OTHER, Freshness
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
@@ -44,6 +48,10 @@ from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
 
 _P = ControllerParams()
+#: [s] The default stale bound: the delay budget of a myoelectric hand (125 ms from the
+#: EMG to the actuators, Farrell and Weir 2007) twice over, so that a loaded machine's
+#: lag is not taken for a backlog (docs/controller.md).
+STALE_AFTER = 0.25
 
 PARAMS = [
     Param("grasp_file", "", "", "grasp library (relative: the package's config/); empty: "
@@ -73,6 +81,8 @@ PARAMS = [
           low=0.0, high=10.0),
     Param("max_wrist_speed", _P.max_wrist_speed, "rad/s", "wrist speed at |signal| = 1",
           low=0.0, high=10.0),
+    Param("stale_after", STALE_AFTER, "s", "a sensing vector whose EMG window ended longer "
+          "ago than this is not acted on (a stalled node's backlog)", low=0.01, high=10.0),
     Param("input_timeout", _P.input_timeout, "s", "no sensing vector this long: no new "
           "motion, grip kept", low=0.01, high=60.0),
     Param("state_timeout", _P.state_timeout, "s", "no joint state from the hand this long: "
@@ -103,6 +113,7 @@ class GraspControllerNode(Node):
         self.ctrl = GraspController(grasps, control)
         self.warn = warner(self)
         self.latest = None
+        self.freshness = Freshness(params["stale_after"])
         self.sensing_time = None
         self.state_time = None
         self.joint_pos, self.joint_vel = {}, {}
@@ -125,6 +136,7 @@ class GraspControllerNode(Node):
         self.watchdog = self.create_timer(CLOCK_WATCH_PERIOD, self.on_watchdog,
                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._restarts_said = 0
+        self._other_clock_said = False
         self.last_cmd = None
         self._missing, self._said_lost = {}, set()    # input / hand state (_say_changes)
         self.resume_timeout = params["resume_timeout"]
@@ -149,11 +161,33 @@ class GraspControllerNode(Node):
             self.warn.warn("grasp", f"rejected sensing vector: unknown grasp '{msg.grasp}'; "
                            f"grasps: {', '.join(self.ctrl.grasps)}")
             return
+        if not self._fresh(msg):
+            return
         self.latest = msg
         self.sensing_time = self.now()
         # React at once, not at the next tick: a new sensing vector reaches the actuators
         # after its own processing only (the timer keeps the commands going in between).
         self.on_timer()
+
+    def _say_other_clock(self) -> None:
+        """Say once, at WARN, that the input is stamped on another clock (it is not acted
+        on, every time: the rejections are counted)."""
+        if not self._other_clock_said:
+            self._other_clock_said = True
+            self.get_logger().warning(self.freshness.explain(OTHER, "sensing vector"))
+
+    def _fresh(self, msg: SensingVector) -> bool:
+        """Whether the sensing vector's EMG is recent enough to act on; said when not (a
+        vector on another clock, once at WARN; a backlog, rate-limited)."""
+        was_stale = self.freshness.stale
+        verdict = self.freshness.judge(header_sec(msg.header), self.now())
+        if verdict == OTHER:
+            self._say_other_clock()
+        elif verdict != "fresh":
+            self.warn.warn(verdict, self.freshness.explain(verdict, "sensing vector"))
+        if self.freshness.stale != was_stale:
+            self.publish_state()
+        return not self.freshness.stale
 
     def on_joints(self, msg: JointState) -> None:
         if len(msg.position) != len(msg.name):
@@ -307,6 +341,7 @@ class GraspControllerNode(Node):
         m.actuator_torque = [float(self.ctrl.torque[d]) for d in DIGITS]
         m.digits_in_contact = cmd.in_contact if cmd else []
         m.input_timed_out = bool(cmd.timed_out) if cmd else True
+        m.input_stale = self.freshness.stale
         m.hand_state_stale = bool(cmd.state_stale) if cmd and not self.clock_watch.stopped \
             else True
         self.state_pub.publish(m)
