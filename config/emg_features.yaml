@@ -14,4 +14,6 @@ emg_features:
     wavelet: db4
     wavelet_level: 0          # 0 = deepest the window allows
     max_gap: 2.0              # [s] longer jumps of stamp or sequence are rejected
+    owner: ""                 # the raw EMG source to take; "" = the first heard
+    owner_timeout: 1.0        # [s] the owner silent this long: the next source takes over
     restart_chunks: 4         # [1] consistent rejected chunks in a row: a new stream

@@ -85,6 +85,13 @@ class StreamGuard:
         self.stream.advance(num_samples, stamp, sequence)
         return gap, False
 
+    def hand_over(self, reason: str) -> None:
+        """The stream ends here (its owner changed, :mod:`emg_classifier.owner`): the
+        next chunk starts a new one, counted as a restart."""
+        self.stream, self._candidate = None, None
+        self.restarts += 1
+        self.last_restart = reason
+
     def _adopt(self, sample_rate, names, num_samples, stamp, sequence) -> None:
         self.stream = StreamPosition(float(sample_rate), names, 0.0, sequence)
         self.stream.advance(num_samples, stamp, sequence)

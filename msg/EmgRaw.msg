@@ -6,6 +6,11 @@
 #        taken at stamp + k / sample_rate). frame_id: name of the electrode array / device.
 std_msgs/Header header
 
+# Who publishes the stream: the driver's fully qualified node name (e.g. "/emg_source"),
+# the same when the driver restarts. emg_features takes the chunks of one source, the
+# stream's owner, and ignores the others' (docs/device.md, "One owner per stream").
+string source
+
 # [Hz] samples per second of every channel; must stay constant for a stream.
 float64 sample_rate
 

@@ -162,8 +162,10 @@ def test_features_node_rejects_bad_chunks_and_keeps_running(graph, ros_node):
             n_bad += 1
     # Every good chunk counts, as if the bad ones had never come: the windows are the
     # offline pipeline's on the good chunks alone, none flagged, the node alive.
-    ref = FeaturePipeline(PipelineConfig(**yaml.safe_load(open(share(
-        "config", "emg_features.yaml")))["emg_features"]["ros__parameters"]))
+    params = yaml.safe_load(open(share("config", "emg_features.yaml")))["emg_features"][
+        "ros__parameters"]
+    ref = FeaturePipeline(PipelineConfig(**{k: v for k, v in params.items()
+                                            if k in PipelineConfig.__dataclass_fields__}))
     expected = [w for k in range(40) for w in ref.process(
         1000.0, tuple(names), 20, np.float32(good[k]).ravel().astype(float),
         t0 + 0.02 * k, k)]

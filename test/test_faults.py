@@ -6,6 +6,7 @@ import math
 import os
 import signal
 import time
+from pathlib import Path
 
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -14,6 +15,8 @@ from emg_hand_sim.common.stamps import header_sec as stamp_sec
 from emg_hand_sim.system.demo import SIM_NICE, SIM_TIME, start_node, start_pipeline
 from grasp_controller.controller import ControllerParams
 from harness import Collector, spin_until, wait_linked
+
+HELPERS = Path(__file__).parent / "helpers"
 
 pytestmark = pytest.mark.faults
 
@@ -332,6 +335,57 @@ def test_a_pipeline_node_stopped_during_hold_acts_on_none_of_its_backlog(
     spin_until(ros_node, lambda: any(m.state_name == "Opening" for m, t in
                                      zip(states.msgs, states.times) if t > t_cue), 30,
                "Opening on the fresh open cue", graph.procs, detail=lambda: transitions(states))
+
+
+#: A second publisher's flood on /emg/raw: chunks a second, for seconds.
+FLOOD_RATE, FLOOD_SECONDS = 2000, 5
+#: [kB] How much the features node's resident memory may grow during the flood.
+FLOOD_MEMORY = 50_000
+
+
+def resident_kb(pid: int) -> int:
+    """[kB] A process's resident memory (VmRSS)."""
+    with open(f"/proc/{pid}/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("source", ["", "/emg_source_2"])
+def test_a_second_publisher_on_the_raw_emg_never_takes_the_stream_over(
+        graph, ros_node, held_graph, request, source):
+    """A second process floods /emg/raw (2000 chunks/s for 5 s, a stream consistent in
+    itself, a strong contraction) during the Hold, under no source or another: the
+    features node ignores it and says so, the real stream's windows go on unbroken, the
+    Hold stays, and the node's memory stays bounded."""
+    from myo_hand.msg import EmgFeatures
+    _, states, _, poses = held_graph
+    request.node.user_properties.append(("tried", f"a second /emg/raw publisher "
+                                         f"({source or 'no source'}), {FLOOD_RATE} chunks/s "
+                                         f"for {FLOOD_SECONDS} s, in Hold"))
+    windows = Collector(ros_node, EmgFeatures, "/emg/features",
+                        QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE))
+    features = proc_of(graph, "emg_features")
+    before = resident_kb(features.popen.pid)
+    t_start = time.monotonic()
+    flood = graph.start("emg_flood", python_script=HELPERS / "emg_flood.py",
+                        args=[source, str(FLOOD_RATE), str(FLOOD_SECONDS)])
+    spin_until(ros_node, lambda: "sent" in flood.output(), 40, "the flood", graph.procs)
+    grown = resident_kb(features.popen.pid) - before
+    t_end = time.monotonic()
+    spin_until(ros_node, lambda: time.monotonic() > t_end + 1.0, 2, "a second after it")
+    during = [m for m, t in zip(windows.msgs, windows.times) if t_start < t < t_end]
+    sent = int(flood.output().split("sent ")[1].split()[0])
+    assert sent > FLOOD_RATE * FLOOD_SECONDS / 2, flood.output()
+    assert len(during) > 40, len(during)
+    index = [m.window_index for m in during]
+    assert index == list(range(index[0], index[0] + len(index))), "the real stream broke"
+    assert not any(m.flags for m in during), [m.flags for m in during if m.flags][:5]
+    assert all(m.state_name == "Hold" for m, t in zip(states.msgs, states.times)
+               if t > t_start), transitions(states)
+    assert drift(object_at(poses, t_start - REST_SPAN)) < HELD_DRIFT
+    assert f"ignored raw EMG from {source!r}" in features.output()
+    assert "takes the stream over" not in features.output()
+    assert grown < FLOOD_MEMORY, grown
 
 
 def sequences(bag, topic, field, read):

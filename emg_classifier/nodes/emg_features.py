@@ -2,8 +2,10 @@
 
 Subscribes to ``emg/raw`` (myo_hand/EmgRaw) from any source that honours the raw-EMG
 contract — the synthetic forearm, the replay source or a real device driver — and
-publishes ``emg/features`` (myo_hand/EmgFeatures). Bad chunks are rejected with a
-rate-limited warning; the node keeps running.
+publishes ``emg/features`` (myo_hand/EmgFeatures). It takes the chunks of one source, the
+stream's owner (``owner``, or the first heard until it is silent for ``owner_timeout``:
+emg_classifier.owner); another source's are ignored with a rate-limited warning. Bad
+chunks are rejected with a rate-limited warning; the node keeps running.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import numpy as np
 from rclpy.node import Node
 
 from emg_classifier.features import FEATURE_SETS, resolve_features
+from emg_classifier.owner import IGNORED, TAKEN_OVER, StreamOwner
 from emg_classifier.pipeline import ChunkRejected, FeaturePipeline, PipelineConfig
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
@@ -43,6 +46,10 @@ PARAMS = [
           low=0, high=12),
     Param("max_gap", _D.max_gap, "s", "longest gap in the raw EMG accepted (flagged); a longer "
           "jump of stamp or sequence is rejected", low=0.01, high=3600.0),
+    Param("owner", "", "", "the raw EMG source to take (an EmgRaw source, e.g. "
+          "'/emg_brainflow'); empty: the first heard, until it is silent for owner_timeout"),
+    Param("owner_timeout", 1.0, "s", "the owner silent this long (steady time): the next "
+          "source heard takes the stream over", low=0.05, high=3600.0),
     Param("restart_chunks", _D.restart_chunks, "1", "rejected chunks in a row, consistent "
           "among themselves, after which they are taken as a new stream", low=2, high=1000),
 ]
@@ -64,6 +71,7 @@ class EmgFeaturesNode(Node):
             pywt.Wavelet(params["wavelet"])
         except ValueError as exc:
             raise ParameterError(f"parameter 'wavelet' = {params['wavelet']!r}: {exc}") from exc
+        self.owner = StreamOwner(params.pop("owner"), params.pop("owner_timeout"))
         self.cfg = PipelineConfig(**params)
         self.pipeline = FeaturePipeline(self.cfg)
         self.warn = warner(self)
@@ -83,7 +91,8 @@ class EmgFeaturesNode(Node):
             f"received {self.chunks_in} raw chunks (sequence {self.first_sequence} to "
             f"{self.last_sequence}), "
             f"published {self.pipeline.windows_out} feature windows, rejected "
-            f"{sum(self.warn.counts.get(k, 0) for k in self.warn.counts if k != 'gap')} chunks")
+            f"{sum(n for k, n in self.warn.counts.items() if k not in ('gap', 'owner'))} "
+            f"chunks, ignored {self.owner.ignored} of other sources than {self.owner.owner!r}")
 
     def on_raw(self, msg: EmgRaw) -> None:
         t_start = time.perf_counter()
@@ -93,6 +102,8 @@ class EmgFeaturesNode(Node):
         self.last_sequence = msg.sequence
         first = self.pipeline.stream is None
         restarts = self.pipeline.guard.restarts
+        if not self._owned(msg.source):
+            return
         try:
             windows = self.pipeline.process(
                 msg.sample_rate, msg.channel_names, msg.num_samples,
@@ -132,6 +143,19 @@ class EmgFeaturesNode(Node):
             out.values = w.values.ravel().tolist()
             self.pub.publish(out)
         self.processing_times.append(time.perf_counter() - t_start)
+
+    def _owned(self, source: str) -> bool:
+        """Whether the chunk is the stream owner's (emg_classifier.owner); a take-over
+        ends the stream, and the new owner's starts afresh."""
+        verdict = self.owner.admit(source, time.monotonic())
+        if verdict == IGNORED:
+            self.warn.warn("owner", self.owner.explain(verdict, source))
+            return False
+        if verdict == TAKEN_OVER:
+            said = self.owner.explain(verdict, source)
+            self.get_logger().warning(said)
+            self.pipeline.guard.hand_over(f"a new owner, {source!r}")
+        return True
 
 
 def main() -> None:

@@ -132,7 +132,7 @@ class EmgBrainflow(Node):
 
     def _publish(self, stamp: float, sequence: int, rows) -> None:
         self.pub.publish(emg_raw(stamp, self.p["frame_id"], self.connection.sample_rate,
-                                 self.names, rows, sequence))
+                                 self.names, rows, sequence, self.get_fully_qualified_name()))
 
     def close(self) -> None:
         """Release the board (the node runner calls it on shut-down)."""

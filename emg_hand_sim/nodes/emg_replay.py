@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -20,7 +22,7 @@ from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.clock import ClockSteps
 from emg_hand_sim.common.stamps import sec_to_stamp, stamp_to_sec
 from emg_hand_sim.forearm.bag_recovery import iter_readable
-from emg_hand_sim.forearm.recording import CHUNK_DURATION, iter_bag, load_samples
+from emg_hand_sim.forearm.recording import CHUNK_DURATION, load_samples, read_bag
 from myo_hand.msg import EmgRaw, UserIntent
 
 PARAMS = [
@@ -88,12 +90,13 @@ class EmgReplay(Node):
         if self.params["replay_intent"]:
             topics.add(self.params["bag_intent_topic"])
         msgs = []
-        read = iter_readable if self.params["recover"] else iter_bag
-        for bm in read(path, topics):
-            if bm.topic == self.params["bag_topic"]:
-                msgs.append(deserialize_message(bm.raw, EmgRaw))
-            else:
-                msgs.append(deserialize_message(bm.raw, UserIntent))
+        if self.params["recover"]:
+            for bm in iter_readable(path, topics):
+                msgs.append(deserialize_message(
+                    bm.raw, EmgRaw if bm.topic == self.params["bag_topic"] else UserIntent))
+        else:       # by the bag's own message definitions: a bag of any EmgRaw version
+            for topic, items in read_bag(path, topics).items():
+                msgs += [self._message(topic, m) for _, m in items]
         raws = [m for m in msgs if isinstance(m, EmgRaw)]
         if not raws:
             return
@@ -104,13 +107,24 @@ class EmgReplay(Node):
         self.items.sort(key=lambda it: (it[0], not isinstance(it[1], UserIntent)))
         self.first_stamp = t0
 
+    def _message(self, topic: str, m):
+        """The rclpy message of a bag's message ``m`` on ``topic`` (as rosbags read it)."""
+        stamp = stamp_to_sec(m.header.stamp)
+        if topic != self.params["bag_topic"]:
+            out = UserIntent(intent=m.intent, level=m.level)
+            out.header.stamp = sec_to_stamp(stamp, type(out.header.stamp))
+            return out
+        rows = np.asarray(m.data, dtype=np.float32).reshape(int(m.num_samples), -1)
+        return emg_raw(stamp, m.header.frame_id, m.sample_rate, m.channel_names, rows,
+                       int(m.sequence), getattr(m, "source", ""))
+
     def _load_samples(self, path: Path) -> None:
         rec = load_samples(path, self.params["sample_rate"])
         fs = rec.sample_rate
         n = max(1, int(round(self.params["chunk_duration"] * fs)))
         for k, i in enumerate(range(0, rec.samples.shape[0] - n + 1, n)):
             m = emg_raw(i / fs, self.params["frame_id"], fs, rec.channel_names,
-                        rec.samples[i:i + n], k)
+                        rec.samples[i:i + n], k, self.get_fully_qualified_name())
             self.items.append((i / fs, m))
         self.first_stamp = 0.0
 
@@ -141,6 +155,7 @@ class EmgReplay(Node):
                 # rate, so that stamps stay consistent with the sample rate.
                 msg.header.stamp = sec_to_stamp(self.t_start + offset, type(msg.header.stamp))
             if isinstance(msg, EmgRaw):
+                msg.source = self.get_fully_qualified_name()     # the replay publishes it
                 msg.sequence += self.seq_offset
                 self.pub.publish(msg)
                 msg.sequence -= self.seq_offset

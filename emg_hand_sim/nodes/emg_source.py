@@ -205,7 +205,7 @@ class EmgSource(Node):
 
     def publish_chunk(self, x: np.ndarray, t_first: float) -> None:
         self.pub.publish(emg_raw(t_first, self.params["frame_id"], self.fs, self.names, x,
-                                 self.sequence))
+                                 self.sequence, self.get_fully_qualified_name()))
         self.sequence += 1
 
 
