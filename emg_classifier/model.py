@@ -21,6 +21,7 @@ import numpy as np
 
 from emg_classifier.lda import LDA
 from emg_classifier.ring import rotate
+from emg_hand_sim.common.files import FileFault, read_text
 
 FORMAT = "myo_hand-lda-model"
 VERSION = 2
@@ -126,9 +127,9 @@ class ClassifierModel:
     def load(cls, path) -> "ClassifierModel":
         path = Path(path)
         try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ModelFileError(f"cannot read model file {path}: {exc.strerror}") from exc
+            text = read_text(path, "model file")
+        except FileFault as exc:
+            raise ModelFileError(str(exc)) from None
         try:
             body = json.loads(text)
         except json.JSONDecodeError as exc:

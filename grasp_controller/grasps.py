@@ -5,8 +5,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
+from emg_hand_sim.common.files import FileFault, load_yaml
 from emg_hand_sim.hand.model import DIGITS, HandModel
 
 
@@ -29,9 +28,9 @@ def load_grasps(path, hand: HandModel | None = None, max_torque: float = math.in
     hand = hand or HandModel()
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise GraspLibraryError(f"cannot read grasp library {path}: {exc}") from exc
+        data = load_yaml(path, "grasp library")
+    except FileFault as exc:
+        raise GraspLibraryError(str(exc)) from None
     if not isinstance(data, dict) or not data:
         raise GraspLibraryError(f"{path}: expected a mapping of grasp names")
     driven = set(hand.preshape_joints())

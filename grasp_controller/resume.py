@@ -8,13 +8,16 @@ releases the object nor grips it harder. The hand must then confirm the grip (se
 :meth:`grasp_controller.controller.GraspController.resume`).
 
 The file is replaced atomically (a process killed while writing leaves the old one); one
-that cannot be read is reported and ignored: the controller then starts in Neutral.
+that cannot be read is reported and ignored: the controller then starts in Neutral. A
+path that holds anything but a resume file is refused at start-up (:func:`claim`): the
+controller never overwrites a file it did not write.
 """
 from __future__ import annotations
 
 import json
 import math
 import os
+import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -56,12 +59,36 @@ def default_path(node_name: str, domain_id: str) -> Path:
     return home / "myo_hand" / f"{stem}.domain{domain_id or 0}.resume.json"
 
 
+def claim(path: Path) -> None:
+    """Check that the controller may write ``path``: it does not exist, or it is a resume
+    file (of any format version). Raises ResumeFileError for anything else (a directory,
+    a file it did not write): the controller never destroys a file of someone else's."""
+    if not os.path.lexists(path):
+        return
+    try:
+        data = json.loads(path.read_bytes())
+    except (OSError, ValueError) as exc:
+        raise ResumeFileError(f"{path} exists and is not a resume file "
+                              f"({getattr(exc, 'strerror', None) or exc}); not overwritten") \
+            from None
+    if not (isinstance(data, dict) and isinstance(data.get("format"), int)
+            and {"state", "grasp"} <= set(data)):
+        raise ResumeFileError(f"{path} exists and is not a resume file (JSON without a "
+                              f"controller's state); not overwritten")
+
+
 def save(path: Path, snapshot: Snapshot) -> None:
-    """Write ``snapshot`` to ``path``, replacing the old file atomically."""
+    """Write ``snapshot`` to ``path``, replacing the old file atomically: through a
+    temporary file of a name of its own in the same folder, renamed over it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps({"format": FORMAT, **asdict(snapshot)}))
-    os.replace(tmp, path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps({"format": FORMAT, **asdict(snapshot)}))
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
 
 
 def load(path: Path) -> Snapshot | None:

@@ -21,7 +21,7 @@ def said_once(out: str, path) -> str:
 
 
 @pytest.mark.parametrize("text, what", [
-    ("lateral: {preshape: [1, 2\n", "cannot read grasp library"),
+    ("lateral: {preshape: [1, 2\n", "is not YAML"),
     ("lateral:\n  preshape: {pinky_abd: 0.1}\n", "pinky_abd"),
 ], ids=["not YAML", "an unknown joint"])
 def test_a_bad_grasp_library_stops_the_controller(graph, tmp_path, text, what):
@@ -53,3 +53,100 @@ def test_a_truncated_csv_in_a_calibration_folder_stops_emg_train(tmp_path):
                        text=True, timeout=120)
     assert r.returncode == 2, r.stdout + r.stderr
     said_once(r.stderr, folder)
+
+
+def only_line(out: str, *names) -> str:
+    """The one line a process said that is not INFO, naming each of ``names``: a bad file
+    or path is one line, never a traceback nor a message over several lines."""
+    assert "Traceback" not in out, out
+    said = [ln for ln in out.splitlines() if ln.strip() and not ln.startswith(
+        ("[INFO]", "pybullet build time"))]       # PyBullet's banner at its import
+    assert len(said) == 1, out
+    for name in names:
+        assert str(name) in said[0], (name, said[0])
+    return said[0]
+
+
+#: Bytes that are not UTF-8 (a Latin-1 'é' and a stray continuation byte).
+NOT_UTF8 = b"# caf\xe9 \x80\n"
+
+
+def not_utf8(path, text: str):
+    path.write_bytes(NOT_UTF8 + text.encode())
+    return path
+
+
+@pytest.mark.parametrize("node, param, name, text", [
+    ("grasp_controller", "grasp_file", "grasps.yaml", "lateral: {}\n"),
+    ("emg_classifier", "model_file", "model.json", "{}\n"),
+    ("emg_source", "scenario_file", "scenario.yaml", "steps: []\n"),
+], ids=["grasp library", "model", "scenario"])
+def test_a_start_up_file_that_is_not_utf8_is_one_line_and_exit_2(graph, tmp_path, node,
+                                                                  param, name, text):
+    bad = not_utf8(tmp_path / name, text)
+    proc = graph.start(node, params={param: str(bad)}, node_name=node)
+    assert proc.wait_exit(30) == 2
+    assert "is not UTF-8 text" in only_line(proc.output(), bad, param)
+
+
+def test_a_parameter_file_that_is_not_utf8_is_one_line_and_exit_2(graph, tmp_path):
+    bad = not_utf8(tmp_path / "params.yaml", "emg_features:\n  ros__parameters: {}\n")
+    proc = graph.start("emg_features", params_files=[bad])
+    assert proc.wait_exit(30) == 2
+    assert "is not UTF-8 text" in only_line(proc.output(), bad)
+
+
+@pytest.mark.parametrize("node, param, name", [
+    ("grasp_controller", "grasp_file", "grasps.yaml"),
+    ("emg_source", "scenario_file", "scenario.yaml"),
+], ids=["grasp library", "scenario"])
+def test_a_yaml_syntax_error_is_one_line_with_its_place(graph, tmp_path, node, param, name):
+    bad = tmp_path / name
+    bad.write_text("a:\n  b: [1, 2\n  c: 3\n")
+    proc = graph.start(node, params={param: str(bad)}, node_name=node)
+    assert proc.wait_exit(30) == 2
+    assert "is not YAML" in only_line(proc.output(), bad, "at line")
+
+
+def bad_outputs(tmp_path):
+    """Bag folders a recorder cannot create: (path, what its line says)."""
+    (tmp_path / "a_file").write_text("not a folder")
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere" / "deeper")
+    return {"dangling symlink": (tmp_path / "dangling", "exists already"),
+            "under /proc": ("/proc/myo_hand_bag", "cannot create the bag"),
+            "under a file": (tmp_path / "a_file" / "bag", "cannot create the bag"),
+            "out of the working folder": ("../../myo_hand_escaped_bag", "leads out of")}
+
+
+@pytest.mark.parametrize("case", ["dangling symlink", "under /proc", "under a file",
+                                  "out of the working folder"])
+def test_a_bag_folder_the_recorder_cannot_create_is_one_line_and_exit_2(graph, tmp_path,
+                                                                        case):
+    path, said = bad_outputs(tmp_path)[case]
+    rec = graph.start("bag_recorder", params={"output": str(path)}, node_name="bag_recorder")
+    assert rec.wait_exit(30) == 2
+    assert said in only_line(rec.output(), "output")
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_a_resume_file_that_is_not_the_controllers_is_refused_and_kept(graph, tmp_path):
+    theirs = tmp_path / "notes.json"
+    theirs.write_text('{"shopping": ["milk"]}\n')
+    ctl = graph.start("grasp_controller", params={"resume_file": str(theirs)},
+                      node_name="grasp_controller")
+    assert ctl.wait_exit(30) == 2
+    assert "is not a resume file" in only_line(ctl.output(), theirs, "resume_file")
+    assert theirs.read_text() == '{"shopping": ["milk"]}\n'
+
+
+@pytest.mark.parametrize("value, said", [
+    ("../../myo_hand_escaped_urdf", "leads out of"),
+    ("{tmp}/a_file/urdf", "cannot write the URDF")], ids=["out of the working folder",
+                                                           "under a file"])
+def test_a_urdf_folder_that_cannot_be_written_is_one_line_and_exit_2(graph, tmp_path, value,
+                                                                     said):
+    (tmp_path / "a_file").write_text("not a folder")
+    sim = graph.start("hand_sim", params={"urdf_dir": value.format(tmp=tmp_path)},
+                      node_name="hand_sim")
+    assert sim.wait_exit(60) == 2
+    assert said in only_line(sim.output(), "urdf_dir")

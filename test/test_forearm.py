@@ -143,8 +143,10 @@ def test_scenario_timing_and_validation(tmp_path):
             Scenario.from_dict(bad, known_intents=all_classes())
     f = tmp_path / "broken.yaml"
     f.write_text("steps: [\n")
-    with pytest.raises(ScenarioError, match="cannot read"):
+    with pytest.raises(ScenarioError, match="is not YAML: .* at line 2"):
         Scenario.load(f)
+    with pytest.raises(ScenarioError, match="cannot read scenario"):
+        Scenario.load(tmp_path / "missing.yaml")
     # The shipped scenarios load.
     from pathlib import Path
     for path in (Path(__file__).parents[1] / "config").glob("scenario_*.yaml"):

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from grasp_controller.controller import GraspController
-from grasp_controller.resume import ResumeFileError, Snapshot, default_path, load, save
+from grasp_controller.resume import ResumeFileError, Snapshot, claim, default_path, load, save
 from grasp_controller.state_machine import State
 from test_controller import GRASPS, _hold, inputs
 
@@ -28,8 +28,37 @@ def test_a_snapshot_reads_back_exactly(tmp_path):
     path = tmp_path / "sub" / "grip.json"
     save(path, snap)
     assert load(path) == snap
-    assert not (tmp_path / "sub" / "grip.json.tmp").exists()
+    assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == ["grip.json"]
     assert load(tmp_path / "none.json") is None
+
+
+def test_saving_never_touches_another_file_of_the_folder(tmp_path):
+    snap, _ = held_snapshot()
+    theirs = tmp_path / "grip.json.tmp"          # the name a fixed temporary file had
+    theirs.write_text("someone's")
+    save(tmp_path / "grip.json", snap)
+    assert theirs.read_text() == "someone's"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["grip.json", "grip.json.tmp"]
+
+
+@pytest.mark.parametrize("text", [
+    '{"shopping": ["milk"]}', "plain text", "", "[1, 2]", '{"format": "2", "state": "x", '
+    '"grasp": ""}'])
+def test_a_path_that_holds_anything_but_a_resume_file_is_not_claimed(tmp_path, text):
+    theirs = tmp_path / "notes.json"
+    theirs.write_text(text)
+    with pytest.raises(ResumeFileError, match="notes.json exists and is not a resume file"):
+        claim(theirs)
+    with pytest.raises(ResumeFileError, match="is not a resume file"):
+        claim(tmp_path)                          # a folder
+    assert theirs.read_text() == text
+
+
+def test_a_resume_file_of_any_format_version_or_none_at_all_is_claimed(tmp_path):
+    claim(tmp_path / "none.json")
+    for text in (GOOD, GOOD.replace('"format": 2', '"format": 1')):
+        (tmp_path / "grip.json").write_text(text)
+        claim(tmp_path / "grip.json")
 
 
 GOOD = ('{"format": 2, "state": "Hold", "grasp": "lateral", "spring": {"thumb": 0.1}, '

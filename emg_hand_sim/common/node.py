@@ -20,6 +20,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from emg_hand_sim.common.discovery import link_line
+from emg_hand_sim.common.files import FileFault, load_yaml
 from emg_hand_sim.common.params import Param, ParameterError, check
 from emg_hand_sim.common.ratelimit import RateLimitedWarner
 
@@ -191,22 +192,14 @@ def check_params_files(args) -> None:
     """Each ``--params-file`` of ``args`` read as YAML, before rcl reads it (rcl says its
     refusal in a line of its own, and a second one from rclpy); :class:`BadArguments`
     naming the file and what is wrong in it."""
-    import yaml
     args = list(args or [])
     for flag, path in zip(args, args[1:]):
         if flag != "--params-file":
             continue
         try:
-            with open(path, encoding="utf-8") as f:
-                yaml.safe_load(f)
-        except OSError as exc:
-            raise BadArguments(f"parameter file '{path}': {exc.strerror}") from None
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" at line {mark.line + 1}" if mark is not None else ""
-            problem = getattr(exc, "problem", None) or type(exc).__name__
-            raise BadArguments(f"parameter file '{path}' is not YAML: {problem}{where}") \
-                from None
+            load_yaml(path, "parameter file")
+        except FileFault as exc:
+            raise BadArguments(str(exc)) from None
 
 
 def init(args, **kwargs) -> None:

@@ -1,8 +1,9 @@
 """Where the package's files are: its installed share folder, else the source tree.
 
 Pure Python (ament_index_python only, when it is there): nodes and commands resolve
-their relative file parameters (model, grasp library, scenario, calibration protocol)
-against :func:`config_dir`.
+their relative file parameters to read (model, grasp library, scenario, calibration
+protocol) against :func:`config_dir`, and those to write (a bag, the URDF, the resume
+file) inside the working folder (:func:`output_path`).
 """
 from __future__ import annotations
 
@@ -43,3 +44,20 @@ def config_path(value: str, default_name: str) -> Path:
     :func:`config_dir`; an empty ``value`` is ``default_name`` there."""
     path = Path(value or default_name)
     return path if path.is_absolute() else config_dir() / path
+
+
+def output_path(value: str, parameter: str) -> Path:
+    """Where a node writes what a parameter names: an absolute ``value`` as given (the
+    user's choice); a relative one inside the working folder, which it may not leave
+    (by ``..`` or a symlink out of it). Raises ``ParameterError`` naming ``parameter``."""
+    from emg_hand_sim.common.params import ParameterError
+    path = Path(value)
+    if path.is_absolute():
+        return path
+    root = Path.cwd().resolve()
+    inside = (root / path).resolve()
+    if inside != root and root not in inside.parents:
+        raise ParameterError(f"parameter '{parameter}' = '{value}' leads out of the working "
+                             f"folder {root} (to {inside}); give an absolute path to write "
+                             f"there")
+    return root / path

@@ -28,8 +28,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from emg_hand_sim.common.files import FileFault, load_yaml
 from emg_hand_sim.evaluation.trial import DISTURBANCES, TrialSpec, TrialTiming
 from emg_hand_sim.simulator.scene import ObjectSpec
 
@@ -73,12 +73,9 @@ def load_suite(path) -> dict:
     """A suite file's contents, checked (:class:`SuiteError` names what is wrong)."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        what = getattr(exc, "problem", None) or " ".join(str(exc).split())
-        raise SuiteError(f"{path}: cannot be read as YAML{where} ({what})") from exc
+        data = load_yaml(path, "suite")
+    except FileFault as exc:
+        raise SuiteError(str(exc)) from None
     if not isinstance(data, dict) or not isinstance(data.get("factors"), dict):
         raise SuiteError(f"{path}: needs a mapping 'factors'")
     unknown = sorted(set(data["factors"]) - set(FACTORS))

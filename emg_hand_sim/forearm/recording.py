@@ -191,11 +191,14 @@ class BagWriter:
     """
 
     def __init__(self, path, storage: str = "mcap"):
-        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
         self.path = Path(path)
         plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-        self._writer = Writer(self.path, version=9, storage_plugin=plugin)
-        self._writer.open()
+        try:
+            self._writer = Writer(self.path, version=9, storage_plugin=plugin)
+            self._writer.open()
+        except WriterError as exc:         # the folder exists, or cannot be made
+            raise RecordingError(f"{self.path}: {exc}") from None
         self._store = typestore()
         self._conns: dict[str, object] = {}
         self.counts: dict[str, int] = {}

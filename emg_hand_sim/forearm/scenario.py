@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
+from emg_hand_sim.common.files import FileFault, load_yaml
 
 
 @dataclass(frozen=True)
@@ -77,9 +77,9 @@ class Scenario:
     def load(cls, path, known_intents=None) -> "Scenario":
         path = Path(path)
         try:
-            data = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as exc:
-            raise ScenarioError(f"cannot read scenario {path}: {exc}") from exc
+            data = load_yaml(path, "scenario")
+        except FileFault as exc:
+            raise ScenarioError(str(exc)) from None
         return cls.from_dict(data, known_intents, where=str(path))
 
     def intent_at(self, t: float) -> tuple[str, float]:

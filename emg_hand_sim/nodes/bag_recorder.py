@@ -12,7 +12,7 @@ without its metadata whose data up to the last flush ``bag-recover`` rescues. On
 from __future__ import annotations
 
 import importlib
-from pathlib import Path
+import os
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -20,10 +20,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from emg_hand_sim.common.node import declare_validated, main_for
 from emg_hand_sim.common.params import Param, ParameterError
-from emg_hand_sim.forearm.recording import BagWriter
+from emg_hand_sim.common.paths import output_path
+from emg_hand_sim.forearm.recording import BagWriter, RecordingError
 
 PARAMS = [
-    Param("output", "", "", "bag directory to create (required; must not exist)"),
+    Param("output", "", "", "bag directory to create (required; must not exist; relative: "
+          "inside the working folder)"),
     Param("topics", [""], "", "topics to record; [''] or []: every topic discovered"),
     Param("exclude", ["/parameter_events"], "", "topics never recorded"),
     Param("storage", "mcap", "", "rosbag2 storage plugin", choices=("mcap", "sqlite3")),
@@ -50,12 +52,16 @@ class BagRecorder(Node):
         self.params = params
         if not params["output"]:
             raise ParameterError("parameter 'output' is required: the bag directory to create")
-        out = Path(params["output"])
-        if out.exists():
+        out = output_path(params["output"], "output")
+        if os.path.lexists(out):
             raise ParameterError(f"parameter 'output' = '{out}' exists already")
         self.wanted = {t for t in params["topics"] if t}
         self.exclude = set(params["exclude"])
-        self.writer = BagWriter(out, storage=params["storage"])
+        try:
+            self.writer = BagWriter(out, storage=params["storage"])
+        except (OSError, RecordingError) as exc:
+            raise ParameterError(f"parameter 'output' = '{out}': cannot create the bag: "
+                                 f"{exc}") from None
         self.subs = {}
         self.skipped = set()
         self.closed = False

@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
+from emg_hand_sim.common.paths import output_path
 from emg_hand_sim.common.stamps import sec_to_stamp
 from emg_hand_sim.simulator.commands import CommandLimits, command_fault
 from emg_hand_sim.simulator.contact import ContactParameters
@@ -64,7 +65,8 @@ PARAMS = [
     Param("publish_clock", True, "", "publish /clock (simulated time)"),
     Param("clock_rate", 200.0, "Hz", "/clock messages per simulated second (at most "
           "physics_rate)", low=1.0, high=100000.0),
-    Param("urdf_dir", "", "", "also write the hand's URDF here (for RViz / Foxglove)"),
+    Param("urdf_dir", "", "", "also write the hand's URDF here (for RViz / Foxglove; "
+          "relative: inside the working folder)"),
     Param("max_actuator_torque", _L.max_actuator_torque, "N m", "commanded actuator torques "
           "beyond [0, this] are rejected", low=0.001, high=100.0),
     Param("max_joint_speed", _L.max_joint_speed, "rad/s", "commanded joint speeds beyond this "
@@ -92,7 +94,12 @@ class HandSimNode(Node):
                         contact_normal=params["contact_normal"], contact=contact,
                         gravity=params["gravity"],
                         hand_length=params["hand_length"], hand_breadth=params["hand_breadth"])
-        self.sim = HandSimulation(cfg, obj, urdf_dir=params["urdf_dir"] or None)
+        urdf_dir = output_path(params["urdf_dir"], "urdf_dir") if params["urdf_dir"] else None
+        try:
+            self.sim = HandSimulation(cfg, obj, urdf_dir=urdf_dir)
+        except OSError as exc:
+            raise ParameterError(f"parameter 'urdf_dir' = '{urdf_dir}': cannot write the "
+                                 f"URDF: {exc.strerror or exc}") from None
         self.limits = CommandLimits(params["max_actuator_torque"], params["max_joint_speed"])
         self.joint_ranges = {j: (self.sim.model.joint(j).lower, self.sim.model.joint(j).upper)
                              for j in self.sim.driven}

@@ -24,7 +24,6 @@ import math
 import os
 import time
 from itertools import chain
-from pathlib import Path
 
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
@@ -36,14 +35,14 @@ from emg_hand_sim.common.clock import ClockWatch
 from emg_hand_sim.common.freshness import OTHER, Freshness
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
-from emg_hand_sim.common.paths import config_path
+from emg_hand_sim.common.paths import config_path, output_path
 from emg_hand_sim.common.stamps import header_sec
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
 from grasp_controller.feedback import (
     ObjectSpeed, contacts_fault, digit_object_forces, joint_state_fault)
 from grasp_controller.grasps import GraspLibraryError, load_grasps
-from grasp_controller.resume import ResumeFileError, default_path, load, save
+from grasp_controller.resume import ResumeFileError, claim, default_path, load, save
 from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
 
@@ -89,7 +88,8 @@ PARAMS = [
           "closing torques held, no contact decided, wrist stopped", low=0.01, high=60.0),
     Param("clock_timeout", 0.5, "s", "the node's clock still this long (steady time): said, "
           "and the hand's state reported stale", low=0.05, high=60.0),
-    Param("resume_file", "", "", "where the grip is saved for a restarted controller; empty: "
+    Param("resume_file", "", "", "where the grip is saved for a restarted controller "
+          "(relative: inside the working folder; never a file it did not write); empty: "
           "$ROS_HOME/myo_hand/<node>.domain<ROS_DOMAIN_ID>.resume.json"),
     Param("resume_timeout", 30.0, "s", "a saved grip older than this (wall clock) is not "
           "resumed; 0: never saved nor resumed", low=0.0, high=3600.0),
@@ -140,9 +140,15 @@ class GraspControllerNode(Node):
         self.last_cmd = None
         self._missing, self._said_lost = {}, set()    # input / hand state (_say_changes)
         self.resume_timeout = params["resume_timeout"]
-        self.resume_path = Path(params["resume_file"]) if params["resume_file"] else \
+        self.resume_path = output_path(params["resume_file"], "resume_file") \
+            if params["resume_file"] else \
             default_path(self.get_fully_qualified_name(), os.environ.get("ROS_DOMAIN_ID", ""))
         self._to_resume = self.resume_timeout > 0
+        if self._to_resume:
+            try:
+                claim(self.resume_path)
+            except ResumeFileError as exc:
+                raise ParameterError(f"parameter 'resume_file': {exc}") from None
         self._resume_said = None
         self.get_logger().info(f"grasps {', '.join(grasps)} from {path}")
 
