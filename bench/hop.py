@@ -28,6 +28,8 @@ QOS_DEPTH = 10
 def _node(name):
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from emg_hand_sim.common.loopback import bind_to_loopback
+    bind_to_loopback()
     rclpy.init()
     return rclpy, rclpy.create_node(name), QoSProfile(depth=QOS_DEPTH,
                                                       reliability=ReliabilityPolicy.RELIABLE)

@@ -89,6 +89,8 @@ class Probe:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         import myo_hand.msg as M
+        from emg_hand_sim.common.loopback import bind_to_loopback
+        bind_to_loopback()
         rclpy.init()
         self.rclpy = rclpy
         self.node = rclpy.create_node("latency_probe")

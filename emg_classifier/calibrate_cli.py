@@ -69,7 +69,9 @@ def record_session(cues: list[Cue], bag: Path, wait: float) -> None:
     import rclpy
     from emg_hand_sim.common import qos
     from emg_hand_sim.system.graph import Graph
+    from emg_hand_sim.common.loopback import bind_to_loopback
     from myo_hand.msg import UserIntent
+    bind_to_loopback()
     rclpy.init()
     node = rclpy.create_node("emg_calibrate")
     graph = Graph(Path(tempfile.mkdtemp(prefix="emg_calibrate_logs_")))

@@ -24,6 +24,8 @@ os.environ.setdefault(TRANSPORTS, UDP_ONLY)     # Fast DDS's transport, as the g
 @pytest.fixture(scope="session")
 def rclpy_context():
     import rclpy
+    from emg_hand_sim.common.loopback import bind_to_loopback
+    bind_to_loopback()
     rclpy.init()
     yield rclpy
     rclpy.try_shutdown()

@@ -81,8 +81,8 @@ def not_utf8(path, text: str):
     ("emg_classifier", "model_file", "model.json", "{}\n"),
     ("emg_source", "scenario_file", "scenario.yaml", "steps: []\n"),
 ], ids=["grasp library", "model", "scenario"])
-def test_a_start_up_file_that_is_not_utf8_is_one_line_and_exit_2(graph, tmp_path, node,
-                                                                  param, name, text):
+def test_a_start_up_file_that_is_not_utf8_is_one_line_and_exit_2(
+        graph, tmp_path, node, param, name, text):
     bad = not_utf8(tmp_path / name, text)
     proc = graph.start(node, params={param: str(bad)}, node_name=node)
     assert proc.wait_exit(30) == 2
@@ -141,8 +141,8 @@ def test_a_resume_file_that_is_not_the_controllers_is_refused_and_kept(graph, tm
 
 @pytest.mark.parametrize("value, said", [
     ("../../myo_hand_escaped_urdf", "leads out of"),
-    ("{tmp}/a_file/urdf", "cannot write the URDF")], ids=["out of the working folder",
-                                                           "under a file"])
+    ("{tmp}/a_file/urdf", "cannot write the URDF"),
+], ids=["out of the working folder", "under a file"])
 def test_a_urdf_folder_that_cannot_be_written_is_one_line_and_exit_2(graph, tmp_path, value,
                                                                      said):
     (tmp_path / "a_file").write_text("not a folder")

@@ -21,6 +21,7 @@ from rclpy.node import Node
 
 from emg_hand_sim.common.discovery import link_line
 from emg_hand_sim.common.files import FileFault, load_yaml
+from emg_hand_sim.common.loopback import bind_to_loopback
 from emg_hand_sim.common.params import Param, ParameterError, check
 from emg_hand_sim.common.ratelimit import RateLimitedWarner
 
@@ -207,6 +208,7 @@ def init(args, **kwargs) -> None:
     YAML, checked first by :func:`check_params_files`) as :class:`BadArguments` with
     rcl's first line."""
     check_params_files(args)
+    bind_to_loopback()
     try:
         rclpy.init(args=args, **kwargs)
     except RuntimeError as exc:           # rclpy's RCLError

@@ -13,10 +13,12 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy, HistoryPolicy
 
 import myo_hand.msg
+from emg_hand_sim.common.loopback import bind_to_loopback
 
 
 def main() -> None:
     prefix, types = sys.argv[1], sys.argv[2:]
+    bind_to_loopback()
     rclpy.init()
     node = Node("echo_peer")
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,

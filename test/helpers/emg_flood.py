@@ -13,12 +13,14 @@ import rclpy
 from rclpy.node import Node
 
 from emg_hand_sim.common import qos
+from emg_hand_sim.common.loopback import bind_to_loopback
 from emg_hand_sim.common.messages import emg_raw
 from myo_hand.msg import EmgRaw
 
 
 def main() -> None:
     source, rate, seconds = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+    bind_to_loopback()
     rclpy.init()
     node = Node("emg_flood")
     pub = node.create_publisher(EmgRaw, "/emg/raw", qos.STREAM)
