@@ -150,3 +150,18 @@ def test_a_urdf_folder_that_cannot_be_written_is_one_line_and_exit_2(graph, tmp_
                       node_name="hand_sim")
     assert sim.wait_exit(60) == 2
     assert said in only_line(sim.output(), "urdf_dir")
+
+
+@pytest.mark.parametrize("how", ["-p", "params file"])
+def test_a_misspelt_parameter_is_one_line_naming_it_and_the_nodes_parameters(
+        graph, tmp_path, how):
+    if how == "-p":
+        ctl = graph.start("grasp_controller", params={"max_torqe": 0.3},
+                          node_name="grasp_controller")
+    else:
+        f = tmp_path / "params.yaml"
+        f.write_text("grasp_controller:\n  ros__parameters:\n    max_torqe: 0.3\n")
+        ctl = graph.start("grasp_controller", params_files=[f])
+    assert ctl.wait_exit(30) == 2
+    said = only_line(ctl.output(), "'max_torqe'")
+    assert "its parameters:" in said and "max_torque" in said and "stale_after" in said

@@ -53,8 +53,8 @@ def test_no_node_binds_an_address_but_loopback(graph, ros_node):
     from myo_hand.msg import EmgRaw
     pub = ros_node.create_publisher(EmgRaw, "/emg/raw", 10)     # this process's own sockets
     sim = graph.start("hand_sim", params_files=[share("config", "hand_sim.yaml")])
-    ctl = graph.start("grasp_controller", params_files=[share("config",
-                                                               "grasp_controller.yaml")])
+    ctl = graph.start("grasp_controller",
+                      params_files=[share("config", "grasp_controller.yaml")])
     fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
     wait_linked(ros_node, sim, linked("hand_sim"), procs=graph.procs)
     wait_linked(ros_node, fe, linked("emg_features"), procs=graph.procs)

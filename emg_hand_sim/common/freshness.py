@@ -27,6 +27,11 @@ OTHER_CLOCK = 86400.0
 FRESH, STALE, AHEAD, OTHER = "fresh", "stale", "ahead", "other_clock"
 
 
+def on_another_clock(stamp: float, now: float) -> bool:
+    """Whether a stamp [s] is on another clock than ``now`` [s] (a day or more apart)."""
+    return abs(now - stamp) > OTHER_CLOCK
+
+
 class Freshness:
     """Judges messages by the age of their EMG; remembers whether the last one was not
     fresh (``stale``) and its age."""
@@ -43,7 +48,7 @@ class Freshness:
         """The verdict on a message stamped ``stamp`` [s] taken at ``now`` [s] (both on
         the receiver's clock, if the graph is set up right)."""
         age = self.age = now - stamp
-        if abs(age) > OTHER_CLOCK:
+        if on_another_clock(stamp, now):
             verdict = OTHER
         elif age > self.bound:
             verdict = STALE

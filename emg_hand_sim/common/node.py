@@ -138,7 +138,22 @@ def declare_validated(node: Node, specs: Iterable[Param]) -> dict:
         except Exception as exc:  # rclpy's own range / type check
             raise ParameterError(f"parameter '{p.name}': {exc}; accepted: {p.accepted()}") from exc
         values[p.name] = check(p, value)
+    refuse_undeclared(node)
     return values
+
+
+def refuse_undeclared(node: Node) -> None:
+    """Raise :class:`ParameterError` for a value given to ``node`` (``-p``, a params file)
+    that names no parameter it declared: a misspelt name would otherwise be ignored in
+    silence, and the node would run on the default. rclpy keeps the given values in the
+    node's ``_parameter_overrides`` (it has no public accessor for them)."""
+    given = getattr(node, "_parameter_overrides", {})
+    unknown = sorted(n for n in given if not node.has_parameter(n)
+                     and not n.startswith("qos_overrides."))
+    if unknown:
+        known = sorted(node._parameters)
+        raise ParameterError(f"no parameter {', '.join(repr(n) for n in unknown)} in "
+                             f"{node.get_name()}; its parameters: {', '.join(known)}")
 
 
 def parse_wait_topics(items) -> list[tuple[str, int]]:

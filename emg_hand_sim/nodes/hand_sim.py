@@ -20,10 +20,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from emg_hand_sim.common import qos
+from emg_hand_sim.common.freshness import on_another_clock
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import output_path
-from emg_hand_sim.common.stamps import sec_to_stamp
+from emg_hand_sim.common.stamps import header_sec, sec_to_stamp
 from emg_hand_sim.simulator.commands import CommandLimits, command_fault
 from emg_hand_sim.simulator.contact import ContactParameters
 from emg_hand_sim.simulator.simulation import (CONTACT_MODELS, CONTACT_NORMALS, HandSimulation,
@@ -110,6 +111,7 @@ class HandSimNode(Node):
         self.clock_pub = (self.create_publisher(Clock, "/clock", qos.CLOCK)
                           if params["publish_clock"] else None)
         self._clock_msg = Clock()
+        self._other_clock_said = False
         self.sub = linked_subscription(self, ActuatorCommand, "hand/actuator_command",
                                        self.on_command, qos.LATEST)
         self.steps_per_publish = max(
@@ -133,11 +135,24 @@ class HandSimNode(Node):
         if fault is not None:
             self.warn.warn(fault[0], f"rejected actuator command: {fault[1]}")
             return
+        self._say_other_clock(header_sec(msg.header))
         for a, t in zip(msg.actuator_names, msg.actuator_torque):
             self.sim.set_actuator_torque(a, t)
         for j, m, q, w in zip(msg.joint_names, msg.joint_modes, msg.joint_positions,
                               msg.joint_velocities):
             self.sim.set_joint_target(j, MODE_NAMES[m], q, w)
+
+    def _say_other_clock(self, stamp: float) -> None:
+        """Say once, at WARN, that the commands are stamped on another clock than the
+        simulated time this node publishes (a controller started without use_sim_time);
+        they are carried out all the same."""
+        if not self._other_clock_said and self.clock_pub is not None \
+                and on_another_clock(stamp, self.sim.time):
+            self._other_clock_said = True
+            self.get_logger().warning(
+                f"actuator commands stamped {stamp - self.sim.time:+.0f} s from the simulated "
+                f"time this node publishes on /clock: their sender is on another clock; "
+                f"start it with use_sim_time:=true")
 
     def on_timer(self) -> None:
         rtf = self.params["real_time_factor"]

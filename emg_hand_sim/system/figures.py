@@ -68,9 +68,33 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     out = Path(a.out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    apart = clock_mismatches(a.bag)
+    if apart:
+        print(f"cannot align {', '.join(apart)} with /grasp_controller/state: stamped on "
+              f"another clock (start every node with the same use_sim_time)", file=sys.stderr)
     for path in draw_all(a.bag, out):
         print(path)
     return 0
+
+
+#: The stamped topics a figure aligns with the controller's states.
+ALIGNED = ("/sensing_vector", "/hand/contacts", "/joint_states", "/object/pose",
+           "/emg/features")
+
+
+def clock_mismatches(bag) -> list:
+    """The topics of ``bag`` whose first stamp is on another clock than the controller's
+    first state (a graph whose nodes mixed simulated and wall time)."""
+    from emg_hand_sim.common.freshness import on_another_clock
+    from emg_hand_sim.common.stamps import header_sec
+    from emg_hand_sim.forearm.recording import read_bag
+    msgs = read_bag(bag, {"/grasp_controller/state", *ALIGNED})
+    states = msgs.get("/grasp_controller/state")
+    if not states:
+        return []
+    ref = header_sec(states[0][1].header)
+    return [t for t in ALIGNED if msgs.get(t)
+            and on_another_clock(header_sec(msgs[t][0][1].header), ref)]
 
 
 def draw_all(bag, out: Path) -> list:
