@@ -66,9 +66,8 @@ def test_the_design_suite_sweeps_the_tendons_into_the_hand_and_its_controller():
 
 
 def test_a_design_factor_out_of_its_range_is_refused_naming_it(tmp_path):
-    suite = load_suite(write(tmp_path, {"factors": {"stiffness_scale": [0.0]}}))
-    with pytest.raises(SuiteError, match="factor 'stiffness_scale'.*in \\[0.1, 10\\]"):
-        trial_spec(combinations(suite)[0], {}, base_spec(suite))
+    with pytest.raises(SuiteError, match="factor 'stiffness_scale'.*range: \\[0.1, 10\\]"):
+        load_suite(write(tmp_path, {"factors": {"stiffness_scale": [0.0]}}))
 
 
 def test_the_contact_law_stiffness_and_damping_are_factors_bad_values_refused(tmp_path):
@@ -80,11 +79,10 @@ def test_the_contact_law_stiffness_and_damping_are_factors_bad_values_refused(tm
     assert spec.sim.contact.stiffness == 800.0
     assert spec.sim.contact.friction == base_spec(suite).sim.contact.friction
     for factor, value, says in (("contact_normal", "exact", "one of"),
-                                ("contact_stiffness", 0.0, "in \\(0, inf\\)"),
-                                ("contact_damping", -1.0, "in \\[0, inf\\)")):
-        suite = load_suite(write(tmp_path, {"factors": {factor: [value]}}))
+                                ("contact_stiffness", 0.0, "range: \\[1, 1e\\+06\\]"),
+                                ("contact_damping", -1.0, "range: \\[0, 10000\\]")):
         with pytest.raises(SuiteError, match=f"factor '{factor}'.*{says}"):
-            trial_spec(combinations(suite)[0], {}, base_spec(suite))
+            load_suite(write(tmp_path, {"factors": {factor: [value]}}))
 
 
 def test_a_random_design_draws_its_trials_and_repetitions_get_their_own_seeds(tmp_path):
@@ -103,6 +101,24 @@ def test_a_random_design_draws_its_trials_and_repetitions_get_their_own_seeds(tm
     ({"factors": {"object": ["mug"]}}, "object 'mug'"),
     ({"factors": {"grasp": ["lateral"]}, "trials": 0}, "'trials'"),
     ({"factors": {"grasp": ["lateral"]}, "timing": {"lunch": 1.0}}, "unknown phase"),
+    # Every factor as its node parameter accepts it, when the suite is loaded.
+    ({"factors": {"mass": [-0.03]}}, "'mass' \\(the hand_sim parameter 'object_mass'\\).*"
+                                     "outside its accepted range: \\[0, 5\\] kg"),
+    ({"factors": {"mass": ["heavy"]}}, "'mass'.*'heavy' is not a number"),
+    ({"factors": {"level": [1.7]}}, "factor 'level'.*outside .*\\[0, 1\\]"),
+    ({"factors": {"level": {"range": [0.4, 1.7]}}}, "factor 'level'.*1.7"),
+    ({"factors": {"max_torque": [50.0]}}, "the grasp_controller parameter 'max_torque'"),
+    ({"factors": {"subject_seed": [1.5]}}, "'subject_seed'.*not an integer"),
+    ({"factors": {"disturbance": ["wind"]}}, "'disturbance'.*'wind' is not accepted"),
+    ({"factors": {"pull": [[0, 0, 500]]}}, "'pull'.*500 is outside"),
+    ({"factors": {"grasp": ["tripd"]}}, "grasp 'tripd' is not in the grasp library"),
+    ({"factors": {"grasp": ["tripod", "hook"]}, "objects_for": {"tripod": ["box"]},
+      "objects": {"box": {"size": [0.02, 0.02, 0.02]}}}, "grasp 'hook' has no objects"),
+    ({"factors": {"object": ["box"]}, "objects": {"box": {"size": [0.5]}}},
+     "object 'box'.*object_size"),
+    ({"factors": {"object": ["box"]}, "objects": {"box": {"size": [0.02], "mass": -1}}},
+     "object 'box'.*object_mass"),
+    ({"factors": {"model_file": ["/nonexistent/model.json"]}}, "factor 'model_file'"),
 ])
 def test_a_bad_suite_is_refused_naming_what(tmp_path, suite, says):
     with pytest.raises(SuiteError, match=says):
@@ -213,3 +229,22 @@ def test_the_heat_maps_cells_are_the_success_rates_of_their_trials():
     assert xs == ["lateral", "tripod"] and ys == [0.03, 0.08]
     assert grid[0, 0] == 0.5 and grid[1, 0] == 1.0 and grid[0, 1] == 0.0
     assert np.isnan(grid[1, 1])                      # no tripod trial at 0.08 kg
+
+
+def test_each_factor_that_becomes_a_node_parameter_has_that_parameters_range():
+    import importlib
+    from emg_hand_sim.evaluation.factors import NODE_PARAMETERS, OBJECT_FIELDS
+    modules = {"hand_sim": "emg_hand_sim.nodes.hand_sim",
+               "emg_source": "emg_hand_sim.nodes.emg_source",
+               "grasp_controller": "grasp_controller.nodes.grasp_controller"}
+
+    def node_param(node, name):
+        return next(p for p in importlib.import_module(modules[node]).PARAMS if p.name == name)
+
+    pairs = [(node_param(node, p.name), p) for node, p in NODE_PARAMETERS.values()]
+    pairs += [(node_param("hand_sim", p.name), p) for p in OBJECT_FIELDS.values()]
+    for theirs, ours in pairs:
+        assert (ours.low, ours.high, ours.min_len, ours.max_len) == \
+            (theirs.low, theirs.high, theirs.min_len, theirs.max_len), ours.name
+        assert type(ours.default) is type(theirs.default), ours.name
+        assert ours.choices is None or set(ours.choices) <= set(theirs.choices), ours.name

@@ -29,9 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
+from emg_classifier.model import ClassifierModel, ModelFileError
 from emg_hand_sim.common.files import FileFault, load_yaml
+from emg_hand_sim.common.paths import config_path
+from emg_hand_sim.evaluation.factors import check_factor, check_object
 from emg_hand_sim.evaluation.trial import DISTURBANCES, TrialSpec, TrialTiming
 from emg_hand_sim.simulator.scene import ObjectSpec
+from grasp_controller.grasps import load_grasps
 
 #: factor -> what it sets: the trial's field, or (the config, its field)
 FACTORS = {
@@ -88,13 +92,7 @@ def load_suite(path) -> dict:
         if not isinstance(value, int) or value < (0 if key == "seed" else 1):
             raise SuiteError(f"{path}: '{key}' = {value!r} must be an integer >= "
                              f"{0 if key == 'seed' else 1}")
-    objects = data.get("objects", {})
-    named = list(data["factors"].get("object", []))
-    for grasp, names in data.get("objects_for", {}).items():
-        named += names
-    for name in named:
-        if name not in objects:
-            raise SuiteError(f"{path}: object '{name}' is not among 'objects'")
+    _check_factors(path, data)
     timing = data.get("timing", {})
     unknown = sorted(set(timing) - {f for f in TrialTiming.__dataclass_fields__})
     if not isinstance(timing, dict) or unknown:
@@ -102,6 +100,42 @@ def load_suite(path) -> dict:
                          f"{list(TrialTiming.__dataclass_fields__)}")
     data.setdefault("name", path.stem)
     return data
+
+
+def _check_factors(path: Path, data: dict) -> None:
+    """Every factor's values as the node parameter each becomes accepts them
+    (:mod:`emg_hand_sim.evaluation.factors`), every grasp in the grasp library, every
+    object named among ``objects`` and one hand_sim would take, every model file
+    readable."""
+    factors, objects = data["factors"], data.get("objects", {})
+    suits = data.get("objects_for", {})
+    try:
+        for name, values in factors.items():
+            check_factor(name, values)
+        for name, obj in objects.items():
+            check_object(name, obj)
+    except ValueError as exc:
+        raise SuiteError(f"{path}: {exc}") from None
+    library = list(load_grasps(config_path("", "grasps.yaml")))
+    for grasp in _listed(factors.get("grasp", [])) + list(suits):
+        if grasp not in library:
+            raise SuiteError(f"{path}: grasp '{grasp}' is not in the grasp library; "
+                             f"grasps: {', '.join(library)}")
+        if suits and grasp not in suits:
+            raise SuiteError(f"{path}: grasp '{grasp}' has no objects in 'objects_for'")
+    for name in _listed(factors.get("object", [])) + [o for v in suits.values() for o in v]:
+        if name not in objects:
+            raise SuiteError(f"{path}: object '{name}' is not among 'objects'")
+    for model in _listed(factors.get("model_file", [])):
+        try:
+            ClassifierModel.load(config_path(model, "default_model.json"))
+        except ModelFileError as exc:
+            raise SuiteError(f"{path}: factor 'model_file': {exc}") from None
+
+
+def _listed(values) -> list:
+    """A factor's values as a list (one value, or a list of them)."""
+    return list(values) if isinstance(values, list) else [values]
 
 
 def base_spec(suite: dict) -> TrialSpec:
