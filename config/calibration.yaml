@@ -1,6 +1,7 @@
 # Calibration of the default classifier model (emg-train synthetic): a session of the
 # default synthetic forearm, and a held-out session of another day with the electrodes
-# shifted. Shipped model: config/default_model.json (tools/train_default_model.sh).
+# shifted. Shipped model: config/default_model.json (tools/train_default_model.sh). The
+# full protocol, 6 minutes; config/calibration_short.yaml is a short one, under a minute.
 forearm:                       # ForearmConfig fields; anything not given is the default
   channels: 8
   sample_rate: 1000.0
@@ -19,6 +20,8 @@ protocol:
   hold: 3.0                    # [s] each class held
   rest: 1.5                    # [s] rest between holds
   heldout_repetitions: 1
+acceptance:
+  min_accuracy: 0.8            # [1] held-out accuracy below which a calibration is refused
 pipeline:                      # as the live emg_features node (config/emg_features.yaml)
   window_length: 0.2
   window_increment: 0.025

@@ -45,6 +45,9 @@ def run(argv=None) -> int:
                     help="adapt this model with a short session instead of a calibration")
     ap.add_argument("--sync", action="store_true",
                     help="with --adapt: the synchronisation gesture alone (the rotation)")
+    ap.add_argument("--force", action="store_true", help="write the model even when its "
+                    "held-out accuracy is below the calibration file's "
+                    "acceptance.min_accuracy (refused otherwise)")
     a = ap.parse_args(argv)
     config = a.config or str(train_cli.default_config())
     cfg = train_cli.load_config(config)
@@ -61,7 +64,8 @@ def run(argv=None) -> int:
     print(f"recorded {bag}")
     if a.adapt:
         return train_cli.run(["adapt", a.adapt, str(bag), "--config", config, "--out", a.out])
-    return train_cli.run(["bag", str(bag), "--config", config, "--out", a.out])
+    return train_cli.run(["bag", str(bag), "--config", config, "--out", a.out]
+                         + (["--force"] if a.force else []))
 
 
 def record_session(cues: list[Cue], bag: Path, wait: float) -> None:

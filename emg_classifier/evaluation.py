@@ -7,6 +7,10 @@
   during intended motion, the ones a user feels most);
 * instability: the fraction of consecutive window pairs of one hold (same ``group``) whose
   decisions differ — how often the decision flickers while the intent does not change.
+
+:func:`quality_fault` says why a calibration is not good enough to drive a hand: a
+held-out accuracy below the calibration file's ``acceptance.min_accuracy``, with the
+classes it confuses most.
 """
 from __future__ import annotations
 
@@ -55,3 +59,33 @@ def format_report(ev: dict) -> str:
     for c, row in zip(ev["classes"], ev["confusion"]):
         lines.append(f"  {c:<{w}} " + " ".join(f"{v:7d}" for v in row))
     return "\n".join(lines)
+
+
+#: How many of the most confused pairs a refused calibration names.
+CONFUSED_SHOWN = 3
+
+
+def most_confused(ev: dict, n: int = CONFUSED_SHOWN) -> list[tuple[str, str, float]]:
+    """The ``n`` largest confusions of an evaluation: (true class, class decided, share
+    of the true class's windows), largest first."""
+    conf = np.asarray(ev["confusion"], dtype=float)
+    totals = conf.sum(axis=1, keepdims=True)
+    share = np.divide(conf, totals, out=np.zeros_like(conf), where=totals > 0)
+    np.fill_diagonal(share, 0.0)
+    order = np.argsort(share, axis=None)[::-1][:n]
+    classes = ev["classes"]
+    return [(classes[i], classes[j], float(share[i, j]))
+            for i, j in zip(*np.unravel_index(order, share.shape)) if share[i, j] > 0]
+
+
+def quality_fault(ev: dict, min_accuracy: float) -> str | None:
+    """Why a calibration whose held-out evaluation is ``ev`` is not good enough to drive
+    a hand (None: it is): its accuracy below ``min_accuracy``, with chance level and the
+    classes it confuses most."""
+    accuracy = ev["accuracy"]
+    if accuracy >= min_accuracy:
+        return None
+    pairs = ", ".join(f"{t} decided as {d} in {s * 100:.0f} %" for t, d, s in most_confused(ev))
+    return (f"held-out accuracy {accuracy * 100:.2f} % is below min_accuracy "
+            f"{min_accuracy * 100:g} % (chance: {100 / len(ev['classes']):.1f} % for "
+            f"{len(ev['classes'])} classes); most confused: {pairs or 'none'}")

@@ -39,16 +39,16 @@ from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from emg_classifier.adaptation import AdaptationConfig, adapt
-from emg_classifier.evaluation import format_report
+from emg_classifier.evaluation import format_report, quality_fault
 from emg_classifier.lda import DegenerateTrainingData
 from emg_classifier.model import ClassifierModel
 from emg_classifier.pipeline import PipelineConfig
 from emg_classifier.training import (LabelledWindows, TrainingConfig, assess, augmented_windows,
                                      csv_sessions, synthetic_session, train, windows_of)
 from emg_hand_sim.common.command import command_main
+from emg_hand_sim.common.files import FileFault, load_yaml
 from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.forearm.recording import recording_from_bag
 from emg_hand_sim.forearm.synthesis import ForearmConfig
@@ -61,10 +61,26 @@ def default_config() -> Path:
 
 def load_config(path) -> dict:
     try:
-        cfg = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise SystemExit(f"emg-train: cannot read config {path}: {exc}")
+        cfg = load_yaml(path, "calibration file")
+    except FileFault as exc:
+        raise SystemExit(f"emg-train: {exc}")
+    if cfg is not None and not isinstance(cfg, dict):
+        raise SystemExit(f"emg-train: calibration file {path} is not a mapping")
     return cfg or {}
+
+
+#: [1] The held-out accuracy below which a calibration is refused, where the calibration
+#: file does not say (``acceptance.min_accuracy``).
+MIN_ACCURACY = 0.8
+
+
+def min_accuracy_of(cfg: dict) -> float:
+    """The calibration file's ``acceptance.min_accuracy``, checked to be in [0, 1]."""
+    value = (cfg.get("acceptance") or {}).get("min_accuracy", MIN_ACCURACY)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not 0.0 <= value <= 1.0:
+        raise SystemExit(f"emg-train: acceptance.min_accuracy = {value!r}: a number in [0, 1]")
+    return float(value)
 
 
 def pipeline_of(cfg: dict) -> PipelineConfig:
@@ -270,6 +286,8 @@ def run(argv=None) -> int:
     ap.add_argument("--heldout", default=None, help="held-out bag or CSV folder")
     ap.add_argument("--sample-rate", type=float, default=0.0, help="[Hz] of the CSV files")
     ap.add_argument("--out", required=True, help="model file to write")
+    ap.add_argument("--force", action="store_true", help="write the model even when its "
+                    "held-out accuracy is below the config's acceptance.min_accuracy")
     a = ap.parse_args(argv)
     cfg = load_config(a.config or default_config())
     pipe = pipeline_of(cfg)
@@ -280,12 +298,19 @@ def run(argv=None) -> int:
     ev_train = assess(model, train_set)
     ev_test = assess(model, test_set)
     model.evaluation = {"training": ev_train, "heldout": ev_test}
-    model.save(a.out)
     print(f"trained on {ev_train['windows']} windows ({len(model.classes)} classes, "
           f"{len(model.feature_names)} features x {len(model.channel_names)} channels); "
           f"training accuracy {ev_train['accuracy'] * 100:.2f} %")
     print("held-out evaluation:")
     print(format_report(ev_test))
+    fault = quality_fault(ev_test, min_accuracy_of(cfg))
+    if fault and not a.force:
+        print(f"emg-train: refused: {fault}; {a.out} not written (--force writes it)",
+              file=sys.stderr)
+        return 1
+    if fault:
+        print(f"emg-train: written all the same (--force): {fault}", file=sys.stderr)
+    model.save(a.out)
     print(f"wrote {a.out}")
     return 0
 

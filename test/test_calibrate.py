@@ -118,3 +118,33 @@ def test_emg_calibrate_sync_without_adapt_is_one_line_and_exit_2(tmp_path):
     r = subprocess.run([str(executable("emg-calibrate")), "--sync", "--out",
                         str(tmp_path / "m.json")], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "--sync goes with --adapt" in r.stderr, r.stderr
+
+
+@pytest.mark.faults
+def test_emg_calibrate_refuses_a_chance_level_calibration_unless_forced(
+        graph, tmp_path, request):
+    """BrainFlow's synthetic board streams the same signal whatever the cue: a model
+    trained on it decides at chance level. emg-calibrate says so, naming the accuracy and
+    the confusion, and writes no model; with --force it writes it."""
+    from emg_classifier.model import ClassifierModel
+    from harness import executable, share
+    request.node.user_properties.append(("tried", "emg-calibrate on a board that ignores "
+                                         "the cues"))
+    cfg = tmp_path / "protocol.yaml"
+    cfg.write_text(yaml.safe_dump({**PROTOCOL, "forearm": {"channels": 8,
+                                                          "sample_rate": 250.0}}))
+    bf = graph.start("emg_brainflow", params_files=[share("config", "emg_brainflow.yaml")],
+                     params={"channels": list(range(1, 9))}, node_name="emg_brainflow")
+    out = tmp_path / "model.json"
+    for force in ([], ["--force"]):
+        r = subprocess.run([str(executable("emg-calibrate")), "--config", str(cfg), "--out",
+                            str(out), "--bag", str(tmp_path / f"session{len(force)}"),
+                            *force], capture_output=True, text=True, timeout=180)
+        assert bf.alive(), bf.output()
+        assert "Traceback" not in r.stderr, r.stderr
+        said = [line for line in r.stderr.splitlines() if "min_accuracy 80 %" in line]
+        assert len(said) == 1 and "most confused:" in said[0], r.stdout + r.stderr
+        if not force:
+            assert r.returncode == 1 and "refused" in said[0] and not out.exists()
+    assert r.returncode == 0 and ClassifierModel.load(out).evaluation["heldout"][
+        "accuracy"] < 0.8

@@ -295,3 +295,35 @@ def test_emg_train_evaluate_gives_the_trainings_held_out_report(tmp_path, capsys
     np.savetxt(other / "rest_1.csv", np.zeros((2000, 4)), delimiter=",")
     with pytest.raises(SystemExit, match="channels"):
         train_cli(["evaluate", str(model), str(other), "--sample-rate", "1000"])
+
+
+def test_a_calibration_below_the_bound_is_faulted_naming_its_confusions():
+    from emg_classifier.evaluation import evaluate, most_confused, quality_fault
+    true = ["rest"] * 10 + ["hand_open"] * 10 + ["hand_close"] * 10
+    pred = ["rest"] * 10 + ["rest"] * 6 + ["hand_open"] * 4 + ["hand_open"] * 3 + \
+        ["hand_close"] * 7
+    ev = evaluate(true, pred, classes=["rest", "hand_open", "hand_close"])
+    assert ev["accuracy"] == pytest.approx(21 / 30)
+    assert most_confused(ev) == [("hand_open", "rest", 0.6), ("hand_close", "hand_open", 0.3)]
+    said = quality_fault(ev, 0.8)
+    assert said.startswith("held-out accuracy 70.00 % is below min_accuracy 80 % (chance: "
+                           "33.3 % for 3 classes); most confused: hand_open decided as rest "
+                           "in 60 %, hand_close decided as hand_open in 30 %")
+    assert quality_fault(ev, 0.7) is None
+
+
+def test_emg_train_refuses_a_chance_level_calibration_unless_forced(tmp_path, capsys):
+    from emg_classifier.train_cli import run
+    rng = np.random.default_rng(3)
+    folder = tmp_path / "noise"
+    folder.mkdir()
+    for cls in ("rest", "hand_open", "hand_close"):      # the same noise for every class
+        for rep in range(3):
+            np.savetxt(folder / f"{cls}_{rep}.csv", rng.standard_normal((1500, 4)) * 1e-4,
+                       delimiter=",")
+    out = tmp_path / "m.json"
+    args = ["csv", str(folder), "--sample-rate", "1000", "--out", str(out)]
+    assert run(args) == 1 and not out.exists()
+    assert "refused: held-out accuracy" in capsys.readouterr().err
+    assert run(args + ["--force"]) == 0 and out.exists()
+    assert "written all the same" in capsys.readouterr().err
