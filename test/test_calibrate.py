@@ -120,6 +120,7 @@ def test_emg_calibrate_sync_without_adapt_is_one_line_and_exit_2(tmp_path):
     assert r.returncode == 2 and "--sync goes with --adapt" in r.stderr, r.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.faults
 def test_emg_calibrate_refuses_a_chance_level_calibration_unless_forced(
         graph, tmp_path, request):

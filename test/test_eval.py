@@ -120,6 +120,7 @@ def test_a_random_design_draws_its_trials_and_repetitions_get_their_own_seeds(tm
      "object 'box'.*object_mass"),
     ({"factors": {"model_file": ["/nonexistent/model.json"]}}, "factor 'model_file'"),
 ])
+@pytest.mark.faults
 def test_a_bad_suite_is_refused_naming_what(tmp_path, suite, says):
     with pytest.raises(SuiteError, match=says):
         load_suite(write(tmp_path, suite))
