@@ -7,10 +7,10 @@ import time
 import numpy as np
 import pytest
 
-from emg_hand_sim.devices.brainflow_board import (MICROVOLT, PLAYBACK_FILE_BOARD,
-                                                  SYNTHETIC_BOARD, BoardConnection,
+from emg_hand_sim.devices.brainflow_board import (DRIFT_SPAN, MICROVOLT, PLAYBACK_FILE_BOARD,
+                                                  RESYNC, SYNTHETIC_BOARD, BoardConnection,
                                                   BoardFault, BoardReader, BoardSpec,
-                                                  Chunker)
+                                                  Chunker, Samples)
 
 
 def stream(connection, seconds, chunk_samples=6):
@@ -265,3 +265,49 @@ def test_a_board_that_does_not_open_is_retried_until_it_streams(graph, ros_node,
     shim.release_session()
     spin_until(ros_node, lambda: len(raws.msgs) >= 20, 20, "chunks from the board", [bf])
     assert bf.alive()
+
+
+def timed_reads(seconds, rate, host_rate, delays, per_read=10):
+    """Samples of a board whose crystal makes ``rate`` nominal samples a second of
+    ``host_rate`` real ones, read ``per_read`` at a time, each read's host timestamp
+    delayed by the next of ``delays`` [s]."""
+    n = int(seconds * host_rate)
+    for k, i in enumerate(range(0, n, per_read)):
+        yield Samples(np.zeros((per_read, 2)), 1000.0 + i / host_rate + delays[k % len(delays)],
+                      0, 0)
+
+
+def stamp_errors(chunker, reads, rate, host_rate):
+    """[s] Each chunk's stamp minus the host time its first sample was taken."""
+    errors, taken = [], 0
+    for s in reads:
+        for stamp, _, rows in chunker.add(s, 0.0):
+            errors.append(stamp - (1000.0 + taken / host_rate))
+            taken += len(rows)
+    return np.array(errors)
+
+
+@pytest.mark.parametrize("host_rate", [99.8, 100.2], ids=["slow", "fast"])
+def test_a_drifting_board_clock_is_reanchored_and_its_stamps_stay_on_the_host_clock(
+        host_rate):
+    # 0.2 % off (2000 ppm, forty times a poor crystal's), 60 s: the counter alone would
+    # end 0.12 s off the host clock, half of the classifier's stale_after.
+    rate = 100.0
+    chunker = Chunker(rate, 4)
+    errors = stamp_errors(chunker, timed_reads(60.0, rate, host_rate, [0.0]), rate, host_rate)
+    drift = abs(1.0 - rate / host_rate)                # [s/s]
+    late = RESYNC + DRIFT_SPAN * drift + 0.01    # the span a drift is measured over
+    assert chunker.shifts, chunker.shifts
+    assert all(RESYNC < abs(d) < late and np.sign(d) == np.sign(host_rate - rate) * -1
+               for d in chunker.shifts), chunker.shifts
+    assert np.abs(errors).max() < late, np.abs(errors).max()
+
+
+def test_transport_delays_of_a_true_clock_are_not_taken_for_drift():
+    rate = 250.0
+    rng = np.random.default_rng(1)
+    delays = list(rng.uniform(0.0, 0.04, 97))        # USB / Bluetooth buffering
+    chunker = Chunker(rate, 6)
+    errors = stamp_errors(chunker, timed_reads(60.0, rate, rate, delays), rate, rate)
+    assert not chunker.shifts
+    assert np.abs(errors).max() < 0.041

@@ -124,16 +124,16 @@ def test_emg_calibrate_sync_without_adapt_is_one_line_and_exit_2(tmp_path):
 @pytest.mark.faults
 def test_emg_calibrate_refuses_a_chance_level_calibration_unless_forced(
         graph, tmp_path, request):
-    """BrainFlow's synthetic board streams the same signal whatever the cue: a model
-    trained on it decides at chance level. emg-calibrate says so, naming the accuracy and
-    the confusion, and writes no model; with --force it writes it."""
+    """A board whose signal ignores the cues (BrainFlow's synthetic board) calibrates a
+    model at chance level: emg-calibrate says so, naming the accuracy and the confusion,
+    and writes no model; with --force it writes it."""
     from emg_classifier.model import ClassifierModel
     from harness import executable, share
     request.node.user_properties.append(("tried", "emg-calibrate on a board that ignores "
                                          "the cues"))
     cfg = tmp_path / "protocol.yaml"
-    cfg.write_text(yaml.safe_dump({**PROTOCOL, "forearm": {"channels": 8,
-                                                          "sample_rate": 250.0}}))
+    cfg.write_text(yaml.safe_dump({**PROTOCOL,
+                                   "forearm": {"channels": 8, "sample_rate": 250.0}}))
     bf = graph.start("emg_brainflow", params_files=[share("config", "emg_brainflow.yaml")],
                      params={"channels": list(range(1, 9))}, node_name="emg_brainflow")
     out = tmp_path / "model.json"

@@ -29,8 +29,9 @@ HEAD = """# Node parameters
 Every parameter is declared read-only with its range; a bad value stops the node at
 start-up with exit code 2 and a message naming the parameter and its accepted range, and
 so does a value given for a parameter the node does not have (a misspelt name). Paths a
-node writes to, when relative, stay inside the working folder. Defaults live in `config/<node>.yaml` (checked against the code by the tests). This file
-is written by `tools/docs_params.py` from the nodes' specifications.
+node writes to, when relative, stay inside the working folder. Defaults live in
+`config/<node>.yaml` (checked against the code by the tests). This file is written by
+`tools/docs_params.py` from the nodes' specifications.
 """
 
 

@@ -11,6 +11,13 @@ parameters, converts chunks to messages and keeps the board open.
   its first sample's acquisition time from a sample counter: the board's timestamp of the
   first sample mapped to the caller's clock, plus samples so far (lost ones included) over
   the sample rate. Lost samples make the next chunk's stamp jump: downstream sees a gap.
+  A board's crystal is not the host's: at 50 ppm its counter drifts 0.18 s an hour from
+  the host clock, and the classifier and the controller act on no EMG older than their
+  ``stale_after`` (0.25 s) by that clock. So the chunker follows the drift: over the last
+  ``DRIFT_SPAN`` of reads, the least-delayed sample (BrainFlow's host timestamp of it
+  against its counter time) measures it, and once that is more than ``RESYNC`` either
+  way, the sample clock is re-anchored by it (a later stamp: a gap downstream; an earlier
+  one: a new stream downstream).
 
 BrainFlow scales the EXG channels (EEG, EMG, ECG) of every board it supports to
 microvolts (OpenBCI's Cyton and Ganglion, the Neuromd and g.tec boards, its synthetic and
@@ -19,6 +26,7 @@ playback boards alike): :data:`MICROVOLT` converts them to volts.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,6 +35,11 @@ MICROVOLT = 1e-6            # [V] BrainFlow's unit of EXG channels
 #: Boards this project tests with: they need no network (the synthetic board, and the
 #: playback of a file BrainFlow wrote). Any other board id works the same way.
 SYNTHETIC_BOARD, PLAYBACK_FILE_BOARD = -1, -3
+#: [s] How far the sample counter may drift from the host clock before it is re-anchored.
+RESYNC = 0.05
+#: [s] The span of reads whose least-delayed sample measures the drift (a board's
+#: transport delays its samples by varying amounts; the least delayed is the truest).
+DRIFT_SPAN = 10.0
 
 
 class BoardFault(Exception):
@@ -170,6 +183,8 @@ class Chunker:
         self.next_index = 0          # the index of the next sample to chunk
         self.pending = np.zeros((0, 0))
         self.sequence = 0
+        self.lags: deque = deque()   # (host time, host time - counter time) [s] of reads
+        self.shifts: list[float] = []  # [s] each re-anchoring of the sample clock
 
     def add(self, samples: Samples, clock_offset: float) -> list[tuple[float, int, np.ndarray]]:
         """The chunks now complete: (stamp [s], sequence, samples); ``clock_offset`` maps
@@ -181,8 +196,30 @@ class Chunker:
         elif samples.lost:
             out = self._flush_partial()
             self.next_index += samples.lost
-            return out + self._take(samples.data)
-        return self._take(samples.data)
+            return out + self._follow_drift(samples, clock_offset) + self._take(samples.data)
+        return self._follow_drift(samples, clock_offset) + self._take(samples.data)
+
+    def _follow_drift(self, samples: Samples, clock_offset: float) -> list:
+        """Re-anchor the sample clock once the least-delayed sample of the last
+        ``DRIFT_SPAN`` is more than ``RESYNC`` from it (what is pending goes out first,
+        on the old anchor); the chunks that flushed."""
+        if not len(samples.data) or not math.isfinite(samples.first_time):
+            return []
+        host = samples.first_time + clock_offset
+        counter = self.origin + (self.next_index + len(self.pending)) / self.sample_rate
+        self.lags.append((host, host - counter))
+        while host - self.lags[0][0] > DRIFT_SPAN:
+            self.lags.popleft()
+        if host - self.lags[0][0] < 0.5 * DRIFT_SPAN:
+            return []                # too short a span to tell drift from delay
+        drift = min(lag for _, lag in self.lags)
+        if abs(drift) <= RESYNC:
+            return []
+        out = self._flush_partial()
+        self.origin += drift
+        self.shifts.append(drift)
+        self.lags.clear()
+        return out
 
     def restart(self) -> None:
         """A new session: the next samples set a new origin; what was pending is dropped
@@ -190,6 +227,7 @@ class Chunker:
         self.origin = None
         self.next_index = 0
         self.pending = np.zeros((0, 0))
+        self.lags.clear()
 
     def _take(self, data: np.ndarray) -> list:
         rows = data if not self.pending.size else np.vstack([self.pending, data])

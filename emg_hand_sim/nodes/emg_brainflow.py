@@ -109,8 +109,13 @@ class EmgBrainflow(Node):
             self.warn.warn("garbage", f"{samples.rejected} samples with non-finite values "
                            "rejected (a gap downstream)")
         offset = self.get_clock().now().nanoseconds * 1e-9 - time.time()
+        shifts = len(self.chunker.shifts)
         for stamp, sequence, rows in self.chunker.add(samples, offset):
             self._publish(stamp, sequence, rows)
+        if len(self.chunker.shifts) != shifts:
+            self.warn.warn("drift", f"the board's sample clock drifted "
+                           f"{self.chunker.shifts[-1] * 1e3:+.0f} ms from the host's: "
+                           f"re-anchored (a gap downstream)")
 
     def _open(self, now: float) -> None:
         try:
