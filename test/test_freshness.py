@@ -2,7 +2,8 @@
 judged by its EMG's age on the receiver's clock, at every boundary of the verdicts."""
 import pytest
 
-from emg_hand_sim.common.freshness import AHEAD, FRESH, OTHER, OTHER_CLOCK, STALE, Freshness
+from emg_hand_sim.common.freshness import (AHEAD, FRESH, NO_CLOCK, OTHER, OTHER_CLOCK, STALE,
+                                           Freshness)
 
 
 @pytest.mark.parametrize("age, verdict", [
@@ -17,6 +18,12 @@ def test_a_message_is_judged_by_the_age_of_its_emg(age, verdict):
     assert f.judge(now - age, now) == verdict
     assert f.stale == (verdict != FRESH)
     assert f.age == pytest.approx(age)
+
+
+def test_nothing_is_fresh_before_the_receivers_clock_started():
+    f = Freshness(0.25)
+    assert f.judge(0.0, 0.0) == NO_CLOCK and f.stale
+    assert f.judge(0.1, 0.1) == FRESH
 
 
 def test_the_stale_flag_follows_the_last_message_and_the_rejections_are_counted():
@@ -36,6 +43,16 @@ def test_each_verdict_is_explained_with_the_bound_and_the_way_out():
     assert "use_sim_time" in f.explain(OTHER, "sensing vector")
     f.judge(11.0, 10.0)
     assert "1.000 s ahead" in f.explain(AHEAD, "sensing vector")
+
+
+def test_what_is_said_the_other_clock_once_and_nothing_of_the_fresh():
+    f = Freshness(0.25)
+    assert f.report(f.judge(9.9, 10.0), "window") is None
+    assert f.report(f.judge(0.0, 0.0), "window") is None           # no clock yet
+    assert "use_sim_time" in f.report(f.judge(1.7e9, 10.0), "window")
+    assert f.report(f.judge(1.7e9, 10.0), "window") is None        # once
+    assert "old by its EMG" in f.report(f.judge(7.0, 10.0), "window")
+    assert "old by its EMG" in f.report(f.judge(7.0, 10.0), "window")   # each time
 
 
 @pytest.mark.parametrize("bound", [0.0, -1.0, float("nan")])

@@ -21,7 +21,7 @@ from emg_classifier.features import NONNEGATIVE
 from emg_classifier.model import ClassifierModel, ModelFileError, ModelMismatch
 from emg_classifier.sensing import SensingVectorBuilder
 from emg_hand_sim.common import qos
-from emg_hand_sim.common.freshness import OTHER, Freshness
+from emg_hand_sim.common.freshness import Freshness
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
@@ -61,7 +61,6 @@ class EmgClassifierNode(Node):
         self.mismatches = 0         # in a row
         self.mismatch_stop = params["mismatch_stop"]
         self.freshness = Freshness(params["stale_after"])
-        self._other_clock_said = False
         self.warn = warner(self)
         self.nonnegative = [i for i, f in enumerate(self.model.feature_names) if f in NONNEGATIVE]
         self.pub = self.create_publisher(SensingVector, "sensing_vector", qos.STREAM)
@@ -119,23 +118,15 @@ class EmgClassifierNode(Node):
         out.rejected = sv.rejected
         self.pub.publish(out)
 
-    def _say_other_clock(self) -> None:
-        """Say once, at WARN, that the input is stamped on another clock (it is not acted
-        on, every time: the rejections are counted)."""
-        if not self._other_clock_said:
-            self._other_clock_said = True
-            self.get_logger().warning(self.freshness.explain(OTHER, "features window"))
-
     def _fresh(self, msg: EmgFeatures) -> bool:
         """Whether the window's EMG is recent enough to decide on; said when not. The
         first fresh window after stale ones votes afresh: no decision of the backlog
         carries into the user's present ones."""
         was_stale = self.freshness.stale
         verdict = self.freshness.judge(header_sec(msg.header), self.now())
-        if verdict == OTHER:
-            self._say_other_clock()
-        elif verdict != "fresh":
-            self.warn.warn(verdict, self.freshness.explain(verdict, "features window"))
+        said = self.freshness.report(verdict, "features window")
+        if said:
+            self.warn.warn(verdict, said)
         if was_stale and not self.freshness.stale:
             self.builder.forget_votes()
             self.get_logger().info("features windows are fresh again: deciding afresh")

@@ -16,7 +16,9 @@ not acted on:
   simulator restarted) or of another clock;
 * ``other_clock``: ``|age| > OTHER_CLOCK``: the stamp is on another clock altogether
   (simulated time against wall time, which differ by decades): a node started without
-  ``use_sim_time`` in a graph on simulated time, or the other way round.
+  ``use_sim_time`` in a graph on simulated time, or the other way round;
+* ``no_clock``: the receiver's clock has not started (simulated time before its first
+  ``/clock``): nothing is acted on yet, and nothing is said.
 """
 from __future__ import annotations
 
@@ -24,7 +26,7 @@ from __future__ import annotations
 #: starts at 0, wall time is over 50 years since 1970.
 OTHER_CLOCK = 86400.0
 
-FRESH, STALE, AHEAD, OTHER = "fresh", "stale", "ahead", "other_clock"
+FRESH, STALE, AHEAD, OTHER, NO_CLOCK = "fresh", "stale", "ahead", "other_clock", "no_clock"
 
 
 def on_another_clock(stamp: float, now: float) -> bool:
@@ -43,12 +45,15 @@ class Freshness:
         self.stale = False          # the last message judged was not fresh
         self.age = 0.0              # [s] the last message's age
         self.rejected = 0           # messages not fresh, in all
+        self._other_said = False
 
     def judge(self, stamp: float, now: float) -> str:
         """The verdict on a message stamped ``stamp`` [s] taken at ``now`` [s] (both on
         the receiver's clock, if the graph is set up right)."""
         age = self.age = now - stamp
-        if on_another_clock(stamp, now):
+        if now <= 0.0:
+            verdict = NO_CLOCK
+        elif on_another_clock(stamp, now):
             verdict = OTHER
         elif age > self.bound:
             verdict = STALE
@@ -59,6 +64,15 @@ class Freshness:
         self.stale = verdict != FRESH
         self.rejected += self.stale
         return verdict
+
+    def report(self, verdict: str, what: str) -> str | None:
+        """What to say of a message ``what`` judged ``verdict``: nothing when it is fresh
+        or the clock has not started, the other clock once only, the rest each time (the
+        caller rate-limits it)."""
+        if verdict in (FRESH, NO_CLOCK) or (verdict == OTHER and self._other_said):
+            return None
+        self._other_said |= verdict == OTHER
+        return self.explain(verdict, what)
 
     def explain(self, verdict: str, what: str) -> str:
         """One line saying why a message ``what`` (e.g. 'sensing vector') is not acted

@@ -32,7 +32,7 @@ from sensor_msgs.msg import JointState
 
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.clock import ClockWatch
-from emg_hand_sim.common.freshness import OTHER, Freshness
+from emg_hand_sim.common.freshness import Freshness
 from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path, output_path
@@ -136,7 +136,6 @@ class GraspControllerNode(Node):
         self.watchdog = self.create_timer(CLOCK_WATCH_PERIOD, self.on_watchdog,
                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._restarts_said = 0
-        self._other_clock_said = False
         self.last_cmd = None
         self._missing, self._said_lost = {}, set()    # input / hand state (_say_changes)
         self.resume_timeout = params["resume_timeout"]
@@ -175,22 +174,14 @@ class GraspControllerNode(Node):
         # after its own processing only (the timer keeps the commands going in between).
         self.on_timer()
 
-    def _say_other_clock(self) -> None:
-        """Say once, at WARN, that the input is stamped on another clock (it is not acted
-        on, every time: the rejections are counted)."""
-        if not self._other_clock_said:
-            self._other_clock_said = True
-            self.get_logger().warning(self.freshness.explain(OTHER, "sensing vector"))
-
     def _fresh(self, msg: SensingVector) -> bool:
-        """Whether the sensing vector's EMG is recent enough to act on; said when not (a
-        vector on another clock, once at WARN; a backlog, rate-limited)."""
+        """Whether the sensing vector's EMG is recent enough to act on; said when not
+        (rate-limited; a vector on another clock once)."""
         was_stale = self.freshness.stale
         verdict = self.freshness.judge(header_sec(msg.header), self.now())
-        if verdict == OTHER:
-            self._say_other_clock()
-        elif verdict != "fresh":
-            self.warn.warn(verdict, self.freshness.explain(verdict, "sensing vector"))
+        said = self.freshness.report(verdict, "sensing vector")
+        if said:
+            self.warn.warn(verdict, said)
         if self.freshness.stale != was_stale:
             self.publish_state()
         return not self.freshness.stale
