@@ -18,9 +18,10 @@ test:
 	  wait $$ref || exit 1; exec tools/netns.sh python -m pytest -m "not slow"'
 
 # The fault suite: every fault injected for real (malformed input, bad files, kill -9 and
-# restarts of the graph's nodes); a table and, last, faults_survived: N/M.
+# restarts of the graph's nodes); a table and, last, faults_survived: N/M. A test file
+# that fails to import counts as a fault not survived, and the rest run.
 faults:
-	$(BOOT) tools/netns.sh python -m pytest -m faults
+	$(BOOT) tools/netns.sh python -m pytest -m faults --continue-on-collection-errors
 
 bench:
 	$(BOOT) bash bench/run_all.sh

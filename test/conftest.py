@@ -67,26 +67,56 @@ def main_job(tmp_path_factory):
             "summary": grasp_summary(bag), "windows": grasp_windows(bag)}
 
 
+def _selects_faults(markexpr: str) -> bool:
+    """Whether ``-m markexpr`` selects a test marked ``faults`` alone (``faults`` does,
+    ``not faults`` does not)."""
+    if not markexpr:
+        return False
+    from _pytest.mark.expression import Expression
+    return Expression.compile(markexpr).evaluate(lambda name, **_: name == "faults")
+
+
+#: A test's result from its reports (setup, call, teardown; a file that fails to import is
+#: one collection report): the worst of them.
+_WORST = ("error", "failed", "xfailed", "survived")
+
+
+def fault_rows(stats) -> list[tuple[str, str, str, str]]:
+    """(test, what was tried, result, what was lost), one row per test."""
+    rows = {}
+    for outcome, reports in stats.items():
+        result = {"passed": "survived", "failed": "failed", "xfailed": "xfailed",
+                  "error": "error"}.get(outcome)
+        for rep in reports:
+            when = getattr(rep, "when", None)
+            if result is None or not hasattr(rep, "nodeid") or (
+                    outcome == "passed" and when != "call"):
+                continue
+            if outcome == "failed" and when in ("setup", "teardown"):
+                result = "error"
+            test = rep.nodeid.split("::", 1)[-1] if "::" in rep.nodeid else rep.nodeid
+            props = dict(getattr(rep, "user_properties", ()))
+            old = rows.get(test)
+            if old is None or _WORST.index(result) < _WORST.index(old[2]):
+                rows[test] = (test, props.get("tried", old[1] if old else "-"), result,
+                              props.get("lost", old[3] if old else "-"))
+    return sorted(rows.values())
+
+
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     """With ``-m faults`` (make faults): a table of the fault tests (test, what was tried,
-    result, what was lost) and, last, ``faults_survived: N/M``."""
-    if "faults" not in (config.getoption("markexpr") or ""):
+    result, what was lost) and, last, ``faults_survived: N/M``; a test that passed and then
+    failed its teardown counts once, as an error, and a file that fails to import as a
+    fault not survived."""
+    if not _selects_faults(config.getoption("markexpr") or ""):
         return
-    rows = []
-    for outcome in ("passed", "failed", "xfailed", "error"):
-        for rep in terminalreporter.stats.get(outcome, []):
-            if rep.when != "call" and outcome != "error":
-                continue
-            props = dict(rep.user_properties)
-            rows.append((rep.nodeid.split("::", 1)[-1], props.get("tried", "-"),
-                         "survived" if outcome == "passed" else outcome,
-                         props.get("lost", "-")))
+    rows = fault_rows(terminalreporter.stats)
     if not rows:
         return
     width = max(len(r[0]) for r in rows)
     terminalreporter.write_line("")
     terminalreporter.write_line(f"{'test':<{width}}  result    lost  tried")
-    for test, tried, result, lost in sorted(rows):
+    for test, tried, result, lost in rows:
         terminalreporter.write_line(f"{test:<{width}}  {result:<8}  {lost:<4}  {tried}")
     survived = sum(r[2] == "survived" for r in rows)
     terminalreporter.write_line(f"faults_survived: {survived}/{len(rows)}")
