@@ -172,9 +172,21 @@ def sockets_of_ray() -> list:
     return rows
 
 
+def host_of(address: str) -> str:
+    return address.rsplit(":", 1)[0].strip("[]")
+
+
 def on_loopback(address: str) -> bool:
-    host = address.rsplit(":", 1)[0].strip("[]")
-    return host in ("127.0.0.1", "::1", "::ffff:127.0.0.1", "0.0.0.0", "::", "*")
+    """A loopback address (a wildcard is not one)."""
+    host = host_of(address)
+    return host in ("::1", "::ffff:127.0.0.1") or host.startswith("127.")
+
+
+def only_loopback_up() -> bool:
+    """Whether this process's network has no address but loopback's (a namespace of
+    tools/netns.sh): there a socket bound to every interface is bound to loopback alone."""
+    out = subprocess.run(["ip", "-o", "addr"], capture_output=True, text=True).stdout
+    return {line.split()[3] for line in out.splitlines()} <= {"127.0.0.1/8", "::1/128"}
 
 
 def test_a_local_ray_instance_is_refused_outside_a_network_namespace(monkeypatch):
@@ -209,7 +221,13 @@ def test_serial_and_ray_agree_trial_by_trial_and_ray_stays_on_loopback(tmp_path)
     assert rows_equal(parallel, serial)
     assert not rows_equal(parallel, serial[::-1])
     assert seen, "no socket of Ray's processes seen"
-    beyond = [s for s in seen if not (on_loopback(s[0]) and on_loopback(s[1]))]
+    # Every peer is loopback; a listening socket is on loopback, or on every interface
+    # where loopback is the only one up.
+    wildcard = {"0.0.0.0", "::", "*"}
+    listening_ok = only_loopback_up()
+    beyond = [s for s in seen if not (
+        (on_loopback(s[0]) or (listening_ok and host_of(s[0]) in wildcard))
+        and (on_loopback(s[1]) or (host_of(s[1]) in wildcard and s[1].endswith(":*"))))]
     assert not beyond, beyond[:5]
     parquet, csv = cli.write_table(parallel, tmp_path / "out")
     import pyarrow.parquet as pq

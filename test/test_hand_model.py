@@ -6,7 +6,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from emg_hand_sim.hand.model import HandModel, RANGES
+from emg_hand_sim.hand.model import HandModel
 from emg_hand_sim.hand.urdf import write_urdf
 
 # Table I of Peerdeman et al., transcribed again here: (a, b, c) / (breadth, breadth, length).
@@ -67,6 +67,19 @@ def test_inertia_is_the_homogeneous_ellipsoid_tensor_monte_carlo():
         assert np.allclose(seg.inertia, mc, rtol=0.01), (name, seg.inertia, mc)
 
 
+#: [deg] The cited ranges of motion, transcribed here from the sources: active flexion
+#: from the straight digit, Hume et al. 1990 (MCP 0-100, taken as the AAOS's 90; PIP
+#: 0-105; DIP 0-85; thumb MCP 0-56; IP 0-73); abduction, AAOS 1965 (fingers 20 each way,
+#: thumb CMC palmar abduction 0-70, CMC flexion 0-45, thumb MCP 10 each way); the wrist,
+#: AAOS (pronation and supination 80, flexion 80, extension 70).
+CITED_DEG = {
+    "mcp_flex": (0, 90), "mcp_abd": (-20, 20), "pip_flex": (0, 105), "dip_flex": (0, 85),
+    "thumb_cmc_flex": (0, 45), "thumb_cmc_abd": (0, 70), "thumb_mcp_flex": (0, 56),
+    "thumb_mcp_abd": (-10, 10), "thumb_ip_flex": (0, 73),
+    "wrist_rotation": (-80, 80), "wrist_flexion": (-70, 80),
+}
+
+
 def test_joints_named_after_the_anatomy_with_cited_ranges():
     h = HandModel()
     names = [j.name for j in h.hand_joints]
@@ -80,10 +93,9 @@ def test_joints_named_after_the_anatomy_with_cited_ranges():
     assert {"wrist_rotation", "wrist_flexion"} <= set(h.joint_names)
     for j in h.movable_joints:
         assert j.lower < j.upper
-        key = j.name if j.name in RANGES else "_".join(j.name.split("_")[1:])
-        assert (j.lower, j.upper) == RANGES[key]
-    assert math.degrees(h.joint("index_pip_flex").upper) == pytest.approx(105)
-    assert math.degrees(h.joint("thumb_cmc_abd").upper) == pytest.approx(70)
+        key = j.name if j.name in CITED_DEG else "_".join(j.name.split("_")[1:])
+        assert (math.degrees(j.lower), math.degrees(j.upper)) == \
+            pytest.approx(CITED_DEG[key], abs=1e-9), j.name
 
 
 def test_urdf_matches_the_model_and_loads_in_pybullet(tmp_path):

@@ -66,14 +66,16 @@ def test_a_subscription_that_takes_nothing_is_replaced_and_the_stream_comes_back
     linked_subscription(ros_node, Int32, ros_node.get_name(), lambda m: taken.append(m.data),
                         qos.STREAM_IN, silent_after=SILENT_AFTER)
     # The fault: the subscription matches in DDS, but the node takes nothing from it.
-    deaf = next(iter(ros_node.subscriptions))
+    link = ros_node._input_links._links[-1]
+    deaf = link.sub
     ros_node._subscriptions.remove(deaf)
     spin_until(ros_node, lambda: publisher.get_subscription_count() == 1, 10, "the match")
     try:
         seen = stream(ros_node, publisher, 5.0)
     finally:
         deaf.destroy()
-    assert deaf not in seen[-1], "the silent subscription was kept"
+    # The link holds a subscription of the node's own, not the deaf one.
+    assert link.sub is not deaf and link.sub in seen[-1], "the silent subscription was kept"
     assert len(taken) > 50 and taken[-1] >= len(seen) - 25, taken[-5:]
 
 

@@ -70,10 +70,13 @@ def test_a_restarted_stream_takes_over_after_restart_chunks(name):
         out += good(p, data, k, t0=t0, seq0=seq0)
     assert p.guard.restarts == 1 and "chunks in a row" in p.guard.last_restart
     assert out and out[0].flags & FLAG_RESTARTED and not any(w.flags for w in out[1:])
-    # The new stream's windows are on its own clock, one increment apart.
+    # The new stream's windows are on its own clock, one increment apart, the first the
+    # first full window of its first chunk taken (within an increment: the windows' grid).
     ends = np.array([w.end_time for w in out])
     assert np.allclose(np.diff(ends), p.increment / FS)
-    assert ends[0] < 10.0 + 80 * DT + t0 - 10.0
+    start = t0 + (30 + n - 1) * DT
+    first = start + (p.window - 1) / FS
+    assert first - 1e-9 <= ends[0] <= first + p.increment / FS + 1e-9, (ends[0], first)
 
 
 def test_a_wrong_first_chunk_gives_way_to_the_consistent_stream():
