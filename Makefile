@@ -1,5 +1,6 @@
-# The two commands (and the benchmarks). Each creates or reuses .venv, builds the
-# package with colcon and runs with localhost-only DDS discovery (tools/bootstrap.sh).
+# The two commands (and the benchmarks). Each creates or reuses the virtual environment in
+# ~/.cache/myo_hand/, builds the package with colcon and runs with localhost-only DDS
+# discovery (tools/bootstrap.sh).
 BOOT := tools/bootstrap.sh
 OUT ?= out/demo
 WARM := python -c "from emg_hand_sim.simulator.simulation import HandSimulation; HandSimulation().close()" > /dev/null

@@ -1,5 +1,5 @@
-# Parameters of the emg_source node (synthetic forearm). Units in brackets; the README
-# lists every parameter with its accepted range.
+# Parameters of the emg_source node (synthetic forearm). Units in brackets;
+# docs/parameters.md lists every parameter with its accepted range.
 emg_source:
   ros__parameters:
     channels: 8                       # [1]

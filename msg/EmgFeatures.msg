@@ -26,7 +26,7 @@ uint32 flags
 # Channel order of `values`, copied from the raw EMG.
 string[] channel_names
 
-# Feature names, in the order of `values` (see README "Features": MAV, WL, ZC, SSC, RMS,
+# Feature names, in the order of `values` (docs/signal_processing.md: MAV, WL, ZC, SSC, RMS,
 # MNF, MDF, DWT_E<level>, each with its unit).
 string[] feature_names
 

@@ -1,6 +1,6 @@
 # One chunk of multi-channel surface EMG, exactly as a device driver publishes it.
-# Topic /emg/raw. This is the contract a real EMG device must honour (see README,
-# "Plugging in a real EMG device"): nothing downstream knows whether it is synthetic.
+# Topic /emg/raw. This is the contract a real EMG device must honour (docs/device.md,
+# "What the driver publishes"): nothing downstream knows whether it is synthetic.
 
 # stamp: acquisition time of the FIRST sample of this chunk (sample k of the chunk was
 #        taken at stamp + k / sample_rate). frame_id: name of the electrode array / device.

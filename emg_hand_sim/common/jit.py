@@ -32,5 +32,5 @@ def bound(dispatcher, args: tuple):
     """``dispatcher``'s machine code for the types of ``args``, compiled (or loaded from
     the cache) now, to be called with arguments of those very types only: without numba's
     dispatch, which types every argument at every call (8-17 us for the simulator step's
-    69 arguments)."""
+    72 arguments)."""
     return dispatcher.compile(tuple(dispatcher.typeof_pyval(a) for a in args))
