@@ -248,7 +248,9 @@ def test_a_pipeline_node_killed_during_hold_keeps_the_object_held(
     n_before = len(cmds.msgs)          # what the victim sent before it died is in by now
     # The grip the controller last commanded (a slip may have raised it up to its death).
     held = max(thumb(m) for m in cmds.msgs[n_before - 20:n_before])
-    args = SIM_TIME if node == "grasp_controller" else []
+    # On the graph's clock, as start_pipeline starts it: a classifier on wall time would
+    # take the features for another clock's and classify none.
+    args = SIM_TIME if node in ("grasp_controller", "emg_classifier") else []
     if node == "emg_source":
         args = ["-p", "intent_source:=topic", *SIM_TIME]
     start_node(graph, node, *args, log_name=f"{node}_restarted.log")
@@ -335,6 +337,41 @@ def test_a_pipeline_node_stopped_during_hold_acts_on_none_of_its_backlog(
     spin_until(ros_node, lambda: any(m.state_name == "Opening" for m, t in
                                      zip(states.msgs, states.times) if t > t_cue), 30,
                "Opening on the fresh open cue", graph.procs, detail=lambda: transitions(states))
+
+
+@pytest.mark.slow
+def test_the_simulator_stopped_during_hold_stops_the_clock_and_the_hand_stays_held(
+        graph, ros_node, held_graph, request):
+    """SIGSTOP of hand_sim in Hold for 3 s: simulated time stands still; the controller's
+    watchdog on the steady clock says so and reports the hand's state stale, no
+    transition comes, the grip is not raised, and once the simulator runs again the Hold
+    goes on with the object held and the clock running."""
+    cmds, states, user, poses = held_graph
+    request.node.user_properties.append(("tried", f"SIGSTOP hand_sim in Hold for "
+                                         f"{STOPPED:g} s"))
+    sim, ctl = proc_of(graph, "hand_sim"), proc_of(graph, "grasp_controller")
+    held = max(thumb(m) for m in cmds.msgs[-20:])
+    t_stop, sim_stop = time.monotonic(), stamp_sec(cmds.msgs[-1].header)
+    os.killpg(sim.popen.pid, signal.SIGSTOP)
+    try:
+        spin_until(ros_node, lambda: time.monotonic() > t_stop + STOPPED, STOPPED + 2,
+                   "the stop")
+        # The controller's timers stop with its clock: it says the stop once (its
+        # watchdog runs on the steady clock), with the hand's state stale.
+        during = [m for m, t in zip(states.msgs, states.times) if t > t_stop]
+    finally:
+        os.killpg(sim.popen.pid, signal.SIGCONT)
+    t_cont = time.monotonic()
+    assert "no time has passed on the node's clock" in ctl.output()
+    assert during and during[-1].hand_state_stale, transitions(states)
+    assert all(m.state_name == "Hold" for m in during), transitions(states)
+    wait_recovered(ros_node, states, t_cont, "Hold", graph.procs)
+    assert "the node's clock runs again" in ctl.output()
+    after = [m for m, t in zip(states.msgs, states.times) if t > t_stop]
+    assert all(m.state_name == "Hold" for m in after), transitions(states)
+    assert max(thumb(m) for m, t in zip(cmds.msgs, cmds.times) if t > t_stop) <= \
+        held + SLIP_GAIN * (slip_time(poses, sim_stop) + SLIP_LAG) + 1e-9
+    assert drift(object_at(poses, t_stop - REST_SPAN)) < HELD_DRIFT
 
 
 #: A second publisher's flood on /emg/raw: chunks a second, for seconds.
