@@ -107,3 +107,13 @@ def test_readme_is_an_entry_point():
         "history belongs in CHANGELOG.rst"
     for link in re.findall(r"\]\(((?:docs|msg)/[^)#]+)", README):
         assert (ROOT / link).exists(), link
+
+
+def test_the_readmes_layout_names_every_module():
+    block = README.split("## Layout", 1)[1].split("```", 2)[1]
+    words = set(re.findall(r"[A-Za-z_]\w*", block))
+    packages = ("emg_hand_sim", "emg_classifier", "grasp_controller")
+    missing = [str(f.relative_to(ROOT)) for package in packages
+               for f in sorted((ROOT / package).rglob("*.py"))
+               if f.stem != "__init__" and f.stem not in words]
+    assert not missing, f"the README's Layout omits {missing}"
