@@ -100,11 +100,28 @@ def test_extra_rosdep_keys_are_package_dependencies():
     assert "tools/rosdep.yaml" in README and "tools/rosdep.yaml" in doc
 
 
+#: Phrases that tell history, which belongs in CHANGELOG.rst, not in what says what is.
+HISTORY = re.compile(r"(?<![\w/])#\d|\b(?:we|was|were|I) tried\b|\btried (?:and|but|first)\b"
+                     r"|\bearlier sessions?\b|\bmeasured and "
+                     r"dropped\b|\b\d+ then, \d+ now\b|\bhad taken\b|\bbefore the \w+ "
+                     r"(?:was|were) made\b|\(before, ", re.IGNORECASE)
+
+
+def test_docs_config_and_messages_say_what_is():
+    texts = {p: p.read_text() for p in [*DOCS.glob("*.md"), *(ROOT / "msg").glob("*.msg")]}
+    for p in (ROOT / "config").glob("*.yaml"):     # a config file's header comment
+        head = p.read_text().split("\n")
+        texts[p] = "\n".join(line for line in head[:next(
+            (i for i, line in enumerate(head) if not line.startswith("#")), len(head))])
+    told = {str(p.relative_to(ROOT)): m.group(0) for p, text in texts.items()
+            for m in [HISTORY.search(text)] if m}
+    assert not told, f"history belongs in CHANGELOG.rst: {told}"
+
+
 def test_readme_is_an_entry_point():
     lines = README.splitlines()
     assert len(lines) <= 250, len(lines)
-    assert not re.search(r"(?<![\w/])#\d|\btried\b|\bearlier sessions?\b", README), \
-        "history belongs in CHANGELOG.rst"
+    assert not HISTORY.search(README), "history belongs in CHANGELOG.rst"
     for link in re.findall(r"\]\(((?:docs|msg)/[^)#]+)", README):
         assert (ROOT / link).exists(), link
 
