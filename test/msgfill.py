@@ -85,3 +85,23 @@ def leaf_fields(cls, path: str = "") -> list[str]:
         else:
             out.append(f"{path}.{name}")
     return out
+
+
+def filled_fields(msg, path: str = "") -> set[str]:
+    """The leaf field paths (as :func:`leaf_fields` names them) whose value in ``msg``
+    differs from its type's default: a message's own leaves, each element's leaves of an
+    array of messages, an array of values that is not empty."""
+    out = set()
+    default = type(msg)()
+    for name, t in type(msg).get_fields_and_field_types().items():
+        value, where = getattr(msg, name), f"{path}.{name}"
+        inner = t[len("sequence<"):-1] if t.startswith("sequence<") else t
+        if "/" in inner:
+            for element in (value if t.startswith("sequence<") else [value]):
+                out |= filled_fields(element, where)
+        elif t.startswith("sequence<") or "[" in t:
+            if len(value) and differences(list(value), [type(v)() for v in value]) != []:
+                out.add(where)
+        elif value != getattr(default, name):
+            out.add(where)
+    return out

@@ -8,7 +8,7 @@ import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from harness import Collector, ROOT, spin_until, wait_for_publishers, wait_for_subscribers
-from msgfill import differences, leaf_fields, random_message
+from msgfill import differences, filled_fields, leaf_fields, random_message
 
 MSG_TYPES = sorted(p.stem for p in (ROOT / "msg").glob("*.msg"))
 
@@ -21,19 +21,15 @@ def test_every_msg_file_is_generated():
 
 
 def test_random_fill_sets_every_field():
-    # The round trip below proves nothing if the filler left fields at their defaults.
-    import re
+    # The round trip below proves nothing if the filler left fields at their defaults:
+    # every leaf field, each by its full path, is set to a value that is not its default.
     msgs = importlib.import_module("myo_hand.msg")
     rng = np.random.default_rng(1)
     for t in MSG_TYPES:
         cls = getattr(msgs, t)
-        changed = set()
-        for _ in range(5):
-            for d in differences(cls(), random_message(cls, rng)):
-                changed.add(re.sub(r"\[\d+\]", "", d.split(":")[0]))
-        for leaf in leaf_fields(cls):
-            assert any(c == leaf or c.startswith(leaf + ".") or leaf.startswith(c)
-                       for c in changed), f"{t}{leaf} never filled"
+        filled = set().union(*(filled_fields(random_message(cls, rng)) for _ in range(5)))
+        never = sorted(set(leaf_fields(cls)) - filled)
+        assert not never, f"{t}: {never} never filled"
 
 
 def test_every_message_crosses_processes(graph, ros_node):
