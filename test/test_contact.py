@@ -1,7 +1,8 @@
 """The contact model against independent computations: Δ by brute force / scipy.optimize
-over the surfaces, for random poses, to 1e-6 m; the closest points to 0.1 mm (a
-minimisation of the distance fixes the points only to about the square root of its
-value's accuracy). Each test draws from a generator of its own, seeded by its name, so
+over the surfaces, for random poses, to 1e-6 m; the closest points to 0.1 mm, a plane's
+deepest point to 1 mm (a minimisation of the distance fixes the points only to about the
+square root of its value's accuracy) and exactly by its optimality (on the surface, its
+normal along the plane's). Each test draws from a generator of its own, seeded by its name, so
 that ``-k`` reproduces a failure."""
 import math
 import zlib
@@ -60,7 +61,16 @@ def test_ellipsoid_plane_analytic_vs_brute_force(rng):
                                                             "maxiter": 5000})
                     for _ in range(6)), key=lambda r: r.fun)
         assert g.delta == pytest.approx(best.fun, abs=1e-6)
-        assert np.linalg.norm(g.point_a - e.surface_point(*best.x)) < 1e-4 * 10
+        # The minimisation fixes the point only to the square root of its accuracy (the
+        # distance is flat to second order at its minimum): within 1 mm. Exactly, the
+        # deepest point lies on the surface, (x - c)' M^-1 (x - c) = 1, where the outward
+        # normal, the gradient M^-1 (x - c), points along -n.
+        assert np.linalg.norm(g.point_a - e.surface_point(*best.x)) < 1e-3
+        inv = np.linalg.inv(e.matrix())
+        x = g.point_a - e.center
+        assert x @ inv @ x == pytest.approx(1.0, abs=1e-9)
+        outward = inv @ x / np.linalg.norm(inv @ x)
+        assert np.allclose(outward, -n, atol=1e-9), (outward, n)
         assert abs(n @ g.point_b - d) < 1e-12               # on the plane
         assert np.allclose(g.normal, -n)
 
