@@ -94,6 +94,9 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     sim.stop()
     out = sim.output()
     assert "unknown name(s) ['pinky']" in out and "NaN" in out
+    # Every bad command was rejected (the warnings of a kind are rate-limited), the good
+    # one taken.
+    assert f"rejected {len(bads)} actuator commands" in out, out[-2000:]
 
 
 def test_the_newest_command_applies_within_50_ms(graph, ros_node):

@@ -112,6 +112,7 @@ class HandSimNode(Node):
                           if params["publish_clock"] else None)
         self._clock_msg = Clock()
         self._other_clock_said = False
+        self.rejected = 0              # actuator commands, in all
         self.sub = linked_subscription(self, ActuatorCommand, "hand/actuator_command",
                                        self.on_command, qos.LATEST)
         self.steps_per_publish = max(
@@ -133,6 +134,7 @@ class HandSimNode(Node):
                               msg.actuator_names, msg.actuator_torque, msg.joint_names, modes,
                               msg.joint_positions, msg.joint_velocities)
         if fault is not None:
+            self.rejected += 1
             self.warn.warn(fault[0], f"rejected actuator command: {fault[1]}")
             return
         self._say_other_clock(header_sec(msg.header))
@@ -214,6 +216,7 @@ class HandSimNode(Node):
             self.pose_pub.publish(ps)
 
     def close(self) -> None:
+        self.get_logger().info(f"rejected {self.rejected} actuator commands")
         self.sim.close()
 
 
