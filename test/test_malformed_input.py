@@ -112,6 +112,15 @@ def latest(states, ros_node, ctl, what, check, timeout=5.0):
 TOUCHING = {"lateral": "thumb", "tripod": "index"}
 
 
+def not_moved_by(state, before, topic: str) -> bool:
+    """Whether a controller state shows nothing taken from a bad message on ``topic``
+    since ``before``: the grasp and the hand signal as they were, and after bad contacts
+    the digits in contact too."""
+    return (state.grasp == before.grasp and state.hand_input == before.hand_input
+            and (topic != "/hand/contacts"
+                 or list(state.digits_in_contact) == list(before.digits_in_contact)))
+
+
 def taken(state, grasp: str) -> bool:
     """Whether a controller state shows the good messages taken: the hand heard, the grasp
     selected, input fresh, and the digit of the good contacts in contact."""
@@ -124,8 +133,14 @@ def test_every_good_message_after_a_malformed_one_is_taken(controller, ros_node,
     ctl, pubs, states = controller
     request.node.user_properties.append(
         ("tried", f"{len(bad_inputs())} malformed messages on 4 topics, each between good ones"))
-    for k, (topic, bad) in enumerate(bad_inputs()):
+    inputs = bad_inputs()
+    # 10^4 contacts of bodies the hand does not have: taken as what they say, that no
+    # digit touches (the others are rejected).
+    unknown_bodies = next(b for t, b in inputs if t == "/hand/contacts"
+                          and len(b.contacts) == HUGE_CONTACTS)
+    for k, (topic, bad) in enumerate(inputs):
         grasp = ("tripod", "lateral")[k % 2]
+        before = states.msgs[-1] if states.msgs else None
         pubs[topic].publish(bad)
         if k < STAMPED_WRONG:      # not acted on, and the controller's state says so
             latest(states, ros_node, ctl, f"input_stale after bad {topic} #{k}",
@@ -133,6 +148,15 @@ def test_every_good_message_after_a_malformed_one_is_taken(controller, ros_node,
         # The hand's inputs keep only their newest message: let the node take the bad one.
         t_bad = time.monotonic()
         spin_until(ros_node, lambda: time.monotonic() > t_bad + SETTLE, 2, "settle", [ctl])
+        # What the node did with the bad one, before a good one can cover it: nothing.
+        if before is not None:
+            after = [m for m, t in zip(states.msgs, states.times) if t > t_bad + 0.1]
+            assert after, f"no state after bad {topic} #{k}"
+            assert all(not_moved_by(m, before, topic) for m in after
+                       if topic != "/hand/contacts" or bad is not unknown_bodies), \
+                (topic, k, after[-1])
+            if topic == "/joint_states":     # a rejected one is not hearing from the hand
+                assert after[-1].hand_state_stale, (k, after[-1])
         # Good messages after it: the hand's state, a digit on the object, a grasp.
         pubs["/joint_states"].publish(joint_state())
         pubs["/hand/contacts"].publish(contacts((f"{TOUCHING[grasp]}_distal", "object", 0.5)))
