@@ -21,6 +21,11 @@ from harness import ROOT
 # the graph's later Hold would miss): they last about 0.3 s beyond the cue, and the
 # tripod makes contact 0.4 s after the Closing begins.
 TIMING = TrialTiming(close=0.1, hold=1.0, disturbance=0.5, settle=0.5, open=0.6, end=0.5)
+#: [1] How far the graph's hold force may be from the trial's, this test's own bound (not
+#: the module's reporting tolerance): the graph's Hold comes 0.1-0.2 s later and its digits
+#: meet the box elsewhere; a third of the force either way is still the same grip, where a
+#: graph that lost or wedged the box is off by far more (0 N, or over 12 N).
+FORCE_AGREES = 0.35
 
 
 @pytest.mark.graph
@@ -31,6 +36,9 @@ def test_a_trial_through_the_graph_agrees_with_the_trial_in_one_process(tmp_path
     tm, gm = trial_metrics(trial), trial_metrics(graph)
     ag = agreement(trial, tm, graph, gm)
     assert ag.graph_states == ["NEUTRAL", "CLOSING", "HOLD", "OPENING", "NEUTRAL"], ag
+    assert ag.trial_states == ag.graph_states and tm.success == gm.success, ag
+    assert abs(gm.hold_force - tm.hold_force) <= FORCE_AGREES * tm.hold_force, \
+        (tm.hold_force, gm.hold_force)
     assert ag.agrees, (ag, tm.hold_force, gm.hold_force)
     needed = grip_force_needed(spec.obj.mass, spec.sim.contact.friction)
     assert gm.success and gm.hold_force >= needed

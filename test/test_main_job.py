@@ -81,8 +81,10 @@ def closing_digits(grasp):
 
 @pytest.mark.parametrize("grasp", ["lateral", "tripod"])
 def test_grasp_as_in_the_paper(main_job, grasp):
+    import yaml
     from emg_hand_sim.hand.bond_graph import default_digit
     from emg_hand_sim.hand.model import HandModel
+    from emg_hand_sim.system.grip import grip_force_needed
     model = HandModel()
     msgs, summary = main_job["msgs"], main_job["summary"][grasp]
     a, b = main_job["windows"][grasp]
@@ -102,19 +104,27 @@ def test_grasp_as_in_the_paper(main_job, grasp):
     assert left[1].state_name in ("Hold", "Squeeze")
     # The object is held during Hold: pressed by the thumb against an opposing surface
     # (a finger, or the palm the fingers press it onto) in (almost) every contact
-    # message, not fallen, not carried off (less than 2 cm over the Hold).
-    held = []
+    # message, the digits alone (not the palm it lies on) pressing with at least the force
+    # whose friction on two sides carries its weight, m g / (2 mu); not fallen, not
+    # carried off (less than 2 cm over the Hold).
+    params = yaml.safe_load((ROOT / "config" / "hand_sim.yaml").read_text())
+    params = params["hand_sim"]["ros__parameters"]
+    needed = grip_force_needed(params["object_mass"], params["friction"])
+    held, digit_force = [], []
     for _, m in msgs["/hand/contacts"]:
         if t_hold0 <= sec(m.header) <= t_hold1:
-            touching = {model.digit_moving(c.body_a) or "palm" for c in m.contacts
-                        if c.body_b == "object"}
-            held.append("thumb" in touching and len(touching) > 1)
+            on_object = [c for c in m.contacts if c.body_b == "object" and c.normal_force > 0]
+            touching = {model.digit_moving(c.body_a) or "palm" for c in on_object}
+            force = sum(c.normal_force for c in on_object if model.digit_moving(c.body_a))
+            held.append("thumb" in touching and len(touching) > 1 and force >= needed)
+            digit_force.append(force)
     assert len(held) > 50 and np.mean(held) > 0.9, (len(held), np.mean(held))
+    assert np.mean(digit_force) >= needed and summary["hold_force"] >= needed, \
+        (np.mean(digit_force), needed)
     z = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
                   for _, m in msgs["/object/pose"] if t_hold0 <= sec(m.header) <= t_hold1])
     assert summary["object_kept"] and z[:, 2].min() > 0.0
     assert np.linalg.norm(z - z[0], axis=1).max() < 0.02
-    assert summary["hold_force"] > 0.1
     # The thumb's joints flex in sequence (the order its bond graph implies) and settle
     # after the impact; the closing digits stop closing.
     js = [(sec(m.header), m) for _, m in msgs["/joint_states"]]

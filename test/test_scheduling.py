@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from emg_hand_sim.common.node import describe_scheduling
+from emg_hand_sim.common.startup import describe_scheduling
 from emg_hand_sim.system import scheduling
 from emg_hand_sim.system.graph import NodeProcess
 

@@ -1,5 +1,5 @@
 """A stream's subscription that matches its publisher and takes nothing is created anew
-(emg_hand_sim.common.node.linked_subscription with ``silent_after``), as a restarted
+(emg_hand_sim.common.links.linked_subscription with ``silent_after``), as a restarted
 node's subscription was seen to do after a kill -9; a stream that flows, or stalls once
 it has flowed, is never touched, and a publisher that stays silent is subscribed to anew
 ever more rarely."""
@@ -9,7 +9,7 @@ import pytest
 from std_msgs.msg import Int32
 
 from emg_hand_sim.common import qos
-from emg_hand_sim.common.node import linked_subscription
+from emg_hand_sim.common.links import linked_subscription
 from harness import spin_until
 
 pytestmark = pytest.mark.faults

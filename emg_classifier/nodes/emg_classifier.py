@@ -22,7 +22,10 @@ from emg_classifier.model import ClassifierModel, ModelFileError, ModelMismatch
 from emg_classifier.sensing import SensingVectorBuilder
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.freshness import Freshness
-from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
+from emg_hand_sim.common.declare import declare_validated
+from emg_hand_sim.common.links import linked_subscription
+from emg_hand_sim.common.ratelimit import warner
+from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.stamps import header_sec

@@ -20,7 +20,10 @@ from emg_classifier.features import FEATURE_SETS, resolve_features
 from emg_classifier.owner import IGNORED, TAKEN_OVER, StreamOwner
 from emg_classifier.pipeline import ChunkRejected, FeaturePipeline, PipelineConfig
 from emg_hand_sim.common import qos
-from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
+from emg_hand_sim.common.declare import declare_validated
+from emg_hand_sim.common.links import linked_subscription
+from emg_hand_sim.common.ratelimit import warner
+from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.stamps import sec_to_stamp, stamp_to_sec
 from myo_hand.msg import EmgFeatures, EmgRaw

@@ -25,7 +25,7 @@ STREAM = _reliable(400, latched=True)
 #: subscribed (volatile), never a stale backlog of EMG to act on.
 STREAM_IN = _reliable(200)
 #: [s] A stream's subscription with a matched publisher that has taken no message at all
-#: this long is created anew (:func:`emg_hand_sim.common.node.linked_subscription`): the
+#: this long is created anew (:func:`emg_hand_sim.common.links.linked_subscription`): the
 #: streams come at 40 Hz.
 STREAM_SILENCE = 5.0
 #: Intent cues: every change, the last ones kept for a late subscriber (the recorder).

@@ -34,3 +34,9 @@ class RateLimitedWarner:
         self._last[key] = now
         self._emit(text + (f" ({n} more like this suppressed)" if n else ""))
         return True
+
+
+def warner(node, period: float = 2.0) -> RateLimitedWarner:
+    """A rate-limited warning channel on a ROS node's logger (``node.get_logger()``)."""
+    logger = node.get_logger()
+    return RateLimitedWarner(lambda text: logger.warning(text), period=period)

@@ -18,7 +18,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from emg_hand_sim.common.node import declare_validated, main_for
+from emg_hand_sim.common.declare import declare_validated
+from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import output_path
 from emg_hand_sim.forearm.recording import BagWriter, RecordingError

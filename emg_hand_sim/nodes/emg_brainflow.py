@@ -15,7 +15,9 @@ from rclpy.node import Node
 
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.messages import emg_raw
-from emg_hand_sim.common.node import declare_validated, main_for, warner
+from emg_hand_sim.common.declare import declare_validated
+from emg_hand_sim.common.ratelimit import warner
+from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.devices.brainflow_board import (MICROVOLT, SYNTHETIC_BOARD, BoardConnection,
                                                   BoardFault, BoardReader, BoardSpec, Chunker)

@@ -17,7 +17,8 @@ from rclpy.serialization import deserialize_message
 
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.messages import emg_raw
-from emg_hand_sim.common.node import declare_validated, main_for, parse_wait_topics
+from emg_hand_sim.common.declare import declare_validated, parse_wait_topics
+from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.clock import ClockSteps
 from emg_hand_sim.common.stamps import sec_to_stamp, stamp_to_sec

@@ -15,8 +15,10 @@ from rclpy.node import Node
 
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.messages import emg_raw
-from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, \
-    parse_wait_topics, warner
+from emg_hand_sim.common.declare import declare_validated, parse_wait_topics
+from emg_hand_sim.common.links import linked_subscription
+from emg_hand_sim.common.ratelimit import warner
+from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.common.clock import ClockSteps

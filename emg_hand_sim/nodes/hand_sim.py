@@ -21,7 +21,10 @@ from sensor_msgs.msg import JointState
 
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.freshness import on_another_clock
-from emg_hand_sim.common.node import declare_validated, linked_subscription, main_for, warner
+from emg_hand_sim.common.declare import declare_validated
+from emg_hand_sim.common.links import linked_subscription
+from emg_hand_sim.common.ratelimit import warner
+from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.paths import output_path
 from emg_hand_sim.common.stamps import header_sec, sec_to_stamp

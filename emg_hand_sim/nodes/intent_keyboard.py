@@ -16,7 +16,8 @@ import tty
 from rclpy.node import Node
 
 from emg_hand_sim.common import qos
-from emg_hand_sim.common.node import declare_validated, main_for
+from emg_hand_sim.common.declare import declare_validated
+from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
 from emg_hand_sim.common.stamps import sec_to_stamp
 from emg_hand_sim.devices.keyboard import KeyboardIntent, key_map_text
