@@ -20,7 +20,8 @@ The graph of one digit, from its actuator to its n flexion joints::
   joint's stiffness ``k_i`` [N m/rad] about the rest angle ``theta0_i`` (below the joint's
   extension stop: the spring is pre-loaded, holding the digit open), its R element the
   joint friction ``b_i`` [N m s/rad], and the I element is the multibody the torque
-  acts on (integrated by PyBullet in the simulator, by :func:`simulate_chain` in tests).
+  acts on (integrated by the simulator's own step, :mod:`emg_hand_sim.simulator`; by
+  Bullet only under ``contact_model: bullet``; by :func:`simulate_chain` in tests).
 
 Reading the efforts off the 1-junction of joint ``i`` gives the torque on the multibody::
 
