@@ -21,7 +21,7 @@ from emg_classifier.features import NONNEGATIVE
 from emg_classifier.model import ClassifierModel, ModelFileError, ModelMismatch
 from emg_classifier.sensing import SensingVectorBuilder
 from emg_hand_sim.common import qos
-from emg_hand_sim.common.freshness import Freshness
+from emg_hand_sim.common.freshness import STALE_AFTER, Freshness
 from emg_hand_sim.common.declare import declare_validated
 from emg_hand_sim.common.links import linked_subscription
 from emg_hand_sim.common.ratelimit import warner
@@ -40,7 +40,7 @@ PARAMS = [
     Param("grasp_confirm", 8, "1", "consecutive decisions of one grasp selection needed to "
           "change the grasp", low=1, high=100),
     Param("initial_grasp", "", "", "grasp before any selection ('' none)"),
-    Param("stale_after", 0.25, "s", "a features message whose EMG window ended longer ago "
+    Param("stale_after", STALE_AFTER, "s", "a features message whose EMG window ended longer ago "
           "than this is not classified (a stalled node's backlog)", low=0.01, high=10.0),
     Param("mismatch_stop", 40, "1", "features messages in a row that do not match the model, "
           "with none matching before, after which the node stops (exit 2; 0: never)",

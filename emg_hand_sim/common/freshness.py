@@ -22,6 +22,10 @@ not acted on:
 """
 from __future__ import annotations
 
+#: [s] The default stale bound: the delay budget of a myoelectric hand (125 ms from the
+#: EMG to the actuators, Farrell and Weir 2007) twice over, so that a loaded machine's
+#: lag is not taken for a backlog (docs/controller.md).
+STALE_AFTER = 0.25
 #: [s] A stamp this far from the receiver's clock is on another clock: simulated time
 #: starts at 0, wall time is over 50 years since 1970.
 OTHER_CLOCK = 86400.0

@@ -32,7 +32,7 @@ from sensor_msgs.msg import JointState
 
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.clock import ClockWatch
-from emg_hand_sim.common.freshness import Freshness
+from emg_hand_sim.common.freshness import STALE_AFTER, Freshness
 from emg_hand_sim.common.declare import declare_validated
 from emg_hand_sim.common.links import linked_subscription
 from emg_hand_sim.common.ratelimit import warner
@@ -50,10 +50,6 @@ from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
 
 _P = ControllerParams()
-#: [s] The default stale bound: the delay budget of a myoelectric hand (125 ms from the
-#: EMG to the actuators, Farrell and Weir 2007) twice over, so that a loaded machine's
-#: lag is not taken for a backlog (docs/controller.md).
-STALE_AFTER = 0.25
 
 PARAMS = [
     Param("grasp_file", "", "", "grasp library (relative: the package's config/); empty: "
