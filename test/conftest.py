@@ -68,12 +68,14 @@ def main_job(tmp_path_factory):
 
 
 def _selects_faults(markexpr: str) -> bool:
-    """Whether ``-m markexpr`` selects a test marked ``faults`` alone (``faults`` does,
-    ``not faults`` does not)."""
+    """Whether ``-m markexpr`` is a fault suite: it selects a test marked ``faults`` alone
+    and no unmarked test (``faults`` is; ``not faults`` and ``not slow`` are not)."""
     if not markexpr:
         return False
     from _pytest.mark.expression import Expression
-    return Expression.compile(markexpr).evaluate(lambda name, **_: name == "faults")
+    expr = Expression.compile(markexpr)
+    return (expr.evaluate(lambda name, **_: name == "faults")
+            and not expr.evaluate(lambda name, **_: False))
 
 
 #: A test's result from its reports (setup, call, teardown; a file that fails to import is

@@ -47,5 +47,6 @@ def test_each_fault_test_counts_once_and_an_import_error_is_not_survived(tmp_pat
 
 
 def test_no_count_is_printed_without_the_fault_suite(tmp_path):
-    out = run_suite(tmp_path, "not faults").stdout
-    assert "faults_survived" not in out and "INTERNALERROR" not in out, out
+    for markexpr in ("not faults", "not slow"):        # the latter: make test's
+        out = run_suite(tmp_path, markexpr).stdout
+        assert "faults_survived" not in out and "INTERNALERROR" not in out, out
