@@ -267,6 +267,45 @@ def test_a_board_that_does_not_open_is_retried_until_it_streams(graph, ros_node,
     assert bf.alive()
 
 
+@pytest.mark.faults
+def test_a_board_that_stops_mid_stream_is_reopened_and_downstream_sees_it(
+        graph, ros_node, tmp_path, record_property):
+    """A playback board plays its file once and then streams nothing: the node says the
+    board stopped, reopens it, and it streams again; the features node takes the new
+    session as a gap or a new stream, flagged on its windows, never as the old one."""
+    record_property("tried", "emg_brainflow on a board that stops streaming mid-stream")
+    from brainflow.board_shim import BoardShim, BrainFlowInputParams
+    from brainflow.data_filter import DataFilter
+    from myo_hand.msg import EmgFeatures, EmgRaw
+
+    from harness import Collector, share, spin_until, wait_matched
+    path = tmp_path / "session.csv"
+    shim = BoardShim(SYNTHETIC_BOARD, BrainFlowInputParams())
+    shim.prepare_session()
+    shim.start_stream()
+    time.sleep(1.5)
+    DataFilter.write_file(shim.get_board_data(), str(path), "w")
+    shim.stop_stream()
+    shim.release_session()
+    raws = Collector(ros_node, EmgRaw, "/emg/raw")
+    feats = Collector(ros_node, EmgFeatures, "/emg/features")
+    fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
+    bf = graph.start("emg_brainflow", params={"board_id": PLAYBACK_FILE_BOARD,
+                                              "file": str(path), "reconnect_period": 0.5,
+                                              "channels": list(range(1, 9))},
+                     node_name="emg_brainflow")
+    wait_matched(ros_node, raws.sub, procs=[bf, fe])
+    spin_until(ros_node, lambda: "stopped streaming" in bf.output(), 30,
+               "the board to stop mid-stream", [bf, fe])
+    n_before = len(raws.msgs)
+    spin_until(ros_node, lambda: bf.output().count("streaming") >= 3
+               and len(raws.msgs) > n_before + 10, 30, "the reopened board's chunks", [bf, fe])
+    assert n_before > 10, n_before                 # it had streamed before it stopped
+    spin_until(ros_node, lambda: any(m.flags for m in feats.msgs), 15,
+               "a window flagged for the new session", [bf, fe])
+    assert bf.alive() and fe.alive()
+
+
 def timed_reads(seconds, rate, host_rate, delays, per_read=10):
     """Samples of a board whose crystal makes ``rate`` nominal samples a second of
     ``host_rate`` real ones, read ``per_read`` at a time, each read's host timestamp
