@@ -5,7 +5,7 @@ BOOT := tools/bootstrap.sh
 OUT ?= out/demo
 WARM := python -c "from emg_hand_sim.simulator.simulation import HandSimulation; HandSimulation().close()" > /dev/null
 
-.PHONY: demo test faults bench eval adaptation build clean
+.PHONY: demo test faults bench eval headlines adaptation build clean
 
 demo:
 	$(BOOT) python -m emg_hand_sim.system.demo --out $(OUT)
@@ -32,6 +32,11 @@ bench:
 EVAL_OUT ?= out/eval
 eval:
 	$(BOOT) tools/netns.sh python -m emg_hand_sim.evaluation.cli config/eval_grasps.yaml --out $(EVAL_OUT)
+
+# The README's headline results regenerated and compared: the grasp suites' successes
+# (tools/check_headlines.py, on Ray in a network namespace) and the re-calibration goals.
+headlines:
+	$(BOOT) sh -c 'tools/netns.sh python tools/check_headlines.py && python tools/adaptation_table.py'
 
 # The re-calibration table over the whole turn of the ring (docs/classifier.md): exits 1
 # if a goal is missed.
