@@ -109,6 +109,20 @@ class Inputs:
     digit_force: dict = field(default_factory=dict)    # actuator -> contact force [N]
     object_speed: float | None = None          # [m/s]
 
+    @classmethod
+    def of(cls, t: float, sensing, sensing_time, state_time, joint_position: dict,
+           joint_velocity: dict, digit_force: dict, object_speed) -> "Inputs":
+        """The inputs at ``t`` from the latest sensing vector ``sensing`` (anything with
+        ``hand``, ``grasp``, ``wrist_rotation`` and ``wrist_flexion``; None: none yet) and
+        the hand's latest state: how the node and the trials build them alike."""
+        return cls(t=t, hand=sensing.hand if sensing else None,
+                   grasp=sensing.grasp if sensing else "",
+                   wrist_rotation=sensing.wrist_rotation if sensing else 0.0,
+                   wrist_flexion=sensing.wrist_flexion if sensing else 0.0,
+                   sensing_time=sensing_time, state_time=state_time,
+                   joint_position=joint_position, joint_velocity=joint_velocity,
+                   digit_force=digit_force, object_speed=object_speed)
+
 
 @dataclass
 class Command:

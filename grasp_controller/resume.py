@@ -129,3 +129,60 @@ def _check(snap: Snapshot) -> None:
 def _usable_torque(value) -> bool:
     """Whether ``value`` is a torque a resumed controller may apply: a finite number >= 0."""
     return isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
+
+
+#: What the node says of each status of a resumed Hold: (warning, line).
+RESUME_LINES = {
+    "confirmed": (False, "the hand confirms the resumed Hold: holding"),
+    "dropped": (True, "the hand does not confirm the resumed Hold (no closing digit touches "
+                      "the object within {loss_time:g} s): Neutral, no torque"),
+    "released": (False, "the resumed Hold was left by the user"),
+}
+
+
+class GripKeeper:
+    """A controller's grip in its resume file: the path claimed at start-up
+    (:func:`claim`), the predecessor's grip resumed once at the first time on the clock,
+    the controller's saved on every change of state and at its state rate (not before
+    it has resumed, nor while a resumed Hold is unconfirmed: the saved grip stays the
+    predecessor's), and what became of a resumed Hold said once per change."""
+
+    def __init__(self, path: Path, timeout: float):
+        self.path, self.timeout = path, timeout       # [s] of wall clock
+        self.to_resume = timeout > 0
+        self._status_said = None
+        if self.to_resume:
+            claim(path)
+
+    def resume(self, controller, t: float, wall: float) -> tuple[bool, str] | None:
+        """Once: the saved grip handed to ``controller`` at ``t`` [s] of its clock;
+        (a warning, the line to say), None without a file."""
+        self.to_resume = False
+        try:
+            snap = load(self.path)
+        except ResumeFileError as exc:
+            return True, f"resume file ignored, starting in Neutral: {exc}"
+        if snap is None:
+            return None
+        return False, f"{controller.resume(snap, t, wall, self.timeout)} ({self.path})"
+
+    def save(self, controller, t: float, wall: float) -> str | None:
+        """Save what ``controller`` holds at ``t``, when it is due; why it could not, or
+        None."""
+        if self.timeout <= 0 or t <= 0.0 or self.to_resume \
+                or controller.resume_status == "pending":
+            return None
+        try:
+            save(self.path, controller.snapshot(t, wall))
+        except OSError as exc:
+            return f"cannot save the grip to {self.path}: {exc}"
+        return None
+
+    def status_line(self, status, loss_time: float) -> tuple[bool, str | None] | None:
+        """When a resumed Hold's ``status`` changed: (a warning, the line to say, None
+        for a status not said); None when it did not change."""
+        if status == self._status_said:
+            return None
+        self._status_said = status
+        warning, line = RESUME_LINES.get(status, (False, None))
+        return warning, line.format(loss_time=loss_time) if line else None

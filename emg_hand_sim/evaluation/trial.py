@@ -300,14 +300,9 @@ class TrialLoop:
         """The controller on its latest inputs; its command reaches the hand a transport
         delay later."""
         sv, hs = self.sensing, self.hand_state
-        inp = Inputs(t=self.sim.time, hand=sv.hand if sv else None,
-                     grasp=sv.grasp if sv else "",
-                     wrist_rotation=sv.wrist_rotation if sv else 0.0,
-                     wrist_flexion=sv.wrist_flexion if sv else 0.0,
-                     sensing_time=self.sensing_time, state_time=self.state_time,
-                     joint_position=hs.get("position", {}),
-                     joint_velocity=hs.get("velocity", {}),
-                     digit_force=hs.get("force", {}), object_speed=hs.get("speed"))
+        inp = Inputs.of(self.sim.time, sv, self.sensing_time, self.state_time,
+                        hs.get("position", {}), hs.get("velocity", {}), hs.get("force", {}),
+                        hs.get("speed"))
         cmd = self.controller.update(inp)
         d = self.spec.delays
         self.schedule(self.sim.time + d.controller + d.command, "command", cmd)

@@ -45,7 +45,8 @@ from grasp_controller.controller import ControllerParams, GraspController, Input
 from grasp_controller.feedback import (
     ObjectSpeed, contacts_fault, digit_object_forces, joint_state_fault)
 from grasp_controller.grasps import GraspLibraryError, load_grasps
-from grasp_controller.resume import ResumeFileError, claim, default_path, load, save
+from grasp_controller.inputs import InputWatch, sensing_fault
+from grasp_controller.resume import GripKeeper, ResumeFileError, default_path
 from grasp_controller.state_machine import State
 from myo_hand.msg import ActuatorCommand, Contacts, ControllerState, SensingVector
 
@@ -129,41 +130,30 @@ class GraspControllerNode(Node):
         linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, qos.LATEST)
         linked_subscription(self, PoseStamped, "object/pose", self.on_pose, qos.LATEST)
         self.timer = self.create_timer(1.0 / params["rate"], self.on_timer)
-        self.state_timer = self.create_timer(1.0 / params["state_rate"], self.publish_state)
+        self.state_timer = self.create_timer(1.0 / params["state_rate"], self.on_state_timer)
         # A watchdog on the steady clock: the timers above stop with simulated time.
         self.clock_watch = ClockWatch(params["clock_timeout"])
         self.watchdog = self.create_timer(CLOCK_WATCH_PERIOD, self.on_watchdog,
                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._restarts_said = 0
         self.last_cmd = None
-        self._missing, self._said_lost = {}, set()    # input / hand state (_say_changes)
-        self.resume_timeout = params["resume_timeout"]
-        self.resume_path = output_path(params["resume_file"], "resume_file") \
-            if params["resume_file"] else \
-            default_path(self.get_fully_qualified_name(), os.environ.get("ROS_DOMAIN_ID", ""))
-        self._to_resume = self.resume_timeout > 0
-        if self._to_resume:
-            try:
-                claim(self.resume_path)
-            except ResumeFileError as exc:
-                raise ParameterError(f"parameter 'resume_file': {exc}") from None
-        self._resume_said = None
+        self.watch = InputWatch(control)
+        path = output_path(params["resume_file"], "resume_file") if params["resume_file"] \
+            else default_path(self.get_fully_qualified_name(), os.environ.get("ROS_DOMAIN_ID", ""))
+        try:
+            self.grip = GripKeeper(path, params["resume_timeout"])
+        except ResumeFileError as exc:
+            raise ParameterError(f"parameter 'resume_file': {exc}") from None
         self.get_logger().info(f"grasps {', '.join(grasps)} from {path}")
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def on_sensing(self, msg: SensingVector) -> None:
-        values = (msg.hand, msg.wrist_rotation, msg.wrist_flexion)
-        if not all(math.isfinite(v) for v in values):
-            self.warn.warn("nan", "rejected sensing vector: NaN or infinite signal")
-            return
-        if any(abs(v) > 1.0 for v in values):
-            self.warn.warn("range", f"rejected sensing vector: signal {values} outside [-1, 1]")
-            return
-        if msg.grasp and msg.grasp not in self.ctrl.grasps:
-            self.warn.warn("grasp", f"rejected sensing vector: unknown grasp '{msg.grasp}'; "
-                           f"grasps: {', '.join(self.ctrl.grasps)}")
+        fault = sensing_fault((msg.hand, msg.wrist_rotation, msg.wrist_flexion), msg.grasp,
+                              self.ctrl.grasps)
+        if fault is not None:
+            self.warn.warn(*fault)
             return
         if not self._fresh(msg):
             return
@@ -220,17 +210,11 @@ class GraspControllerNode(Node):
         t = self.now()
         if t <= 0.0:
             return          # simulated time before the first /clock: nothing to act on
-        if self._to_resume:
-            self._resume(t)
-        sv = self.latest
-        inp = Inputs(t=t, hand=sv.hand if sv else None, grasp=sv.grasp if sv else "",
-                     wrist_rotation=sv.wrist_rotation if sv else 0.0,
-                     wrist_flexion=sv.wrist_flexion if sv else 0.0,
-                     sensing_time=self.sensing_time, state_time=self.state_time,
-                     joint_position=self.joint_pos,
-                     joint_velocity=self.joint_vel, digit_force=self.digit_force,
-                     object_speed=self.object_speed)
-        cmd = self.ctrl.update(inp)
+        if self.grip.to_resume:
+            self._say(self.grip.resume(self.ctrl, t, time.time()))
+        cmd = self.ctrl.update(Inputs.of(t, self.latest, self.sensing_time, self.state_time,
+                                         self.joint_pos, self.joint_vel, self.digit_force,
+                                         self.object_speed))
         if self.ctrl.clock_restarts != self._restarts_said:
             self._restarts_said = self.ctrl.clock_restarts
             self.get_logger().warning(
@@ -245,7 +229,7 @@ class GraspControllerNode(Node):
         if cmd.changed:
             self.get_logger().info(f"{State(self.ctrl.sm.previous).title} -> "
                                    f"{cmd.state.title} (grasp {self.ctrl.sm.grasp or '-'})")
-            self.publish_state()
+            self.on_state_timer()
 
     def _publish_command(self, cmd) -> None:
         out = ActuatorCommand()
@@ -259,33 +243,18 @@ class GraspControllerNode(Node):
         out.joint_velocities = [float(j[3]) for j in cmd.joints]
         self.cmd_pub.publish(out)
 
-    def _resume(self, t: float) -> None:
-        """Take over the predecessor's saved grip, once, at the first time on the clock."""
-        self._to_resume = False
-        try:
-            snap = load(self.resume_path)
-        except ResumeFileError as exc:
-            self.get_logger().warning(f"resume file ignored, starting in Neutral: {exc}")
-            return
-        if snap is not None:
-            said = self.ctrl.resume(snap, t, time.time(), self.resume_timeout)
-            self.get_logger().info(f"{said} ({self.resume_path})")
+    def _say(self, said) -> None:
+        """Log a (warning, line) pair of the core's, if there is a line."""
+        if said is not None and said[1]:
+            warning, line = said
+            (self.get_logger().warning if warning else self.get_logger().info)(line)
 
     def _say_resume(self) -> None:
-        """Say what became of a resumed Hold."""
-        status = self.ctrl.resume_status
-        if status == self._resume_said:
-            return
-        self._resume_said = status
-        self.publish_state()
-        if status == "confirmed":
-            self.get_logger().info("the hand confirms the resumed Hold: holding")
-        elif status == "dropped":
-            self.get_logger().warning(
-                f"the hand does not confirm the resumed Hold (no closing digit touches the "
-                f"object within {self.ctrl.params.loss_time:g} s): Neutral, no torque")
-        elif status == "released":
-            self.get_logger().info("the resumed Hold was left by the user")
+        """Say what became of a resumed Hold, its state published with each change."""
+        said = self.grip.status_line(self.ctrl.resume_status, self.ctrl.params.loss_time)
+        if said is not None:
+            self.publish_state()
+            self._say(said)
 
     def on_watchdog(self) -> None:
         """Say when the node's clock has stopped (simulated time whose source is gone) and
@@ -302,25 +271,19 @@ class GraspControllerNode(Node):
     def _say_changes(self, cmd) -> None:
         """Say when the sensing vectors or the hand's joint states stop coming (once they
         have come: rate-limited, in case they come and go), and when they come back after
-        that was said."""
-        prm = self.ctrl.params
-        for key, missing, heard, lost, back in (
-                ("input", cmd.timed_out, self.sensing_time is not None,
-                 f"no sensing vector for {prm.input_timeout:g} s: starting no new motion, "
-                 f"keeping the grip", "sensing vectors are back: resuming"),
-                ("state", cmd.state_stale, self.state_time is not None,
-                 f"no joint state from the hand for {prm.state_timeout:g} s: closing torques "
-                 f"held, no contact decided, wrist stopped",
-                 "joint states from the hand are back: resuming")):
-            if missing == self._missing.get(key):
-                continue
-            self._missing[key] = missing
-            if missing and heard:
-                if self.warn.warn(key, lost):
-                    self._said_lost.add(key)
-            elif not missing and key in self._said_lost:
-                self.get_logger().info(back)
-                self._said_lost.discard(key)
+        that was said (grasp_controller.inputs.InputWatch)."""
+        for key, edge, line in self.watch.changes(
+                {"input": cmd.timed_out, "state": cmd.state_stale},
+                {"input": self.sensing_time is not None, "state": self.state_time is not None}):
+            if edge == "back":
+                self.get_logger().info(line)
+            elif self.warn.warn(key, line):
+                self.watch.said_lost(key)
+
+    def on_state_timer(self) -> None:
+        """The state at ``state_rate`` and on every change, and the grip saved with it."""
+        self.publish_state()
+        self._save_grip()
 
     def publish_state(self) -> None:
         cmd = self.last_cmd
@@ -341,19 +304,12 @@ class GraspControllerNode(Node):
         m.hand_state_stale = bool(cmd.state_stale) if cmd and not self.clock_watch.stopped \
             else True
         self.state_pub.publish(m)
-        self._save_grip()
 
     def _save_grip(self) -> None:
-        """Save what the controller holds for a successor (not while it has not started,
-        nor while a resumed Hold is unconfirmed: the saved grip stays the predecessor's)."""
-        t = self.now()
-        if self.resume_timeout <= 0 or t <= 0.0 or self._to_resume \
-                or self.ctrl.resume_status == "pending":
-            return
-        try:
-            save(self.resume_path, self.ctrl.snapshot(t, time.time()))
-        except OSError as exc:
-            self.warn.warn("resume", f"cannot save the grip to {self.resume_path}: {exc}")
+        """Save what the controller holds for a successor (grasp_controller.resume)."""
+        fault = self.grip.save(self.ctrl, self.now(), time.time())
+        if fault is not None:
+            self.warn.warn("resume", fault)
 
 
 def main() -> None:
