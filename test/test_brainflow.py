@@ -283,11 +283,16 @@ def test_a_board_that_stops_mid_stream_is_reopened_and_downstream_sees_it(
     shim = BoardShim(SYNTHETIC_BOARD, BrainFlowInputParams())
     shim.prepare_session()
     shim.start_stream()
-    time.sleep(1.5)
+    time.sleep(3.0)
     DataFilter.write_file(shim.get_board_data(), str(path), "w")
     shim.stop_stream()
     shim.release_session()
-    raws = Collector(ros_node, EmgRaw, "/emg/raw")
+    # Transient local, as the recorder takes the stream: the chunks published before this
+    # subscription matched come too (a slow start may match after the file has played).
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    raws = Collector(ros_node, EmgRaw, "/emg/raw", QoSProfile(
+        depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL))
     feats = Collector(ros_node, EmgFeatures, "/emg/features")
     fe = graph.start("emg_features", params_files=[share("config", "emg_features.yaml")])
     bf = graph.start("emg_brainflow", params={"board_id": PLAYBACK_FILE_BOARD,
