@@ -138,10 +138,11 @@ class GraspControllerNode(Node):
         self._restarts_said = 0
         self.last_cmd = None
         self.watch = InputWatch(control)
-        path = output_path(params["resume_file"], "resume_file") if params["resume_file"] \
-            else default_path(self.get_fully_qualified_name(), os.environ.get("ROS_DOMAIN_ID", ""))
+        resume_path = output_path(params["resume_file"], "resume_file") \
+            if params["resume_file"] else \
+            default_path(self.get_fully_qualified_name(), os.environ.get("ROS_DOMAIN_ID", ""))
         try:
-            self.grip = GripKeeper(path, params["resume_timeout"])
+            self.grip = GripKeeper(resume_path, params["resume_timeout"])
         except ResumeFileError as exc:
             raise ParameterError(f"parameter 'resume_file': {exc}") from None
         self.get_logger().info(f"grasps {', '.join(grasps)} from {path}")
