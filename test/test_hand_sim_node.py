@@ -65,11 +65,20 @@ def test_hand_sim_closes_a_digit_around_an_object(graph, ros_node):
     # Building the oversized one took a while: the joint states of meanwhile come first.
     t_built = time.monotonic()
     spin_until(ros_node, lambda: time.monotonic() > t_built + 0.3, 2, "the joint states")
-    for bad in bads:
+    for bad in bads[:-1]:
         pub.publish(bad)
         t_bad = stamp(js.msgs[-1].header)
         spin_until(ros_node, lambda: stamp(js.msgs[-1].header) > t_bad + 0.05, 10,
                    "50 ms of simulated time", [sim])
+    # The oversized one takes a while to arrive, and the node keeps only the newest
+    # command: it goes out once the warnings' rate limit (2 s) has passed since the last
+    # of its kind, so that its own warning says it was taken.
+    said = "array lengths do not match"
+    t_last = time.monotonic()
+    spin_until(ros_node, lambda: time.monotonic() > t_last + 2.2, 4, "the rate limit", [sim])
+    pub.publish(bads[-1])
+    spin_until(ros_node, lambda: sim.output().count(said) >= 2, 20,
+               "the oversized command taken", [sim])
     still = dict(zip(js.msgs[-1].name, js.msgs[-1].position))
     assert max(abs(still[j]) for j in ("index_mcp_flex", "wrist_rotation",
                                        "thumb_cmc_abd")) < 0.01, still
