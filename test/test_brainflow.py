@@ -234,14 +234,25 @@ def test_an_unknown_board_or_a_playback_without_file_stops_the_node_with_exit_2(
         assert ("board_id" in out or "'file'" in out) and "Traceback" not in out, out
 
 
+def write_board_file(path, seconds: float) -> None:
+    """A file of ``seconds`` of BrainFlow's synthetic board, as its playback board reads."""
+    from brainflow.board_shim import BoardShim, BrainFlowInputParams
+    from brainflow.data_filter import DataFilter
+    shim = BoardShim(SYNTHETIC_BOARD, BrainFlowInputParams())
+    shim.prepare_session()
+    shim.start_stream()
+    time.sleep(seconds)
+    DataFilter.write_file(shim.get_board_data(), str(path), "w")
+    shim.stop_stream()
+    shim.release_session()
+
+
 @pytest.mark.faults
 def test_a_board_that_does_not_open_is_retried_until_it_streams(graph, ros_node, tmp_path,
                                                                 record_property):
     """A playback board whose file is not there yet: the node says so (rate-limited), keeps
     running and trying, and streams once the file appears."""
     record_property("tried", "emg_brainflow on a board that does not open, then does")
-    from brainflow.board_shim import BoardShim, BrainFlowInputParams
-    from brainflow.data_filter import DataFilter
     from myo_hand.msg import EmgRaw
 
     from harness import Collector, spin_until, wait_matched
@@ -256,13 +267,7 @@ def test_a_board_that_does_not_open_is_retried_until_it_streams(graph, ros_node,
     spin_until(ros_node, lambda: time.monotonic() > t_end, 5, "3 s more", [bf])
     assert bf.alive() and not raws.msgs
     assert bf.output().count("did not open") <= 3        # said, not every 0.5 s
-    shim = BoardShim(SYNTHETIC_BOARD, BrainFlowInputParams())
-    shim.prepare_session()
-    shim.start_stream()
-    time.sleep(1.0)
-    DataFilter.write_file(shim.get_board_data(), str(path), "w")
-    shim.stop_stream()
-    shim.release_session()
+    write_board_file(path, 1.0)
     spin_until(ros_node, lambda: len(raws.msgs) >= 20, 20, "chunks from the board", [bf])
     assert bf.alive()
 
@@ -274,19 +279,11 @@ def test_a_board_that_stops_mid_stream_is_reopened_and_downstream_sees_it(
     board stopped, reopens it, and it streams again; the features node takes the new
     session as a gap or a new stream, flagged on its windows, never as the old one."""
     record_property("tried", "emg_brainflow on a board that stops streaming mid-stream")
-    from brainflow.board_shim import BoardShim, BrainFlowInputParams
-    from brainflow.data_filter import DataFilter
     from myo_hand.msg import EmgFeatures, EmgRaw
 
     from harness import Collector, share, spin_until, wait_matched
     path = tmp_path / "session.csv"
-    shim = BoardShim(SYNTHETIC_BOARD, BrainFlowInputParams())
-    shim.prepare_session()
-    shim.start_stream()
-    time.sleep(3.0)
-    DataFilter.write_file(shim.get_board_data(), str(path), "w")
-    shim.stop_stream()
-    shim.release_session()
+    write_board_file(path, 3.0)
     # Transient local, as the recorder takes the stream: the chunks published before this
     # subscription matched come too (a slow start may match after the file has played).
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
