@@ -55,6 +55,15 @@ def test_what_is_said_the_other_clock_once_and_nothing_of_the_fresh():
     assert "old by its EMG" in f.report(f.judge(7.0, 10.0), "window")   # each time
 
 
+def test_taking_a_message_says_why_not_and_whether_the_stale_flag_changed():
+    f, said = Freshness(0.25), []
+    assert f.take(9.9, 10.0, "window", lambda k, t: said.append(k)) and not f.changed
+    assert not f.take(7.0, 10.0, "window", lambda k, t: said.append(k)) and f.changed
+    assert not f.take(7.5, 10.0, "window", lambda k, t: said.append(k)) and not f.changed
+    assert f.take(9.95, 10.0, "window", lambda k, t: said.append(k)) and f.changed
+    assert said == [STALE, STALE]
+
+
 @pytest.mark.parametrize("bound", [0.0, -1.0, float("nan")])
 def test_a_bound_that_is_not_positive_is_refused(bound):
     with pytest.raises(ValueError):

@@ -125,15 +125,12 @@ class EmgClassifierNode(Node):
         """Whether the window's EMG is recent enough to decide on; said when not. The
         first fresh window after stale ones votes afresh: no decision of the backlog
         carries into the user's present ones."""
-        was_stale = self.freshness.stale
-        verdict = self.freshness.judge(header_sec(msg.header), self.now())
-        said = self.freshness.report(verdict, "features window")
-        if said:
-            self.warn.warn(verdict, said)
-        if was_stale and not self.freshness.stale:
+        fresh = self.freshness.take(header_sec(msg.header), self.now(), "features window",
+                                    self.warn.warn)
+        if fresh and self.freshness.changed:
             self.builder.forget_votes()
             self.get_logger().info("features windows are fresh again: deciding afresh")
-        return not self.freshness.stale
+        return fresh
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9

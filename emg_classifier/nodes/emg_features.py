@@ -99,14 +99,14 @@ class EmgFeaturesNode(Node):
 
     def on_raw(self, msg: EmgRaw) -> None:
         t_start = time.perf_counter()
+        restarts = self.pipeline.guard.restarts     # a take-over of the owner is one
+        if not self._owned(msg.source):
+            return
         self.chunks_in += 1
         if self.first_sequence is None:
             self.first_sequence = msg.sequence
         self.last_sequence = msg.sequence
         first = self.pipeline.stream is None
-        restarts = self.pipeline.guard.restarts
-        if not self._owned(msg.source):
-            return
         try:
             windows = self.pipeline.process(
                 msg.sample_rate, msg.channel_names, msg.num_samples,

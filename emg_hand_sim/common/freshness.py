@@ -49,6 +49,7 @@ class Freshness:
         self.stale = False          # the last message judged was not fresh
         self.age = 0.0              # [s] the last message's age
         self.rejected = 0           # messages not fresh, in all
+        self.changed = False        # the last message judged changed ``stale``
         self._other_said = False
 
     def judge(self, stamp: float, now: float) -> str:
@@ -68,6 +69,18 @@ class Freshness:
         self.stale = verdict != FRESH
         self.rejected += self.stale
         return verdict
+
+    def take(self, stamp: float, now: float, what: str, say) -> bool:
+        """Judge a message ``what`` (:meth:`judge`), say why it is not acted on through
+        ``say(verdict, line)`` when :meth:`report` has a line, and return whether it is
+        fresh; ``changed`` says whether ``stale`` changed with it."""
+        was_stale = self.stale
+        verdict = self.judge(stamp, now)
+        said = self.report(verdict, what)
+        if said:
+            say(verdict, said)
+        self.changed = self.stale != was_stale
+        return not self.stale
 
     def report(self, verdict: str, what: str) -> str | None:
         """What to say of a message ``what`` judged ``verdict``: nothing when it is fresh

@@ -167,14 +167,11 @@ class GraspControllerNode(Node):
     def _fresh(self, msg: SensingVector) -> bool:
         """Whether the sensing vector's EMG is recent enough to act on; said when not
         (rate-limited; a vector on another clock once)."""
-        was_stale = self.freshness.stale
-        verdict = self.freshness.judge(header_sec(msg.header), self.now())
-        said = self.freshness.report(verdict, "sensing vector")
-        if said:
-            self.warn.warn(verdict, said)
-        if self.freshness.stale != was_stale:
+        fresh = self.freshness.take(header_sec(msg.header), self.now(), "sensing vector",
+                                    self.warn.warn)
+        if self.freshness.changed:
             self.publish_state()
-        return not self.freshness.stale
+        return fresh
 
     def on_joints(self, msg: JointState) -> None:
         if len(msg.position) != len(msg.name):
