@@ -9,7 +9,9 @@ import numba
 
 #: The decorator of a kernel.
 kernel = numba.njit(cache=True, error_model="numpy")
-#: The decorator of a small kernel inlined into its callers.
+#: The decorator of a kernel inlined into its callers (in numba's IR): a small helper, or
+#: one of the simulator step's stages, which take records
+#: (:mod:`emg_hand_sim.simulator.step`).
 inline_kernel = numba.njit(cache=True, error_model="numpy", inline="always")
 
 

@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from emg_hand_sim.common import jit
-from emg_hand_sim.common.jit import kernel
+from emg_hand_sim.common.jit import inline_kernel, kernel
 from emg_hand_sim.hand import bond_graph
 from emg_hand_sim.hand.bond_graph import JOINT_STOP, one_junction_torque, stop_element
 from emg_hand_sim.simulator import tree_ldl
@@ -169,7 +169,7 @@ class JointActuation:
             d.s_speed[s] = velocity
 
 
-@kernel
+@inline_kernel
 def joint_step(act, ad, chain, data, external):
     """The joints' implicit step (:class:`JointActuation`) as machine code: returns the
     velocity change Δw over the step at the joints' state and mass matrix in ``data``
@@ -193,23 +193,25 @@ def joint_step(act, ad, chain, data, external):
     # The stops: their end (the range's bound), stiffness and damping; acting or not. The
     # servos: saturated at +-1 times their limit, or 0.
     stops = (np.zeros(nf), np.zeros(nf), np.zeros(nf))
+    ranges = (act.lower, act.upper, act.stop)
     acting = np.zeros(nf, dtype=np.bool_)
     for m in range(nf):
-        acting[m] = _engage(act, theta[m] + h * omega[m], m, stops)
+        acting[m] = _engage(ranges, theta[m] + h * omega[m], m, stops)
     saturated = np.zeros(ns)
     e, d, tau_s = np.empty(n), np.empty(n), np.zeros(ns)
     dw, dw_servo = np.zeros(n), v_goal - vel[s_joints]
+    joints, servos = act.joints, (s_joints, act.s_limit)
+    parent, system = chain.joint_parent, ad.system
     for _ in range(nf + ns + 1):
-        _elements(act, base, acting, theta, omega, stops, saturated, e, d)
-        _solve(act, M, chain.joint_parent, e, d, external, saturated, dw_servo, ad.system,
-               dw)
+        _elements(joints, servos, h, base, acting, theta, omega, stops, saturated, e, d)
+        _solve(s_joints, h, M, parent, e, d, external, saturated, dw_servo, system, dw)
         for s in range(ns):       # what each servo's row of M needs: M dw / h = tau + G
             j = s_joints[s]
             row = 0.0
             for a in range(n):
                 row += M[j, a] * dw[a]
             tau_s[s] = row / h - external[j]
-        changed = _update_acting(act, theta, omega, dw[act.joints], stops, acting)
+        changed = _update_acting(ranges, h, theta, omega, dw[joints], stops, acting)
         if not (_update_saturated(tau_s, act.s_limit, v_goal, vel[s_joints] + dw[s_joints],
                                   saturated) or changed):
             break
@@ -217,7 +219,7 @@ def joint_step(act, ad, chain, data, external):
     return dw
 
 
-@kernel
+@inline_kernel
 def _bond_graph_elements(act, tau_a, pos, vel):
     """Each joint's 1-junction effort and damping b + h k, without its stop (0 on the
     servos' joints)."""
@@ -232,7 +234,7 @@ def _bond_graph_elements(act, tau_a, pos, vel):
     return e_base, d_base
 
 
-@kernel
+@inline_kernel
 def _efforts(act, ad, base, e, d, dw, tau_s, saturated):
     """The step's torques and efforts into ``ad`` (:func:`joint_step`), and which servos
     held."""
@@ -270,13 +272,14 @@ def drive_power(act, tau_a, vel):
 
 
 @kernel
-def _solve(act, mass_matrix, parent, e, d, external, saturated, dw_servo, system, dw):
+def _solve(s_joints, h, mass_matrix, parent, e, d, external, saturated, dw_servo, system,
+           dw):
     """The step's velocity change into ``dw``: ``(M + h D) dw = h (E + G)``, with every
     servo that holds (not saturated) held to its constraint ``dw = dw_servo``: its row and
     column leave the system (its column times its known dw moves to the right-hand
     side), which keeps the system symmetric and as sparse as the hand's tree, solved by
     its LTDL factorisation (:mod:`~emg_hand_sim.simulator.tree_ldl`) in ``system``."""
-    n, h, s_joints = e.size, act.h, act.s_joints
+    n = e.size
     for a in range(n):
         dw[a] = h * (e[a] + external[a])
         for b in range(a + 1):
@@ -312,29 +315,34 @@ def servo_velocity(mode, target, speed, lower, upper, q):
 
 
 @kernel
-def _elements(act, base, acting, theta, omega, stops, saturated, e, d):
+def _elements(joints, servos, h, base, acting, theta, omega, stops, saturated, e, d):
     """Every joint's effort E and damping D into ``e`` and ``d``: the bond graphs'
-    (``base``), the stops that act added to their joints, a saturated servo's limit in
-    place of its damper."""
-    (e_base, d_base), (bound, k_stop, b_stop), h = base, stops, act.h
+    (``base``), the stops that act added to their joints (flexion row m's joint
+    ``joints[m]``), a saturated servo's limit in place of its damper (``servos``: each
+    servo's joint and torque limit)."""
+    (e_base, d_base), (bound, k_stop, b_stop), (s_joints, s_limit) = base, stops, servos
     e[:] = e_base
     d[:] = d_base
-    for m in range(act.joints.size):
+    for m in range(joints.size):
         if acting[m]:
-            j = act.joints[m]
+            j = joints[m]
             e[j] -= k_stop[m] * (theta[m] + h * omega[m] - bound[m]) + b_stop[m] * omega[m]
             d[j] += b_stop[m] + h * k_stop[m]
-    for s in range(act.s_joints.size):
+    for s in range(s_joints.size):
         if saturated[s] != 0.0:
-            j = act.s_joints[s]
-            e[j], d[j] = saturated[s] * act.s_limit[s], 0.0
+            j = s_joints[s]
+            e[j], d[j] = saturated[s] * s_limit[s], 0.0
 
 
 @kernel
-def _engage(act, theta, m, stops):
+def _engage(ranges, theta, m, stops):
     """Whether flexion row ``m``'s joint at ``theta`` is beyond its range; if so its stop's
-    bound, stiffness and damping into row ``m`` of ``stops``."""
-    pen, ks, bs = stop_element(theta, act.lower[m], act.upper[m], *act.stop)
+    bound, stiffness and damping into row ``m`` of ``stops``. ``ranges``: the rows'
+    lower and upper bounds and the stops' constants (the actuation model's ``lower``,
+    ``upper`` and ``stop``: a record passed to a kernel costs a reference count on each of
+    its arrays, and this runs for every row at every pass of the active set)."""
+    lower, upper, stop = ranges
+    pen, ks, bs = stop_element(theta, lower[m], upper[m], *stop)
     if pen == 0.0:
         return False
     bound, k_stop, b_stop = stops
@@ -343,19 +351,19 @@ def _engage(act, theta, m, stops):
 
 
 @kernel
-def _update_acting(act, theta, omega, dw, stops, acting):
+def _update_acting(ranges, h, theta, omega, dw, stops, acting):
     """After a solve: a stop that pulls is released, a joint that ends the step beyond its
-    range gets its stop; whether anything changed."""
-    (bound, k_stop, b_stop), h, changed = stops, act.h, False
+    range gets its stop (``ranges`` as :func:`_engage`); whether anything changed."""
+    (bound, k_stop, b_stop), (lower, upper, _), changed = stops, ranges, False
     for m in range(theta.size):
         w_end = omega[m] + dw[m]
         if acting[m]:
             push = -k_stop[m] * (theta[m] + h * w_end - bound[m]) - b_stop[m] * w_end
-            middle = 0.5 * (act.lower[m] + act.upper[m])
+            middle = 0.5 * (lower[m] + upper[m])
             if push * (bound[m] - middle) > 0.0:          # towards the bound
                 acting[m] = False
                 changed = True
-        elif _engage(act, theta[m] + h * w_end, m, stops):
+        elif _engage(ranges, theta[m] + h * w_end, m, stops):
             acting[m] = True
             changed = True
     return changed

@@ -5,8 +5,9 @@ in a buffer allocated once (MuJoCo's ``mjModel`` and ``mjData``, Pinocchio's ``M
 ``Data``). The base (the forearm the hand is mounted on) moves as the arm carries it: its
 pose, velocity and acceleration in the world are part of the data, set before each step
 (:func:`set_base`), and the dynamics take them as a moving base's (its acceleration and
-velocity in the joints' equations). The compiled kernels take these records whole (numba
-reads a named tuple's fields as fast as separate arguments).
+velocity in the joints' equations). The step's stages take these records whole, inlined
+into the step's one compiled call; the kernels they call take the arrays they read
+(:mod:`~emg_hand_sim.simulator.step` says why).
 
 The chain is read from Bullet by :func:`chain_of`: each link's parent, its joint's frame in
 the parent's frame, axis and type, its mass, centre of mass and principal inertia (the

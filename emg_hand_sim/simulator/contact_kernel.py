@@ -34,7 +34,7 @@ from typing import NamedTuple
 import numpy as np
 
 from emg_hand_sim.common import jit
-from emg_hand_sim.common.jit import kernel
+from emg_hand_sim.common.jit import inline_kernel, kernel
 from emg_hand_sim.simulator import closest_points, contact_model, maths
 from emg_hand_sim.simulator.closest_points import (box_contact, ellipsoid_matrix, pair_solve,
                                                    quad)
@@ -107,10 +107,11 @@ def _velocity_at(links, li, p, out):
 
 
 @kernel
-def _mobility(links, cm, J, s, p):
+def _mobility(links, segments, J, s, p):
     """Sum over the joints between segment s and the palm of lever^2 / J: the inverse of
-    the effective mass at its point p."""
-    chain, seg_links, inv_m = cm.chain, cm.seg_links, 0.0
+    the effective mass at its point p; ``segments``: the contact model's ``(chain,
+    seg_links)``."""
+    (chain, seg_links), inv_m = segments, 0.0
     for k in range(chain.shape[1]):
         jk = chain[s, k, 0]
         if jk < 0:
@@ -148,13 +149,16 @@ def relative_velocity(links, seg_links, obj, i, j, pa, pb, v):
 
 
 @kernel
-def pair_mobility(links, cm, J, obj, i, j, pa, pb, n):
+def pair_mobility(links, segments, J, obj, i, j, pa, pb, n):
     """1 / m of the pair: both segments' mobilities, or the segment's and the object's
     (its translation and, conservatively, its rotation about its least principal
-    moment), or the segment's alone against the table."""
-    inv_m = _mobility(links, cm, J, i, pa)
+    moment), or the segment's alone against the table. ``segments``: the contact model's
+    ``(chain, seg_links)``, the arrays a pair's mobility reads (a record passed to a
+    kernel costs a reference count on each of its arrays, and this runs for every
+    contact)."""
+    inv_m = _mobility(links, segments, J, i, pa)
     if j >= 0:
-        inv_m += _mobility(links, cm, J, j, pb)
+        inv_m += _mobility(links, segments, J, j, pb)
     elif j == OBJECT and obj[OBJ_MASS] > 0:
         r0, r1, r2 = pb[0] - obj[OBJ_POS], pb[1] - obj[OBJ_POS + 1], pb[2] - obj[OBJ_POS + 2]
         x0, x1, x2 = r1 * n[2] - r2 * n[1], r2 * n[0] - r0 * n[2], r0 * n[1] - r1 * n[0]
@@ -195,18 +199,27 @@ def force_on_b(v, n, fn, inv_m, prm, f):
     f[2] = fn * n[2] + gf * t2
 
 
+@inline_kernel
+def force_model(cm):
+    """What a contact's force reads of the contact model ``cm`` (:func:`_force`)."""
+    return (cm.chain, cm.seg_links), cm.prm
+
+
 @kernel
-def _force(links, cm, J, obj, i, j, pa, pb, n, delta, count, rows):
+def _force(links, model, J, obj, i, j, pa, pb, n, delta, count, rows):
     """The force of the contact (i, j; j a segment,
     :data:`~emg_hand_sim.simulator.contact_model.OBJECT` or ``TABLE``) into row ``count`` of the
     :class:`ContactRows`; returns the new count (unchanged if the contact pushes with no
-    force). The relative velocity and the force go straight into the row's (unused)
-    slots."""
+    force). ``model``: the contact model's ``((chain, seg_links), prm)``, all a contact's
+    force reads of it (this runs for every contact, and a record passed to a kernel is
+    copied and reference-counted array by array). The relative velocity and the force go
+    straight into the row's (unused) slots."""
+    segments, prm = model
     out_ij, out_vec, out_s = rows
     v, f = out_vec[count, 3], out_vec[count, 2]
-    relative_velocity(links, cm.seg_links, obj, i, j, pa, pb, v)
-    inv_m = pair_mobility(links, cm, J, obj, i, j, pa, pb, n)
-    fn = _contact_force(v, n, delta, inv_m, cm.prm, f)
+    relative_velocity(links, segments[1], obj, i, j, pa, pb, v)
+    inv_m = pair_mobility(links, segments, J, obj, i, j, pa, pb, n)
+    fn = _contact_force(v, n, delta, inv_m, prm, f)
     if fn <= 0:
         return count
     out_ij[count, 0] = i
@@ -233,7 +246,7 @@ def find_contacts(cm, obj, tracked, J, rows, links):
     return find_contacts_in_frames(cm, obj, tracked, J, rows, links, Rl)
 
 
-@kernel
+@inline_kernel
 def find_contacts_in_frames(cm, obj, tracked, J, rows, links, Rl):
     """:func:`find_contacts` with every link frame's rotation ``Rl`` (L, 3, 3) given (the
     orientation columns of ``links`` are not read)."""
@@ -246,7 +259,7 @@ def find_contacts_in_frames(cm, obj, tracked, J, rows, links, Rl):
     return _digit_contacts(links, cm, obj, tracked, J, centres, Ms, rows, count)
 
 
-@kernel
+@inline_kernel
 def _segment_ellipsoids(links, cm, Rl):
     """Every segment's ellipsoid: its centre (S, 3) and R diag(r^2) R^T (S, 3, 3)."""
     seg_links, seg_radii = cm.seg_links, cm.seg_radii
@@ -263,11 +276,11 @@ def _segment_ellipsoids(links, cm, Rl):
     return centres, Ms
 
 
-@kernel
+@inline_kernel
 def _object_contacts(links, cm, obj, tracked, J, centres, Ms, rows, count):
     """Every segment within reach against the object (a box's faces, or a tracked
     sphere), their forces from row ``count``; returns the new count."""
-    obj_u, obj_has, prm = tracked.obj_u, tracked.obj_has, cm.prm
+    obj_u, obj_has, prm, model = tracked.obj_u, tracked.obj_has, cm.prm, force_model(cm)
     pa, pb, n = np.empty(3), np.empty(3), np.empty(3)
     opos = obj[OBJ_POS:OBJ_POS + 3]
     Ro = np.empty((3, 3))
@@ -289,15 +302,15 @@ def _object_contacts(links, cm, obj, tracked, J, centres, Ms, rows, count):
             obj_has[s] = True
             n[:] = obj_u[s]
         if delta < 0:
-            count = _force(links, cm, J, obj, s, -1, pa, pb, n, delta, count, rows)
+            count = _force(links, model, J, obj, s, -1, pa, pb, n, delta, count, rows)
     return count
 
 
-@kernel
+@inline_kernel
 def _table_contacts(links, cm, obj, J, centres, Ms, rows, count):
     """Every segment whose ellipsoid reaches below the table's top within its edges
     (module docstring), their forces from row ``count``; returns the new count."""
-    table = cm.table
+    table, model = cm.table, force_model(cm)
     pa, pb, n = np.empty(3), np.empty(3), np.empty(3)
     n[0], n[1], n[2] = 0.0, 0.0, -1.0                # from the segment into the table
     for s in range(cm.seg_links.shape[0]):
@@ -311,23 +324,26 @@ def _table_contacts(links, cm, obj, J, centres, Ms, rows, count):
                 and table[TABLE_Y_MIN] <= pa[1] <= table[TABLE_Y_MAX]):
             continue
         pb[0], pb[1], pb[2] = pa[0], pa[1], table[TABLE_TOP]
-        count = _force(links, cm, J, obj, s, TABLE, pa, pb, n, delta, count, rows)
+        count = _force(links, model, J, obj, s, TABLE, pa, pb, n, delta, count, rows)
     return count
 
 
-@kernel
+@inline_kernel
 def _digit_contacts(links, cm, obj, tracked, J, centres, Ms, rows, count):
     """Self contact between digits, skipped while the lower bound of Δ along the line of
     centres (|d| - sqrt(u M_i u) - sqrt(u M_j u)) is at least PAIR_REACH; forces from row
     ``count``; returns the new count."""
     pair_u, pair_has, pair_active = tracked.pair_u, tracked.pair_has, tracked.pair_active
+    pair_i, pair_j, pair_bound, search = cm.pair_i, cm.pair_j, cm.pair_bound, cm.search
+    model = force_model(cm)
+    tol, max_iter = cm.prm[PRM_TOL], int(cm.prm[PRM_MAX_ITER])
     pa, pb, n, d = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    for q in range(cm.pair_i.shape[0]):
-        i, j = cm.pair_i[q], cm.pair_j[q]
+    for q in range(pair_i.shape[0]):
+        i, j = pair_i[q], pair_j[q]
         for a in range(3):
             d[a] = centres[j, a] - centres[i, a]
         dn = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-        lb = dn - cm.pair_bound[q]
+        lb = dn - pair_bound[q]
         if lb < PAIR_REACH:
             d /= dn
             lb = dn - math.sqrt(quad(Ms[i], d)) - math.sqrt(quad(Ms[j], d))
@@ -337,11 +353,11 @@ def _digit_contacts(links, cm, obj, tracked, J, centres, Ms, rows, count):
             continue
         pair_active[q] = True
         delta = pair_solve(centres[i], Ms[i], centres[j], Ms[j], pair_u[q], pair_has[q],
-                           cm.search, cm.prm[PRM_TOL], int(cm.prm[PRM_MAX_ITER]), pa, pb)
+                           search, tol, max_iter, pa, pb)
         pair_has[q] = True
         if delta < 0:
             n[:] = pair_u[q]
-            count = _force(links, cm, J, obj, i, j, pa, pb, n, delta, count, rows)
+            count = _force(links, model, J, obj, i, j, pa, pb, n, delta, count, rows)
     return count
 
 

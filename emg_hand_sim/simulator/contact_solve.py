@@ -23,23 +23,28 @@ from __future__ import annotations
 import numpy as np
 
 from emg_hand_sim.common import jit
-from emg_hand_sim.common.jit import kernel
+from emg_hand_sim.common.jit import inline_kernel, kernel
 from emg_hand_sim.simulator import contact_kernel as ck
 from emg_hand_sim.simulator import contact_model, maths, rigid_body_dynamics, tree_ldl
 from emg_hand_sim.simulator.contact_model import OBJECT
 from emg_hand_sim.simulator.maths import quat_to_matrix
-from emg_hand_sim.simulator.rigid_body_dynamics import add_scaled_generalised_force
+from emg_hand_sim.simulator.rigid_body_dynamics import add_scaled_generalised_force, lever_tree
 from emg_hand_sim.simulator.object_body import BODY_INERTIA, BODY_LOAD, BODY_MASS
 
 
 @kernel
-def _lever(chain, data, seg_links, ij, row, s_joints, held, g):
+def _lever(tree, seg_links, ij, row, s_joints, held, g):
     """A contact's lever on the joints into ``g`` (zeroed first): the joints' torques of
-    a unit normal pair, +n on b at its point and -n on a at its; 0 on held servos."""
+    a unit normal pair, +n on b at its point and -n on a at its; 0 on held servos.
+    ``tree``: the chain's parent, dof and axis and the links' R and origin
+    (:func:`~emg_hand_sim.simulator.rigid_body_dynamics.add_scaled_generalised_force`)."""
+    parent, dof, axis, R, origin = tree
     g[:] = 0.0
-    add_scaled_generalised_force(chain, data, seg_links[ij[0]], row[0], row[2], -1.0, g)
+    add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[0]], row[0],
+                                 row[2], -1.0, g)
     if ij[1] >= 0:
-        add_scaled_generalised_force(chain, data, seg_links[ij[1]], row[1], row[2], 1.0, g)
+        add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[1]], row[1],
+                                     row[2], 1.0, g)
     for s in range(s_joints.size):
         if held[s] != 0.0:
             g[s_joints[s]] = 0.0
@@ -154,16 +159,17 @@ def _active_set_solve(A, d, rhs, F):
 
 
 @kernel
-def _friction(links, cm, J, obj, ij, vec, a, v, fn):
+def _friction(links, segments, prm, J, obj, ij, vec, a, v, fn):
     """Contact a's force on b with the normal force ``fn`` and its friction
     (:func:`~emg_hand_sim.simulator.contact_kernel.force_on_b`; ``v`` the velocity of b's
-    point relative to a's), into ``vec[a, 3]``."""
+    point relative to a's), into ``vec[a, 3]``; ``segments``: the contact model's
+    ``(chain, seg_links)``."""
     i, j = ij[a, 0], ij[a, 1]
-    inv_m = ck.pair_mobility(links, cm, J, obj, i, j, vec[a, 0], vec[a, 1], vec[a, 2])
-    ck.force_on_b(v, vec[a, 2], fn, inv_m, cm.prm, vec[a, 3])
+    inv_m = ck.pair_mobility(links, segments, J, obj, i, j, vec[a, 0], vec[a, 1], vec[a, 2])
+    ck.force_on_b(v, vec[a, 2], fn, inv_m, prm, vec[a, 3])
 
 
-@kernel
+@inline_kernel
 def resolve_normal_forces(chain, data, cm, obj, dynamics, s_joints, ad, dw_free, n, rows):
     """The normal forces of the first ``n`` contact rows (``rows``, as
     :func:`~emg_hand_sim.simulator.contact_kernel.find_contacts` leaves them) solved
@@ -178,20 +184,22 @@ def resolve_normal_forces(chain, data, cm, obj, dynamics, s_joints, ad, dw_free,
         return 0
     ij, vec, s = rows
     links, J, prm, seg_links = data.rows, data.J, cm.prm, cm.seg_links
+    system, held, joint_parent, gravity = ad.system, ad.held, chain.joint_parent, chain.gravity
+    tree = lever_tree(chain, data)
     h, k = prm[ck.PRM_H], prm[ck.PRM_STIFFNESS]
     d = prm[ck.PRM_DAMPING] + h * k
     g, x = np.empty((n, dw_free.size)), np.empty((n, dw_free.size))
     rhs, vel = np.empty(n), np.empty((n, 3))
     for a in range(n):
-        _lever(chain, data, seg_links, ij[a], vec[a], s_joints, ad.held, g[a])
+        _lever(tree, seg_links, ij[a], vec[a], s_joints, held, g[a])
         x[a] = g[a]
-        tree_ldl.solve_factored(ad.system, chain.joint_parent, x[a])
+        tree_ldl.solve_factored(system, joint_parent, x[a])
         v = vel[a]
         ck.relative_velocity(links, seg_links, obj, ij[a, 0], ij[a, 1], vec[a, 0], vec[a, 1],
                              v)
         v_free = vec[a, 2, 0] * v[0] + vec[a, 2, 1] * v[1] + vec[a, 2, 2] * v[2] \
             + np.dot(g[a], dw_free) \
-            + _object_free_change(obj, dynamics, chain.gravity, h, ij, vec, a)
+            + _object_free_change(obj, dynamics, gravity, h, ij, vec, a)
         rhs[a] = -k * s[a, 0] - d * v_free
     on, w = np.empty(n, dtype=np.bool_), np.empty((n, 3))
     _object_arms(obj, dynamics, ij, vec, n, on, w)
@@ -199,14 +207,14 @@ def resolve_normal_forces(chain, data, cm, obj, dynamics, s_joints, ad, dw_free,
     _mobility_matrix(g, x, vec, dynamics, on, w, h, A)
     F = np.empty(n)
     _active_set_solve(A, d, rhs, F)
-    count = 0
+    count, segments = 0, (cm.chain, seg_links)
     for a in range(n):
         if F[a] <= 0.0:
             continue
         ij[count, :] = ij[a, :]
         vec[count, :, :] = vec[a, :, :]
         s[count, 0], s[count, 1] = s[a, 0], F[a]
-        _friction(links, cm, J, obj, ij, vec, count, vel[a], F[a])
+        _friction(links, segments, prm, J, obj, ij, vec, count, vel[a], F[a])
         count += 1
     return count
 

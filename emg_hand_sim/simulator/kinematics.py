@@ -11,25 +11,23 @@ from __future__ import annotations
 import numpy as np
 
 from emg_hand_sim.common import jit
-from emg_hand_sim.common.jit import kernel
+from emg_hand_sim.common.jit import inline_kernel, kernel
 from emg_hand_sim.simulator import maths
 from emg_hand_sim.simulator.maths import axis_rotation, cross, matmul, matrix_to_quat, matvec
 
 
-@kernel
+@inline_kernel
 def frames(chain, data):
     """Every link's frame (``data.R``, ``data.origin``), angular velocity ``data.w`` and
     frame-origin velocity ``data.v`` at the joints' state ``data.q``, ``data.qd`` and the
     base's (``data.base_*``)."""
     R, origin, w, v, q, qd = data.R, data.origin, data.w, data.v, data.q, data.qd
-    rot, Rj = np.empty((3, 3)), np.empty((3, 3))
+    rot, Rj, Rp = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     t, arm, wv, z = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    op, wp, vp = np.empty(3), np.empty(3), np.empty(3)
+    base = (data.base_rot, data.base_pos, data.base_w, data.base_v)
     for link in range(chain.parent.size):
-        p = chain.parent[link]
-        Rp = data.base_rot if p < 0 else R[p]
-        op = data.base_pos if p < 0 else origin[p]
-        wp = data.base_w if p < 0 else w[p]
-        vp = data.base_v if p < 0 else v[p]
+        parent_frame(base, R, origin, w, v, chain.parent[link], Rp, op, wp, vp)
         matmul(Rp, chain.joint_rot[link], Rj)
         matvec(Rp, chain.joint_pos[link], t)
         for i in range(3):
@@ -53,6 +51,21 @@ def frames(chain, data):
 
 
 @kernel
+def parent_frame(base, R, origin, w, v, p, Rp, op, wp, vp):
+    """Link ``p``'s frame rotation, origin, angular velocity and origin velocity, or for -1
+    the base's (``base``: its rotation, origin, angular and linear velocity), copied into
+    ``Rp``, ``op``, ``wp``, ``vp``: a copy rather than a view that is one array or another,
+    which numba reference-counts at every link."""
+    base_rot, base_pos, base_w, base_v = base
+    for i in range(3):
+        op[i] = base_pos[i] if p < 0 else origin[p, i]
+        wp[i] = base_w[i] if p < 0 else w[p, i]
+        vp[i] = base_v[i] if p < 0 else v[p, i]
+        for j in range(3):
+            Rp[i, j] = base_rot[i, j] if p < 0 else R[p, i, j]
+
+
+@inline_kernel
 def link_rows(chain, data, orientation=True):
     """The links' frames (:func:`frames`) and their rows of ``getLinkStates``
     (:data:`~emg_hand_sim.simulator.chain.LINK_ROW` each) into ``data.rows``; without

@@ -25,7 +25,7 @@ from emg_hand_sim.simulator.maths import cross, dot, matvec
 from emg_hand_sim.simulator.tree_ldl import factor, inverse_diagonal
 
 
-@kernel
+@inline_kernel
 def joint_space_dynamics(chain, data, orientation=True):
     """At the joints' state in ``data``: the link rows (``orientation``: as
     :func:`~emg_hand_sim.simulator.kinematics.link_rows`), M and G, and C."""
@@ -34,7 +34,7 @@ def joint_space_dynamics(chain, data, orientation=True):
     velocity_torques(chain, data)
 
 
-@kernel
+@inline_kernel
 def _composites(chain, R, origin, s0, s1, s2):
     """Each link's subtree (the link and all it carries) as composite sums in the world
     frame: mass ``s0``, first moment ``s1`` (sum of m c) and inertia about the world's
@@ -65,7 +65,7 @@ def _composites(chain, R, origin, s0, s1, s2):
                     s2[p, a, b] += s2[link, a, b]
 
 
-@kernel
+@inline_kernel
 def _joint_axes(chain, R, z):
     """Every link's joint axis in the world frame into ``z`` (L, 3)."""
     axis = chain.axis
@@ -75,7 +75,7 @@ def _joint_axes(chain, R, z):
                 + R[link, a, 2] * axis[link, 2]
 
 
-@kernel
+@inline_kernel
 def mass_matrix_and_gravity(chain, data):
     """The joints' mass matrix ``data.M`` and generalised gravity force ``data.G`` at the
     links' frames, by composite rigid bodies: a unit rate of joint i (axis z_i through its
@@ -109,16 +109,16 @@ def mass_matrix_and_gravity(chain, data):
         G[i] = z[link, 0] * (d[1] * gravity[2] - d[2] * gravity[1]) \
             + z[link, 1] * (d[2] * gravity[0] - d[0] * gravity[2]) \
             + z[link, 2] * (d[0] * gravity[1] - d[1] * gravity[0])
-        _mass_column(chain, origin, z, link, i, h, p, M)
+        _mass_column(chain.dof, chain.parent, origin, z, link, i, h, p, M)
 
 
 @kernel
-def _mass_column(chain, origin, z, link, i, h, p, M):
+def _mass_column(dof, parent, origin, z, link, i, h, p, M):
     """Column i of M (and its row): z_j . (h + (o_i - o_j) x p) for joint i and every
     joint j on its way to the base."""
     b = link
     while b >= 0:
-        j = chain.dof[b]
+        j = dof[b]
         if j >= 0:
             e0 = origin[link, 0] - origin[b, 0]
             e1 = origin[link, 1] - origin[b, 1]
@@ -128,10 +128,10 @@ def _mass_column(chain, origin, z, link, i, h, p, M):
                 + z[b, 2] * (h[2] + e0 * p[1] - e1 * p[0])
             M[i, j] = value
             M[j, i] = value
-        b = chain.parent[b]
+        b = parent[b]
 
 
-@kernel
+@inline_kernel
 def _accelerations(chain, data, z, alpha, acc):
     """Every link's angular acceleration ``alpha`` and frame-origin acceleration ``acc``
     at the links' velocities, the base's acceleration and no joint acceleration: a
@@ -140,12 +140,11 @@ def _accelerations(chain, data, z, alpha, acc):
     w_p x (w_p x d), d = o_l - o_p."""
     origin, w, qd = data.origin, data.w, data.qd
     d, t, u = np.empty(3), np.empty(3), np.empty(3)
+    op, wp, alpha_p, acc_p = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    base = (data.base_pos, data.base_w, data.base_alpha, data.base_a)
     for link in range(chain.parent.size):
         p = chain.parent[link]
-        op = data.base_pos if p < 0 else origin[p]
-        wp = data.base_w if p < 0 else w[p]
-        alpha_p = data.base_alpha if p < 0 else alpha[p]
-        acc_p = data.base_a if p < 0 else acc[p]
+        _parent_motion(base, origin, w, alpha, acc, p, op, wp, alpha_p, acc_p)
         for i in range(3):
             d[i] = origin[link, i] - op[i]
         cross(alpha_p, d, t)
@@ -164,6 +163,20 @@ def _accelerations(chain, data, z, alpha, acc):
 
 
 @kernel
+def _parent_motion(base, origin, w, alpha, acc, p, op, wp, alpha_p, acc_p):
+    """Link ``p``'s origin, angular velocity, angular acceleration and origin acceleration
+    (for -1 the base's: ``base`` holds them in that order) copied into ``op``, ``wp``,
+    ``alpha_p``, ``acc_p``: a copy rather than a view of one array or another, which numba
+    reference-counts at every link."""
+    base_pos, base_w, base_alpha, base_a = base
+    for i in range(3):
+        op[i] = base_pos[i] if p < 0 else origin[p, i]
+        wp[i] = base_w[i] if p < 0 else w[p, i]
+        alpha_p[i] = base_alpha[i] if p < 0 else alpha[p, i]
+        acc_p[i] = base_a[i] if p < 0 else acc[p, i]
+
+
+@inline_kernel
 def velocity_torques(chain, data):
     """The joints' bias torques ``data.C`` (M qdd + C = the joints' generalised forces):
     the Coriolis and centrifugal torques at the links' frames and velocities and the
@@ -220,7 +233,7 @@ def _world_inertia_times(R, principal, x, out):
         out[i] = R[i, 0] * l0 + R[i, 1] * l1 + R[i, 2] * l2
 
 
-@kernel
+@inline_kernel
 def apparent_inertia(chain, data):
     """Each joint's apparent inertia ``data.J``: J_i = 1 / (M^-1)_ii, the inertia joint i
     'feels' with the others free (the I element its 1-junction sees), M factored along the
@@ -238,14 +251,19 @@ def add_generalised_force(chain, data, link, point, force, out):
     """Add to ``out`` (by joint position) the joints' torques of a ``force`` [N] on
     ``link`` at world ``point``: z_k . ((point - o_k) x force) for each revolute joint k
     on the link's way to the base."""
-    add_scaled_generalised_force(chain, data, link, point, force, 1.0, out)
+    add_scaled_generalised_force(chain.parent, chain.dof, chain.axis, data.R, data.origin,
+                                 link, point, force, 1.0, out)
 
 
-@inline_kernel
-def add_scaled_generalised_force(chain, data, link, point, force, scale, out):
+@kernel
+def add_scaled_generalised_force(parent, dof, axis, R, origin, link, point, force, scale,
+                                 out):
     """:func:`add_generalised_force` of ``scale`` times ``force`` (without a vector of
-    its own: the solved contacts take it at every step for every contact)."""
-    R, origin, dof = data.R, data.origin, chain.dof
+    its own), on the chain's arrays rather than its records: the contacts take it at
+    every step for every contact, and a record passed to a kernel costs a reference
+    count on each of its arrays (``parent``, ``dof``, ``axis`` of the
+    :class:`~emg_hand_sim.simulator.chain.ChainModel`, ``R``, ``origin`` of the
+    ``ChainData``)."""
     f0, f1, f2 = scale * force[0], scale * force[1], scale * force[2]
     a = link
     while a >= 0:
@@ -253,31 +271,47 @@ def add_scaled_generalised_force(chain, data, link, point, force, scale, out):
             d0, d1, d2 = point[0] - origin[a, 0], point[1] - origin[a, 1], \
                 point[2] - origin[a, 2]
             m0, m1, m2 = d1 * f2 - d2 * f1, d2 * f0 - d0 * f2, d0 * f1 - d1 * f0
-            Ra, x = R[a], chain.axis[a]
+            Ra, x = R[a], axis[a]
             z0 = Ra[0, 0] * x[0] + Ra[0, 1] * x[1] + Ra[0, 2] * x[2]
             z1 = Ra[1, 0] * x[0] + Ra[1, 1] * x[1] + Ra[1, 2] * x[2]
             z2 = Ra[2, 0] * x[0] + Ra[2, 1] * x[1] + Ra[2, 2] * x[2]
             out[dof[a]] += z0 * m0 + z1 * m1 + z2 * m2
-        a = chain.parent[a]
+        a = parent[a]
 
 
 @kernel
 def contact_wrenches(chain, data, seg_links, ij, vec, centre, torque, wrench):
     """The contact rows' (:func:`~emg_hand_sim.simulator.contact_model.no_contacts`)
     forces as the joints' torques, added to ``torque``, and as the object's force and
-    moment about ``centre``, into ``wrench`` (6,): each row's force on b, ``vec[i, 3]``,
-    acts on b at its point ``vec[i, 1]`` (segment ``ij[i, 1]``, the object, or the table,
-    which it does not move) and, reversed, on segment ``ij[i, 0]`` at its point
-    ``vec[i, 0]``."""
+    moment about ``centre``, into ``wrench`` (6,): :func:`tree_wrenches` on the chain's
+    :func:`lever_tree`."""
+    tree_wrenches(lever_tree(chain, data), seg_links, ij, vec, centre, torque, wrench)
+
+
+@inline_kernel
+def lever_tree(chain, data):
+    """What a force's torques on the joints read (:func:`add_scaled_generalised_force`):
+    the chain's parent, dof and axis and the links' R and origin. A kernel run for every
+    contact takes these five arrays rather than the two records, each array of which
+    numba copies and reference-counts at every call."""
+    return chain.parent, chain.dof, chain.axis, data.R, data.origin
+
+
+@kernel
+def tree_wrenches(tree, seg_links, ij, vec, centre, torque, wrench):
+    """:func:`contact_wrenches` on the chain's :func:`lever_tree`: each row's force on b,
+    ``vec[i, 3]``, acts on b at its point ``vec[i, 1]`` (segment ``ij[i, 1]``, the object,
+    or the table, which it does not move) and, reversed, on segment ``ij[i, 0]`` at its
+    point ``vec[i, 0]``."""
     wrench[:] = 0.0
-    reverse, arm, moment = np.empty(3), np.empty(3), np.empty(3)
+    parent, dof, axis, R, origin = tree
+    arm, moment = np.empty(3), np.empty(3)
     for i in range(ij.shape[0]):
-        for k in range(3):
-            reverse[k] = -vec[i, 3, k]
-        add_generalised_force(chain, data, seg_links[ij[i, 0]], vec[i, 0], reverse, torque)
+        add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[i, 0]],
+                                     vec[i, 0], vec[i, 3], -1.0, torque)
         if ij[i, 1] >= 0:
-            add_generalised_force(chain, data, seg_links[ij[i, 1]], vec[i, 1], vec[i, 3],
-                                  torque)
+            add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[i, 1]],
+                                         vec[i, 1], vec[i, 3], 1.0, torque)
             continue
         if ij[i, 1] != OBJECT:                     # the table takes its force unmoved
             continue

@@ -39,6 +39,13 @@ The stages of :func:`hand_step`, in order:
 and the check of the new state (:func:`runaway_joint`). The contact model's numpy
 reference (:mod:`~emg_hand_sim.simulator.reference_step`) runs the same stages from
 Python; the tests hold the two to each other.
+
+A record crosses no call inside the compiled step: every kernel that takes one is
+inlined into :func:`hand_step` (``inline_kernel``), and the kernels they call, those run
+for every link, contact or pass of an active set, take the arrays they read, alone or in
+small tuples. numba passes a named tuple of arrays to a kernel it calls array by array,
+each copied and reference-counted: the chain's two records cost about 1 us a call, and
+records passed at every call make the step about a third slower.
 """
 from __future__ import annotations
 
@@ -47,7 +54,7 @@ from typing import NamedTuple
 import numpy as np
 
 from emg_hand_sim.common import jit
-from emg_hand_sim.common.jit import kernel
+from emg_hand_sim.common.jit import inline_kernel, kernel
 from emg_hand_sim.hand import bond_graph
 from emg_hand_sim.simulator import (actuation, closest_points, contact_kernel, contact_model,
                                     contact_solve, kinematics, maths, object_body,
@@ -56,8 +63,8 @@ from emg_hand_sim.simulator.actuation import joint_step
 from emg_hand_sim.simulator.contact_kernel import OBJ_POS, find_contacts_in_frames
 from emg_hand_sim.simulator.contact_solve import resolve_normal_forces
 from emg_hand_sim.simulator.object_body import free_flight
-from emg_hand_sim.simulator.rigid_body_dynamics import (apparent_inertia, contact_wrenches,
-                                                        joint_space_dynamics)
+from emg_hand_sim.simulator.rigid_body_dynamics import (apparent_inertia, joint_space_dynamics,
+                                                        lever_tree, tree_wrenches)
 
 
 class StepSettings(NamedTuple):
@@ -107,7 +114,7 @@ def hand_step(inertia_due, object_free, chain, data, contacts, cd, act, ad, obje
     return n, runaway_joint(data.q, data.qd, settings.max_speed), object_ok
 
 
-@kernel
+@inline_kernel
 def solve_normals(chain, data, contacts, cd, act, ad, object_dynamics, n):
     """The first ``n`` contacts' normal forces solved together with the joints' implicit
     step without them (:mod:`~emg_hand_sim.simulator.contact_solve`), their rows in place;
@@ -117,17 +124,17 @@ def solve_normals(chain, data, contacts, cd, act, ad, object_dynamics, n):
                                  act.s_joints, ad, dw_free, n, cd.rows)
 
 
-@kernel
+@inline_kernel
 def contact_forces(chain, data, contacts, cd, n):
     """The first ``n`` contact rows' forces as the joints' torques ``cd.torque`` (J^T F)
     and as the object's force and moment about its centre ``cd.wrench``."""
     cd.torque[:] = 0.0
     ij, vec, _ = cd.rows
-    contact_wrenches(chain, data, contacts.seg_links, ij[:n], vec[:n],
-                     cd.obj[OBJ_POS:OBJ_POS + 3], cd.torque, cd.wrench)
+    tree_wrenches(lever_tree(chain, data), contacts.seg_links, ij[:n], vec[:n],
+                  cd.obj[OBJ_POS:OBJ_POS + 3], cd.torque, cd.wrench)
 
 
-@kernel
+@inline_kernel
 def actuate(chain, data, cd, act, ad):
     """The joints' implicit step (:func:`~emg_hand_sim.simulator.actuation.joint_step`)
     under gravity, the contacts' torques and the velocities' torques: the velocity change
@@ -136,7 +143,7 @@ def actuate(chain, data, cd, act, ad):
     return joint_step(act, ad, chain, data, external)
 
 
-@kernel
+@inline_kernel
 def integrate_joints(data, dw, h):
     """The joints' new velocities w + Δw and then positions q + h w (semi-implicit
     Euler)."""
