@@ -30,6 +30,8 @@ from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm, all_
 from myo_hand.msg import EmgRaw, UserIntent
 
 _FOREARM_DEFAULTS = ForearmConfig()
+#: The most intent commands taken at once (the subscription keeps 10).
+MAX_WAITING_COMMANDS = 10
 
 PARAMS = [
     Param("channels", 8, "1", "electrodes on the forearm ring", low=1, high=64),
@@ -110,6 +112,20 @@ class EmgSource(Node):
         return scenario
 
     def on_intent_command(self, msg: UserIntent) -> None:
+        """A live intent command, and every other one waiting behind it, each from now on:
+        commands queued while the node could not run (a stall, a stop) are taken
+        together, so that only the last of them shapes the EMG, none for the time it took
+        to get to the next one."""
+        self.command(msg)
+        self.take_intent_commands()
+
+    def take_intent_commands(self) -> None:
+        """Every intent command received and not yet handled, in order."""
+        for msg in self.cmd_sub.waiting(MAX_WAITING_COMMANDS):
+            self.command(msg)
+
+    def command(self, msg: UserIntent) -> None:
+        """One live intent command from now on, or its rejection."""
         if msg.intent not in self.arm.weights:
             self.warn.warn("intent", f"rejected intent command: unknown intent '{msg.intent}'")
             return
@@ -137,6 +153,7 @@ class EmgSource(Node):
             self.timer.reset()
         if stream.scenario is not None and stream.scenario_t0 is None and self._ready():
             stream.begin_scenario(now, self.params["start_delay"])
+        self.take_intent_commands()     # before the chunks they shape, however many are due
         for chunk in stream.due(now):
             for t, intent in chunk.changes:
                 self.publish_intent(intent, t)
