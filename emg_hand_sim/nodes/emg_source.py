@@ -30,8 +30,6 @@ from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm, all_
 from myo_hand.msg import EmgRaw, UserIntent
 
 _FOREARM_DEFAULTS = ForearmConfig()
-#: The most intent commands taken at once (the subscription keeps 10).
-MAX_WAITING_COMMANDS = 10
 
 PARAMS = [
     Param("channels", 8, "1", "electrodes on the forearm ring", low=1, high=64),
@@ -121,7 +119,7 @@ class EmgSource(Node):
 
     def take_intent_commands(self) -> None:
         """Every intent command received and not yet handled, in order."""
-        for msg in self.cmd_sub.waiting(MAX_WAITING_COMMANDS):
+        for msg in self.cmd_sub.waiting(qos.INTENT_COMMAND.depth):
             self.command(msg)
 
     def command(self, msg: UserIntent) -> None:

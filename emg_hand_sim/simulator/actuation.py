@@ -339,8 +339,8 @@ def _engage(ranges, theta, m, stops):
     """Whether flexion row ``m``'s joint at ``theta`` is beyond its range; if so its stop's
     bound, stiffness and damping into row ``m`` of ``stops``. ``ranges``: the rows'
     lower and upper bounds and the stops' constants (the actuation model's ``lower``,
-    ``upper`` and ``stop``: a record passed to a kernel costs a reference count on each of
-    its arrays, and this runs for every row at every pass of the active set)."""
+    ``upper`` and ``stop``, arrays rather than the record for a kernel run for every row
+    at every pass of the active set: :mod:`~emg_hand_sim.simulator.step`)."""
     lower, upper, stop = ranges
     pen, ks, bs = stop_element(theta, lower[m], upper[m], *stop)
     if pen == 0.0:

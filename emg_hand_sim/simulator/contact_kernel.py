@@ -153,9 +153,7 @@ def pair_mobility(links, segments, J, obj, i, j, pa, pb, n):
     """1 / m of the pair: both segments' mobilities, or the segment's and the object's
     (its translation and, conservatively, its rotation about its least principal
     moment), or the segment's alone against the table. ``segments``: the contact model's
-    ``(chain, seg_links)``, the arrays a pair's mobility reads (a record passed to a
-    kernel costs a reference count on each of its arrays, and this runs for every
-    contact)."""
+    ``(chain, seg_links)``, the arrays a pair's mobility reads."""
     inv_m = _mobility(links, segments, J, i, pa)
     if j >= 0:
         inv_m += _mobility(links, segments, J, j, pb)
@@ -201,7 +199,9 @@ def force_on_b(v, n, fn, inv_m, prm, f):
 
 @inline_kernel
 def force_model(cm):
-    """What a contact's force reads of the contact model ``cm`` (:func:`_force`)."""
+    """What a contact's force reads of the contact model ``cm`` (:func:`_force`): its
+    arrays rather than the record for the kernels run for every contact
+    (:mod:`~emg_hand_sim.simulator.step`)."""
     return (cm.chain, cm.seg_links), cm.prm
 
 
@@ -210,10 +210,8 @@ def _force(links, model, J, obj, i, j, pa, pb, n, delta, count, rows):
     """The force of the contact (i, j; j a segment,
     :data:`~emg_hand_sim.simulator.contact_model.OBJECT` or ``TABLE``) into row ``count`` of the
     :class:`ContactRows`; returns the new count (unchanged if the contact pushes with no
-    force). ``model``: the contact model's ``((chain, seg_links), prm)``, all a contact's
-    force reads of it (this runs for every contact, and a record passed to a kernel is
-    copied and reference-counted array by array). The relative velocity and the force go
-    straight into the row's (unused) slots."""
+    force). ``model``: the contact model's :func:`force_model`. The relative velocity and
+    the force go straight into the row's (unused) slots."""
     segments, prm = model
     out_ij, out_vec, out_s = rows
     v, f = out_vec[count, 3], out_vec[count, 2]

@@ -36,15 +36,11 @@ from emg_hand_sim.simulator.object_body import BODY_INERTIA, BODY_LOAD, BODY_MAS
 def _lever(tree, seg_links, ij, row, s_joints, held, g):
     """A contact's lever on the joints into ``g`` (zeroed first): the joints' torques of
     a unit normal pair, +n on b at its point and -n on a at its; 0 on held servos.
-    ``tree``: the chain's parent, dof and axis and the links' R and origin
-    (:func:`~emg_hand_sim.simulator.rigid_body_dynamics.add_scaled_generalised_force`)."""
-    parent, dof, axis, R, origin = tree
+    ``tree``: the chain's :func:`~emg_hand_sim.simulator.rigid_body_dynamics.lever_tree`."""
     g[:] = 0.0
-    add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[0]], row[0],
-                                 row[2], -1.0, g)
+    add_scaled_generalised_force(tree, seg_links[ij[0]], row[0], row[2], -1.0, g)
     if ij[1] >= 0:
-        add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[1]], row[1],
-                                     row[2], 1.0, g)
+        add_scaled_generalised_force(tree, seg_links[ij[1]], row[1], row[2], 1.0, g)
     for s in range(s_joints.size):
         if held[s] != 0.0:
             g[s_joints[s]] = 0.0
@@ -159,12 +155,12 @@ def _active_set_solve(A, d, rhs, F):
 
 
 @kernel
-def _friction(links, segments, prm, J, obj, ij, vec, a, v, fn):
+def _friction(links, model, J, obj, ij, vec, a, v, fn):
     """Contact a's force on b with the normal force ``fn`` and its friction
     (:func:`~emg_hand_sim.simulator.contact_kernel.force_on_b`; ``v`` the velocity of b's
-    point relative to a's), into ``vec[a, 3]``; ``segments``: the contact model's
-    ``(chain, seg_links)``."""
-    i, j = ij[a, 0], ij[a, 1]
+    point relative to a's), into ``vec[a, 3]``; ``model``: the contact model's
+    :func:`~emg_hand_sim.simulator.contact_kernel.force_model`."""
+    (segments, prm), i, j = model, ij[a, 0], ij[a, 1]
     inv_m = ck.pair_mobility(links, segments, J, obj, i, j, vec[a, 0], vec[a, 1], vec[a, 2])
     ck.force_on_b(v, vec[a, 2], fn, inv_m, prm, vec[a, 3])
 
@@ -207,14 +203,14 @@ def resolve_normal_forces(chain, data, cm, obj, dynamics, s_joints, ad, dw_free,
     _mobility_matrix(g, x, vec, dynamics, on, w, h, A)
     F = np.empty(n)
     _active_set_solve(A, d, rhs, F)
-    count, segments = 0, (cm.chain, seg_links)
+    count, model = 0, ck.force_model(cm)
     for a in range(n):
         if F[a] <= 0.0:
             continue
         ij[count, :] = ij[a, :]
         vec[count, :, :] = vec[a, :, :]
         s[count, 0], s[count, 1] = s[a, 0], F[a]
-        _friction(links, segments, prm, J, obj, ij, vec, count, vel[a], F[a])
+        _friction(links, model, J, obj, ij, vec, count, vel[a], F[a])
         count += 1
     return count
 

@@ -251,19 +251,15 @@ def add_generalised_force(chain, data, link, point, force, out):
     """Add to ``out`` (by joint position) the joints' torques of a ``force`` [N] on
     ``link`` at world ``point``: z_k . ((point - o_k) x force) for each revolute joint k
     on the link's way to the base."""
-    add_scaled_generalised_force(chain.parent, chain.dof, chain.axis, data.R, data.origin,
-                                 link, point, force, 1.0, out)
+    add_scaled_generalised_force(lever_tree(chain, data), link, point, force, 1.0, out)
 
 
 @kernel
-def add_scaled_generalised_force(parent, dof, axis, R, origin, link, point, force, scale,
-                                 out):
+def add_scaled_generalised_force(tree, link, point, force, scale, out):
     """:func:`add_generalised_force` of ``scale`` times ``force`` (without a vector of
-    its own), on the chain's arrays rather than its records: the contacts take it at
-    every step for every contact, and a record passed to a kernel costs a reference
-    count on each of its arrays (``parent``, ``dof``, ``axis`` of the
-    :class:`~emg_hand_sim.simulator.chain.ChainModel`, ``R``, ``origin`` of the
-    ``ChainData``)."""
+    its own), on the chain's :func:`lever_tree` (the contacts take it at every step for
+    every contact)."""
+    parent, dof, axis, R, origin = tree
     f0, f1, f2 = scale * force[0], scale * force[1], scale * force[2]
     a = link
     while a >= 0:
@@ -291,9 +287,9 @@ def contact_wrenches(chain, data, seg_links, ij, vec, centre, torque, wrench):
 @inline_kernel
 def lever_tree(chain, data):
     """What a force's torques on the joints read (:func:`add_scaled_generalised_force`):
-    the chain's parent, dof and axis and the links' R and origin. A kernel run for every
-    contact takes these five arrays rather than the two records, each array of which
-    numba copies and reference-counts at every call."""
+    the chain's parent, dof and axis and the links' R and origin, the arrays rather than
+    the records for the kernels run for every contact
+    (:mod:`~emg_hand_sim.simulator.step`)."""
     return chain.parent, chain.dof, chain.axis, data.R, data.origin
 
 
@@ -304,14 +300,13 @@ def tree_wrenches(tree, seg_links, ij, vec, centre, torque, wrench):
     or the table, which it does not move) and, reversed, on segment ``ij[i, 0]`` at its
     point ``vec[i, 0]``."""
     wrench[:] = 0.0
-    parent, dof, axis, R, origin = tree
     arm, moment = np.empty(3), np.empty(3)
     for i in range(ij.shape[0]):
-        add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[i, 0]],
-                                     vec[i, 0], vec[i, 3], -1.0, torque)
+        add_scaled_generalised_force(tree, seg_links[ij[i, 0]], vec[i, 0], vec[i, 3], -1.0,
+                                     torque)
         if ij[i, 1] >= 0:
-            add_scaled_generalised_force(parent, dof, axis, R, origin, seg_links[ij[i, 1]],
-                                         vec[i, 1], vec[i, 3], 1.0, torque)
+            add_scaled_generalised_force(tree, seg_links[ij[i, 1]], vec[i, 1], vec[i, 3], 1.0,
+                                         torque)
             continue
         if ij[i, 1] != OBJECT:                     # the table takes its force unmoved
             continue
