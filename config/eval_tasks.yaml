@@ -1,7 +1,8 @@
 # Pick and place from the table (hand-eval; docs/evaluation.md): the arm carries the hand
-# palm down over the object, the user selects the grasp and closes the hand, the arm lifts
-# the object 10 cm, carries it 20 cm and puts it down, the user opens the hand and the arm
-# withdraws. Every grasp of the library on the objects that suit it, for two users.
+# to the object as the grasp's approach takes it, the user selects the grasp and closes the
+# hand, the arm lifts the object 10 cm, carries it 20 cm and puts it down, the user opens
+# the hand and the arm withdraws. Every grasp of the library on the objects that suit it,
+# for two users.
 name: tasks
 task: pick_and_place
 design: grid
@@ -19,10 +20,26 @@ objects_for:
   power: [bar, thick_bar]
   hook: [bar]
   spherical: [bar, sphere]
-objects:                             # sizes are half extents (boxes) or radii [m]; the
-  #                                    position: the centre against the mounted hand
-  box: {shape: box, size: [0.02, 0.025, 0.015], mass: 0.05, position: [0.065, 0.0, 0.028]}
-  small_box: {shape: box, size: [0.015, 0.015, 0.012], mass: 0.05, position: [0.07, 0.0, 0.025]}
-  bar: {shape: box, size: [0.012, 0.045, 0.012], mass: 0.05, position: [0.075, 0.0, 0.024]}
-  thick_bar: {shape: box, size: [0.016, 0.045, 0.016], mass: 0.05, position: [0.075, 0.0, 0.028]}
-  sphere: {shape: sphere, size: [0.025], mass: 0.05, position: [0.07, 0.0, 0.04]}
+objects:                             # as each stands on the table: half extents along the
+  #                                    world's x, y, z (boxes) or the radius [m]
+  box: {shape: box, size: [0.02, 0.025, 0.015], mass: 0.05}
+  small_box: {shape: box, size: [0.015, 0.015, 0.012], mass: 0.05}
+  bar: {shape: box, size: [0.012, 0.012, 0.045], mass: 0.05}        # standing, 9 cm tall
+  thick_bar: {shape: box, size: [0.016, 0.016, 0.045], mass: 0.05}
+  sphere: {shape: sphere, size: [0.025], mass: 0.05}
+approaches:                          # roll [deg] of the forearm from palm up (180: palm
+  #                                    down, 90: palm to the side, thumb up), pitch [deg]
+  #                                    of the fingers down, the object's centre against
+  #                                    the mounted hand [m] (x along the fingers, y to the
+  #                                    thumb, z palmar); found by trying (docs/evaluation.md)
+  lateral: {roll: 180, at: [0.065, 0.0, 0.028]}
+  point: {roll: 180, at: [0.065, 0.0, 0.028]}
+  tripod: {roll: 180, at: [0.065, 0.0, 0.028]}
+  tripod:small_box: {roll: 180, at: [0.07, 0.0, 0.025]}
+  pinch: {roll: 180, at: [0.065, 0.0, 0.028]}
+  pinch:small_box: {roll: 180, at: [0.07, 0.0, 0.025]}
+  power:bar: {roll: 90, at: [0.095, 0.0, 0.024]}
+  power:thick_bar: {roll: 90, at: [0.095, 0.0, 0.028]}
+  hook: {roll: 105.5, at: [0.101, 0.019, 0.026]}
+  spherical:bar: {roll: 90, at: [0.095, 0.0, 0.024]}
+  spherical: {roll: 180, at: [0.07, 0.0, 0.04]}

@@ -78,3 +78,33 @@ def test_a_path_rests_between_its_segments_and_refuses_an_overlap():
     assert np.allclose(path.state(9.0).position, START[0]) and path.t_end == 2.5
     with pytest.raises(ValueError, match="overlaps"):
         path.move_to(2.0, 1.0, END)
+
+
+def test_a_movement_stopped_short_comes_to_rest_smoothly_where_it_was_heading():
+    """Stopped mid-way, the forearm keeps its position, velocity and acceleration at the
+    stop (no jump the hand's dynamics would feel), comes to rest within the stop's
+    duration having travelled half its speed times that duration, and the path ends
+    there; the segments planned after it are dropped."""
+    level = (START[0], START[1])
+    down = ((0.0, 0.0, 0.2), START[1])
+    path = ArmPath(level)
+    path.move_to(0.0, 1.0, down)
+    path.move_to(1.0, 1.0, level)
+    before = path.state(0.4)
+    stop = path.stop(0.4, 0.1)
+    at = path.state(0.4)
+    for a, b in ((before.position, at.position), (before.velocity, at.velocity),
+                 (before.acceleration, at.acceleration)):
+        assert np.allclose(a, b, atol=1e-12)
+    e = 1e-5
+    for t in (0.42, 0.45, 0.48):
+        now, lo, hi = path.state(t), path.state(t - e), path.state(t + e)
+        assert np.allclose(now.velocity, (hi.position - lo.position) / (2 * e), atol=1e-7)
+        assert np.allclose(now.acceleration, (hi.velocity - lo.velocity) / (2 * e), atol=1e-4)
+    rest = path.state(0.5)
+    assert np.allclose(rest.velocity, 0.0, atol=1e-12)
+    assert np.allclose(rest.acceleration, 0.0, atol=1e-9)
+    assert np.allclose(rest.position, before.position + 0.05 * before.velocity)
+    assert path.t_end == pytest.approx(0.5) and np.allclose(path.end[0], stop.p1)
+    assert np.allclose(path.state(3.0).position, stop.p1)
+    assert np.allclose(path.end[1], START[1])

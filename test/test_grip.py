@@ -2,7 +2,8 @@
 import pytest
 
 from emg_hand_sim.hand.model import HandModel
-from emg_hand_sim.system.grip import grip_force_needed, gripped_fraction, gripping
+from emg_hand_sim.system.grip import (digits_force, grip_force_needed, gripped_fraction,
+                                      gripping)
 
 HAND = HandModel()
 NEED = grip_force_needed(0.05, 0.8)
@@ -33,3 +34,10 @@ def test_the_fraction_counts_messages():
     grip = [(THUMB, "object", 0.2), (INDEX, "object", 0.2)]
     assert gripped_fraction([grip, grip, [], grip], HAND, NEED) == 0.75
     assert gripped_fraction([], HAND, NEED) == 0.0
+
+
+def test_the_digits_force_counts_the_digits_grip_not_the_palms_support():
+    contacts = [(THUMB, "object", 0.4), (INDEX, "object", 0.3), (PALM, "object", 2.0),
+                (INDEX, "table", 5.0), (THUMB, "object", -0.1)]
+    assert digits_force(contacts, HAND) == pytest.approx(0.7)
+    assert digits_force([(PALM, "object", 2.0)], HAND) == 0.0

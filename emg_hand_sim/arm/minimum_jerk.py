@@ -7,6 +7,11 @@ profile s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau = t / T, whose speed peaks a
 1.875 D / T for a distance D; the forearm turns about the one axis that takes its start
 orientation to its end one, by the same profile, so that its angular velocity and
 acceleration lie along that axis.
+
+A movement can be stopped short (:meth:`ArmPath.stop`, the user who sees the object touch
+the table): from its state then, the position comes to rest on the quintic that meets that
+position, velocity and acceleration and ends at rest (the minimum-jerk movement between
+those boundary conditions); the orientation is held as it is then.
 """
 from __future__ import annotations
 
@@ -57,6 +62,7 @@ class Segment:
         if not duration > 0.0:
             raise ValueError(f"a segment's duration must be > 0 s, got {duration}")
         self.t0, self.duration = float(t0), float(duration)
+        self.cut = float("inf")         # the time it was stopped short at [s]
         self.p0, self.p1 = (np.asarray(p, float) for p in (start[0], end[0]))
         self.r0 = Rotation.from_quat(start[1])
         turn = (Rotation.from_quat(end[1]) * self.r0.inv()).as_rotvec()
@@ -65,8 +71,8 @@ class Segment:
 
     @property
     def t1(self) -> float:
-        """The time the segment ends [s]."""
-        return self.t0 + self.duration
+        """The time the segment ends [s] (or was stopped short at)."""
+        return min(self.t0 + self.duration, self.cut)
 
     def state(self, t: float) -> BaseState:
         """The forearm's state at time ``t`` [s] (at rest at the start before ``t0``, at
@@ -78,6 +84,46 @@ class Segment:
         return BaseState(self.p0 + s * line, orientation, line * ds / T,
                          self.axis * self.angle * ds / T, line * dds / T ** 2,
                          self.axis * self.angle * dds / T ** 2)
+
+
+class Stop:
+    """The forearm brought to rest from its ``state`` (a :class:`BaseState`) at ``t0``
+    [s] within ``duration`` [s]: each coordinate on the quintic from its position,
+    velocity and acceleration then to rest, the distance it travels being the one a
+    linear fall of the speed to zero would take (half the speed times the duration);
+    the orientation held."""
+
+    def __init__(self, t0: float, duration: float, state: BaseState):
+        if not duration > 0.0:
+            raise ValueError(f"a stop's duration must be > 0 s, got {duration}")
+        self.t0, self.duration, self.cut = float(t0), float(duration), float("inf")
+        T = self.duration
+        p, v, a = (np.asarray(x, float) for x in (state.position, state.velocity,
+                                                  state.acceleration))
+        self.p1 = p + 0.5 * v * T
+        # p(tau T) = p + v T tau + a T^2 tau^2 / 2 + c3 tau^3 + c4 tau^4 + c5 tau^5
+        rest = self.p1 - p - v * T - 0.5 * a * T * T
+        A = np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]])
+        b = np.stack([rest, -v * T - a * T * T, -a * T * T])
+        self.c = np.vstack([p, v * T, 0.5 * a * T * T, np.linalg.solve(A, b)])
+        self.r0 = Rotation.from_quat(state.orientation)
+        self.axis, self.angle = np.zeros(3), 0.0
+
+    @property
+    def t1(self) -> float:
+        """The time the forearm is at rest [s]."""
+        return self.t0 + self.duration
+
+    def state(self, t: float) -> BaseState:
+        """The forearm's state at time ``t`` [s] (at rest after :attr:`t1`)."""
+        T = self.duration
+        tau = min(max((t - self.t0) / T, 0.0), 1.0)
+        k = np.arange(6)
+        pos = (tau ** k) @ self.c
+        vel = (k[1:] * tau ** (k[1:] - 1)) @ self.c[1:] / T
+        acc = (k[2:] * (k[2:] - 1) * tau ** (k[2:] - 2)) @ self.c[2:] / T ** 2
+        zero = np.zeros(3)
+        return BaseState(pos, self.r0.as_quat(), vel, zero, acc, zero)
 
 
 class ArmPath:
@@ -110,6 +156,17 @@ class ArmPath:
         segment = Segment(t0, duration, self.end, end)
         self.segments.append(segment)
         return segment
+
+    def stop(self, t: float, duration: float) -> Stop:
+        """Stop the movement under way at ``t`` [s], at rest ``duration`` [s] later
+        (:class:`Stop`); the segments after it dropped."""
+        state = self.state(t)
+        self.segments = [s for s in self.segments if s.t0 <= t]
+        if self.segments:
+            self.segments[-1].cut = t
+        stop = Stop(t, duration, state)
+        self.segments.append(stop)
+        return stop
 
     def state(self, t: float) -> BaseState:
         """The forearm's state at time ``t`` [s]."""

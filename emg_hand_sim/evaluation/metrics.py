@@ -8,7 +8,7 @@ import numpy as np
 
 from emg_hand_sim.evaluation.trial import TrialRecord, node_parameters
 from emg_hand_sim.hand.model import HandModel
-from emg_hand_sim.system.grip import OBJECT, grip_force_needed, gripping
+from emg_hand_sim.system.grip import OBJECT, digits_force, grip_force_needed, gripping
 
 #: [s] the end of the settle phase over which the grip is judged
 JUDGED_OVER = 0.2
@@ -23,7 +23,7 @@ class TrialMetrics:
 
     success: bool                   # the object gripped at the end of the settle phase
     time_to_hold: float             # [s] close cue to the first Hold (nan: none)
-    hold_force: float               # [N] mean normal force on the object in the hold phase
+    hold_force: float               # [N] the digits' mean normal force on it in the hold phase
     peak_force: float               # [N] largest normal force on the object before opening
     slip: float                     # [m] the object's largest travel in the palm's frame
     unintended_transitions: int     # state changes no cue asked for
@@ -60,6 +60,7 @@ def trial_metrics(rec: TrialRecord, model: HandModel | None = None) -> TrialMetr
     phase = _phase_times(rec)
     t = np.asarray(rec.t)
     force = np.array([object_force(c) for c in rec.contacts])
+    grip = np.array([digits_force(c, model) for c in rec.contacts])
     obj = rec.spec.obj
     needed = grip_force_needed(obj.mass, rec.spec.sim.contact.friction) if obj else 0.0
     s0, s1 = phase["settle"]
@@ -73,7 +74,7 @@ def trial_metrics(rec: TrialRecord, model: HandModel | None = None) -> TrialMetr
     turned = np.asarray(rec.wrist)[(t >= d0) & (t < d1)]
     return TrialMetrics(
         success=success, time_to_hold=float(held[0] - close) if held else float("nan"),
-        hold_force=float(force[in_hold].mean()) if in_hold.any() else 0.0,
+        hold_force=float(grip[in_hold].mean()) if in_hold.any() else 0.0,
         peak_force=float(force[t < phase["open"][0]].max(initial=0.0)),
         slip=_slip(rec, t, close, s1), unintended_transitions=_unintended(rec, phase),
         wrong_selections=_wrong_selections(rec), accuracy=decision_accuracy(rec),

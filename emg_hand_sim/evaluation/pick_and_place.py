@@ -26,8 +26,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from emg_hand_sim.arm.minimum_jerk import ArmPath, duration_for
-from emg_hand_sim.evaluation.task_spec import PickAndPlace
+from emg_hand_sim.evaluation.task_spec import Approach, PickAndPlace
 from emg_hand_sim.evaluation.trial import TrialLoop, TrialRecord, TrialSpec, pose_offset
+from emg_hand_sim.simulator.contact_model import TABLE_NAME
 from emg_hand_sim.simulator.scene import ObjectSpec
 
 #: The controller's states in which the hand holds what it closed on.
@@ -36,6 +37,10 @@ HOLDING = ("HOLD", "SQUEEZE", "EXTEND")
 SELECT_CUE, PRESHAPE_WAIT = 0.6, 1.0
 #: [s] the user rests this long at the end, the hand withdrawn
 SETTLE = 0.5
+#: [s] the arm, stopped short, comes to rest within this
+STOP_TIME = 0.1
+#: [m] the object's centre within this of its resting height: it touches the table
+TOUCHING = 0.002
 
 
 class Observation(NamedTuple):
@@ -45,13 +50,26 @@ class Observation(NamedTuple):
     arrived: bool           # the arm has finished its movement
     state: str              # the controller's state
     grasp: str              # the controller's grasp
+    arm: tuple = ()         # the forearm's pose now (position [m], orientation x, y, z, w)
+    obj: tuple = ()         # the object's centre now [m] (x, y, z)
+    on_table: bool = False  # the object, or the hand, touches the table
+
+
+class Goal(NamedTuple):
+    """What the user knows of the task: where the object is to go and how it stands."""
+
+    target: tuple           # [m] where it is to be placed (x, y)
+    rest_height: float      # [m] its centre's height standing on the table
+    back: np.ndarray        # the unit vector out of the palm, away from the object
 
 
 class Move(NamedTuple):
-    """The arm's next movement: to ``pose`` (position, orientation) at ``peak_speed``."""
+    """The arm's next movement: to ``pose`` (position, orientation) at ``peak_speed``;
+    or, ``stop``, the movement under way stopped short."""
 
     pose: tuple
     peak_speed: float
+    stop: bool = False
 
 
 @dataclass
@@ -68,28 +86,39 @@ class TaskRecord(TrialRecord):
 
 
 def resting_height(obj: ObjectSpec, table_height: float) -> float:
-    """The height [m] of the object's centre standing on the table."""
+    """The height [m] of the object's centre standing on the table (its size as it
+    stands: half extents in the world's x, y, z, or its radius)."""
     return table_height + (obj.size[0] if obj.shape == "sphere" else obj.size[2])
 
 
-def grasp_pose(object_position, relative, mount_pos, mount_rot) -> tuple:
-    """The forearm's pose (position, orientation) that puts the object at
-    ``object_position`` where it lies against the mounted hand at ``relative`` (both
-    [m]), the configuration turned half about the world's x axis: the palm down."""
-    flip = Rotation.from_euler("x", math.pi)
-    rot = flip * Rotation.from_matrix(mount_rot)
-    pos = np.asarray(object_position) + flip.apply(np.asarray(mount_pos) - relative)
+def hand_turn(approach: Approach) -> Rotation:
+    """The turn from the mounted hand (palm up, the fingers along the world's x) to the
+    hand over the object: the approach's roll about x, then its pitch (the fingers down)
+    about the world's y."""
+    return Rotation.from_euler("y", math.radians(approach.pitch)) * \
+        Rotation.from_euler("x", math.radians(approach.roll))
+
+
+def grasp_pose(object_position, approach: Approach, mount_pos, mount_rot) -> tuple:
+    """The forearm's pose (position, orientation) that puts the object's centre at
+    ``object_position`` [m] where the approach has it against the hand
+    (:attr:`Approach.at`), the mounted hand turned as the approach takes it
+    (:func:`hand_turn`)."""
+    turn = hand_turn(approach)
+    rot = turn * Rotation.from_matrix(mount_rot)
+    pos = np.asarray(object_position) + turn.apply(np.asarray(mount_pos) -
+                                                   np.asarray(approach.at))
     return pos, rot.as_quat()
 
 
 class ScriptedUser:
     """The user of the task: a script of stages, each ended by an event it sees."""
 
-    def __init__(self, task: PickAndPlace, grasp: str, poses: dict):
-        self.task, self.grasp, self.poses = task, grasp, poses
+    def __init__(self, task: PickAndPlace, grasp: str, poses: dict, goal: Goal):
+        self.task, self.grasp, self.poses, self.goal = task, grasp, poses, goal
         self.stages = ["reach", "descend", "close", "lift", "carry", "put_down", "open",
                        "withdraw", "settle"]
-        self.index, self.started, self.moved = -1, 0.0, False
+        self.index, self.started, self.moved, self.stopped = -1, 0.0, False, False
         self.done = False
 
     @property
@@ -101,13 +130,16 @@ class ScriptedUser:
         """The user's intent now and the arm's next movement (None: none new)."""
         if self.index < 0 or self._stage_over(obs):
             self.index += 1
-            self.started, self.moved = obs.t, False
+            self.started, self.moved, self.stopped = obs.t, False, False
             if self.index == len(self.stages):
                 self.done, self.index = True, len(self.stages) - 1
                 return "rest", None
         move = None
         if not self.moved:
-            move, self.moved = self._move(self.stage), True
+            move, self.moved = self._move(self.stage, obs), True
+        elif self.stage == "put_down" and obs.on_table and not obs.arrived \
+                and not self.stopped:
+            move, self.stopped = Move((), 0.0, stop=True), True
         return self._intent(obs), move
 
     def _stage_over(self, obs: Observation) -> bool:
@@ -138,30 +170,38 @@ class ScriptedUser:
             return "hand_open"
         return "rest"
 
-    def _move(self, stage: str) -> Move | None:
-        """The arm's movement that starts a stage."""
+    def _move(self, stage: str, obs: Observation) -> Move | None:
+        """The arm's movement that starts a stage: to the task's poses up to the lift,
+        then from what the user sees: the object carried until it is above the target,
+        lowered until it stands on the table (stopped short if the object or the hand
+        touches it first, :meth:`act`), the hand drawn back out of the palm's way."""
         task, p = self.task, self.poses
         moves = {"reach": (p["approach"], task.reach_speed),
                  "descend": (p["grasp"], task.slow_speed),
-                 "lift": (p["lifted"], task.slow_speed),
-                 "carry": (p["above_target"], task.reach_speed),
-                 "put_down": (p["placed"], task.slow_speed),
-                 "withdraw": (p["withdrawn"], task.slow_speed)}
-        return Move(*moves[stage]) if stage in moves else None
+                 "lift": (p["lifted"], task.slow_speed)}
+        if stage in moves:
+            return Move(*moves[stage])
+        if stage not in ("carry", "put_down", "withdraw"):
+            return None
+        arm, orn = np.asarray(obs.arm[0], float), obs.arm[1]
+        obj = np.asarray(obs.obj, float)
+        if stage == "carry":
+            shift = np.array([*(np.asarray(self.goal.target) - obj[:2]), 0.0])
+            return Move((arm + shift, orn), task.reach_speed)
+        if stage == "put_down":
+            down = np.array([0.0, 0.0, obj[2] - self.goal.rest_height])
+            return Move((arm - down, orn), task.slow_speed)
+        return Move((arm + task.standoff * self.goal.back, orn), task.slow_speed)
 
 
-def task_poses(task: PickAndPlace, grasp: tuple) -> dict:
-    """The forearm's poses of the task from its grasp pose ``grasp``: the start, the
-    approach above the object, the grasp, lifted, above the target, placed, withdrawn."""
+def task_poses(task: PickAndPlace, grasp: tuple, back: np.ndarray) -> dict:
+    """The forearm's poses of the task up to the lift, from its grasp pose ``grasp``,
+    ``back`` the unit vector out of the palm away from the object: the start, the
+    approach (``task.standoff`` back from the grasp), the grasp, lifted."""
     pos, orn = grasp
-    up = np.array([0.0, 0.0, 1.0])
-    pos = pos + task.clearance * up
-    carry = np.array([*task.carry, 0.0])
-    approach = pos + task.approach * up
+    approach = pos + task.standoff * back
     return {"start": (approach + np.asarray(task.start), orn), "approach": (approach, orn),
-            "grasp": (pos, orn), "lifted": (pos + task.lift * up, orn),
-            "above_target": (pos + carry + task.lift * up, orn), "placed": (pos + carry, orn),
-            "withdrawn": (pos + carry + task.lift * up, orn)}
+            "grasp": (pos, orn), "lifted": (pos + np.array([0.0, 0.0, task.lift]), orn)}
 
 
 class TaskLoop(TrialLoop):
@@ -175,14 +215,15 @@ class TaskLoop(TrialLoop):
         super().__init__(replace(spec, pose_offset=0.0,
                                  obj=ObjectSpec(obj.shape, obj.size, obj.mass, standing,
                                                 obj.name)))
-        chain = self.sim.chain
-        poses = task_poses(task, grasp_pose(standing, np.asarray(obj.position),
-                                            chain.mount_pos, chain.mount_rot))
+        chain, approach = self.sim.chain, task.approach
+        back = -hand_turn(approach).apply([0.0, 0.0, 1.0])
+        poses = task_poses(task, grasp_pose(standing, approach, chain.mount_pos,
+                                            chain.mount_rot), back)
+        target = tuple(xy + np.asarray(task.carry))
         self.task, self.poses = task, poses
-        self.user = ScriptedUser(task, spec.grasp, poses)
+        self.user = ScriptedUser(task, spec.grasp, poses, Goal(target, standing[2], back))
         self.path = ArmPath(poses["start"])
-        self.record = TaskRecord(spec, task=task, rest_height=standing[2],
-                                 target=tuple(xy + np.asarray(task.carry)))
+        self.record = TaskRecord(spec, task=task, rest_height=standing[2], target=target)
         self.sim.set_base(*self.path.state(0.0))
 
     def run(self) -> TaskRecord:
@@ -204,13 +245,20 @@ class TaskLoop(TrialLoop):
     def _user_acts(self, intent: str) -> str:
         """The user's turn (every chunk): its intent, and the arm's next movement."""
         sim = self.sim
+        arm = self.path.state(sim.time)
+        obj = sim.object_pose()[0]
+        on_table = obj[2] <= self.record.rest_height + TOUCHING or any(
+            c.body_b == TABLE_NAME and c.normal_force > 0.0 for c in sim.contacts)
         obs = Observation(sim.time, sim.time >= self.path.t_end,
-                          self.controller.sm.state.name, self.controller.sm.grasp or "")
+                          self.controller.sm.state.name, self.controller.sm.grasp or "",
+                          (arm.position, arm.orientation), tuple(obj), on_table)
         stage = self.user.stage
         new_intent, move = self.user.act(obs)
         if self.user.stage != stage:
             self.record.stages.append((sim.time, self.user.stage))
-        if move is not None:
+        if move is not None and move.stop:
+            self.path.stop(sim.time, STOP_TIME)
+        elif move is not None:
             start = self.path.end[0]
             distance = float(np.linalg.norm(np.asarray(move.pose[0]) - start))
             if distance > 1e-9:

@@ -17,6 +17,9 @@ A suite names its factors, each a list of values or a range, and how to combine 
       lateral: [small_box]
     timing: {hold: 1.0}     # the task's phases [s] other than the defaults (TrialTiming)
     task: grasp             # the task (task_spec.TASKS): grasp (the default), pick_and_place
+    approaches:             # pick_and_place: how the hand takes each grasp's objects
+      power: {roll: 90, pitch: 0, at: [0.095, 0.0, 0.026]}     # (task_spec.Approach)
+      power:bar: {roll: 90, at: [0.095, 0.0, 0.024]}           # that grasp on that object
 
 Every factor is one of :data:`FACTORS`; the trial's seed is the base seed plus its
 number, so that each trial reproduces on its own.
@@ -34,7 +37,7 @@ from emg_classifier.model import ClassifierModel, ModelFileError
 from emg_hand_sim.common.files import FileFault, load_yaml
 from emg_hand_sim.common.paths import config_path
 from emg_hand_sim.evaluation.factors import check_factor, check_object
-from emg_hand_sim.evaluation.task_spec import TASKS
+from emg_hand_sim.evaluation.task_spec import TASKS, Approach, PickAndPlace
 from emg_hand_sim.evaluation.trial import DISTURBANCES, TrialSpec, TrialTiming
 from emg_hand_sim.simulator.scene import ObjectSpec
 from grasp_controller.grasps import load_grasps
@@ -99,6 +102,7 @@ def load_suite(path) -> dict:
     if data.get("task", "grasp") not in TASKS:
         raise SuiteError(f"{path}: task '{data.get('task')}': one of {TASKS}")
     _check_factors(path, data)
+    _approaches(path, data)
     timing = data.get("timing", {})
     unknown = sorted(set(timing) - {f for f in TrialTiming.__dataclass_fields__})
     if not isinstance(timing, dict) or unknown:
@@ -139,17 +143,46 @@ def _check_factors(path: Path, data: dict) -> None:
             raise SuiteError(f"{path}: factor 'model_file': {exc}") from None
 
 
+def _approaches(path: Path, data: dict) -> tuple:
+    """The suite's ``approaches`` as (key, :class:`Approach`) pairs (a key a grasp, or
+    "grasp:object"), each checked."""
+    given = data.get("approaches", {})
+    if not isinstance(given, dict):
+        raise SuiteError(f"{path}: 'approaches' must map grasps to approaches")
+    library = list(load_grasps(config_path("", "grasps.yaml")))
+    pairs = []
+    for key, value in given.items():
+        grasp, _, obj = str(key).partition(":")
+        if grasp not in library:
+            raise SuiteError(f"{path}: approaches: grasp '{grasp}' is not in the grasp "
+                             f"library; grasps: {', '.join(library)}")
+        if obj and obj not in data.get("objects", {}):
+            raise SuiteError(f"{path}: approaches: {key}: object '{obj}' is not among "
+                             f"'objects'")
+        try:
+            value = dict(value)
+            if "at" in value:
+                value["at"] = tuple(float(x) for x in value["at"])
+            pairs.append((str(key), Approach(**value)))
+        except (TypeError, ValueError) as exc:
+            raise SuiteError(f"{path}: approaches: {key}: {exc}; fields: "
+                             f"{list(Approach.__dataclass_fields__)}") from None
+    return tuple(pairs)
+
+
 def _listed(values) -> list:
     """A factor's values as a list (one value, or a list of them)."""
     return list(values) if isinstance(values, list) else [values]
 
 
 def base_spec(suite: dict) -> TrialSpec:
-    """The trial every row of the suite starts from: the defaults, the suite's task and
-    timing."""
+    """The trial every row of the suite starts from: the defaults, the suite's task,
+    timing and approaches."""
     return TrialSpec(task=suite.get("task", "grasp"),
                      timing=TrialTiming(**{k: float(v) for k, v in
-                                           suite.get("timing", {}).items()}))
+                                           suite.get("timing", {}).items()}),
+                     pick_and_place=PickAndPlace(
+                         approaches=_approaches(Path(suite.get("name", "suite")), suite)))
 
 
 def _values(name: str, spec, rng, n: int):
@@ -212,4 +245,6 @@ def trial_spec(row: dict, objects: dict, base: TrialSpec = TrialSpec()) -> Trial
             raise SuiteError(f"trial {row['trial']}: factor '{name}': {exc}") from None
     if spec.disturbance not in DISTURBANCES or not math.isfinite(spec.level):
         raise SuiteError(f"trial {row['trial']}: bad disturbance or level")
-    return spec
+    task = spec.pick_and_place
+    return replace(spec, pick_and_place=replace(
+        task, approach=task.approach_for(spec.grasp, str(row.get("object", "")))))

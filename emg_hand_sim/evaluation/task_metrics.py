@@ -28,7 +28,7 @@ class TaskMetrics:
     failure: str                    # the first failure mode met ("" when completed)
     completion_time: float          # [s] from the start to the hand open on the placed object
     drops: int                      # times the object fell to the table while carried
-    carry_tilt: float               # [deg] its largest turn over the carry
+    carry_tilt: float               # [deg] its largest tilt over the carry
     carry_slip: float               # [m] its largest travel in the palm's frame, carrying
     peak_grip_force: float          # [N] the largest normal force on the object
     placement_error: float          # [m] its distance from the target at the end (x, y)
@@ -95,7 +95,8 @@ def _failure(rec: TaskRecord, stages: dict, z, lifted, error: float) -> str:
     last = rec.contacts[-1]
     if object_force(last) > 0.0 or z[-1] > rec.rest_height + ON_TABLE:
         return FAILURES[3]
-    if _tilt(rec.object_world[0][1], rec.object_world[-1][1]) > UPRIGHT:
+    if rec.spec.obj.shape != "sphere" and \
+            _tilt(rec.object_world[0][1], rec.object_world[-1][1]) > UPRIGHT:
         return FAILURES[4]
     if error > rec.task.tolerance:
         return FAILURES[5]
@@ -106,8 +107,10 @@ def _failure(rec: TaskRecord, stages: dict, z, lifted, error: float) -> str:
 
 
 def _tilt(q0, q1) -> float:
-    """The angle [deg] between two orientations (x, y, z, w)."""
-    return float(np.degrees((Rotation.from_quat(q1) * Rotation.from_quat(q0).inv()).magnitude()))
+    """How far [deg] the object's axis that was vertical at orientation ``q0`` (x, y, z,
+    w) is from the vertical at ``q1``: its tilt, whatever its turn about the vertical."""
+    up = (Rotation.from_quat(q1) * Rotation.from_quat(q0).inv()).apply([0.0, 0.0, 1.0])
+    return float(np.degrees(np.arccos(np.clip(up[2], -1.0, 1.0))))
 
 
 def _drops(rec: TaskRecord, stages: dict, lifted) -> int:
@@ -125,7 +128,7 @@ def _drops(rec: TaskRecord, stages: dict, lifted) -> int:
 
 
 def _carry_tilt(rec: TaskRecord, carry) -> float:
-    """The object's largest turn [deg] over the carry from its orientation at its start."""
+    """The object's largest tilt [deg] over the carry from its orientation at its start."""
     idx = np.flatnonzero(carry)
     if not idx.size:
         return float("nan")

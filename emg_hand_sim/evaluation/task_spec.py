@@ -9,16 +9,47 @@ TASKS = ("grasp", "pick_and_place")
 
 
 @dataclass(frozen=True)
+class Approach:
+    """How the hand takes a grasp's object from the table: the forearm rolled about the
+    fingers' axis from palm up by ``roll`` [deg] (180: the palm down onto the object, 90:
+    the palm to the side, the thumb up), the fingers pitched down from level by
+    ``pitch`` [deg], and where the object's centre lies against the hand, ``at`` [m] in
+    the mounted hand's world (palm up: x along the fingers, y to the thumb, z palmar), as
+    a grasp trial's object ``position`` is given."""
+
+    roll: float = 180.0
+    pitch: float = 0.0
+    at: tuple = (0.065, 0.0, 0.028)
+
+    def __post_init__(self):
+        if not 0.0 <= self.roll <= 180.0:
+            raise ValueError(f"roll {self.roll}: in [0, 180] deg")
+        if not -90.0 <= self.pitch <= 90.0:
+            raise ValueError(f"pitch {self.pitch}: in [-90, 90] deg")
+        if len(self.at) != 3:
+            raise ValueError(f"at {self.at}: a position [x, y, z] in m")
+
+
+@dataclass(frozen=True)
 class PickAndPlace:
     """The task's geometry and the arm's speeds."""
 
     object_xy: tuple = (0.1, -0.1)  # [m] where the object stands on the table
     carry: tuple = (0.0, 0.2)       # [m] the target, from where it stood (x, y)
     lift: float = 0.10              # [m] how high the object is lifted
-    approach: float = 0.08          # [m] the reach ends this far above the grasp pose
-    clearance: float = 0.0          # [m] the grasp pose this far above the trials' pose
+    standoff: float = 0.08          # [m] the reach ends this far back from the grasp pose
+    #                                 (along the palm's normal), and the withdrawal
     start: tuple = (-0.1, 0.0, 0.15)  # [m] the hand's start, from the approach pose
     reach_speed: float = 0.5        # [m/s] peak speed of the reach and the carry
     slow_speed: float = 0.15        # [m/s] peak speed of the last approach, lift, put-down
     tolerance: float = 0.02         # [m] placed within this of the target
     stage_timeout: float = 4.0      # [s] the user gives up waiting for a stage's event
+    approaches: tuple = ()          # the suite's (key, Approach) pairs, a key a grasp or
+    #                                 "grasp:object" (that grasp on that object)
+    approach: Approach = Approach()  # the trial's (approach_for its grasp and object)
+
+    def approach_for(self, grasp: str, obj: str) -> Approach:
+        """The approach of ``grasp`` on the object named ``obj``: the suite's for the
+        pair, else for the grasp, else the default."""
+        table = dict(self.approaches)
+        return table.get(f"{grasp}:{obj}", table.get(grasp, Approach()))

@@ -20,6 +20,14 @@ def grip_force_needed(mass: float, friction: float) -> float:
     return mass * GRAVITY / (2.0 * friction)
 
 
+def digits_force(contacts, model) -> float:
+    """The normal force [N] the digits press the object with, in one contacts message's
+    ``(body_a, body_b, normal_force)`` triples: the segments a digit's flexion moves, not
+    the palm's (which only supports it). ``model`` names the digit moving each segment."""
+    return sum(f for a, b, f in contacts
+               if b == OBJECT and f > 0.0 and model.digit_moving(a) is not None)
+
+
 def gripping(contacts, model, force_needed: float) -> bool:
     """Whether one contacts message's ``(body_a, body_b, normal_force)`` triples grip the
     object: two parts of the hand touch it, one at least a digit, and the digits press it
