@@ -5,7 +5,7 @@ BOOT := tools/bootstrap.sh
 OUT ?= out/demo
 WARM := python -c "from emg_hand_sim.simulator.simulation import HandSimulation; HandSimulation().close()" > /dev/null
 
-.PHONY: demo test faults bench eval headlines adaptation build clean
+.PHONY: demo test faults bench eval tasks headlines adaptation build clean
 
 demo:
 	$(BOOT) python -m emg_hand_sim.system.demo --out $(OUT)
@@ -32,6 +32,14 @@ bench:
 EVAL_OUT ?= out/eval
 eval:
 	$(BOOT) tools/netns.sh python -m emg_hand_sim.evaluation.cli config/eval_grasps.yaml --out $(EVAL_OUT)
+
+# The tasks a person does (docs/evaluation.md): pick and place from the table, then the Box
+# and Block Test, each suite on Ray in the network namespace.
+TASKS_OUT ?= out/tasks
+tasks:
+	$(BOOT) sh -c 'tools/netns.sh python -m emg_hand_sim.evaluation.cli config/eval_tasks.yaml \
+	  --out $(TASKS_OUT)/pick_and_place && tools/netns.sh python -m \
+	  emg_hand_sim.evaluation.cli config/eval_blocks.yaml --out $(TASKS_OUT)/box_and_blocks'
 
 # The README's headline results regenerated and compared: the grasp suites' successes
 # (tools/check_headlines.py, on Ray in a network namespace) and the re-calibration goals.

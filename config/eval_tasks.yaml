@@ -34,10 +34,10 @@ approaches:                          # roll [deg] of the forearm from palm up (1
   #                                    thumb, z palmar); found by trying (docs/evaluation.md)
   lateral: {roll: 180, at: [0.065, 0.0, 0.028]}
   point: {roll: 180, at: [0.065, 0.0, 0.028]}
-  tripod: {roll: 180, at: [0.065, 0.0, 0.028]}
-  tripod:small_box: {roll: 180, at: [0.07, 0.0, 0.025]}
-  pinch: {roll: 180, at: [0.065, 0.0, 0.028]}
-  pinch:small_box: {roll: 180, at: [0.07, 0.0, 0.025]}
+  tripod: {roll: 180, at: [0.08, 0.035, 0.03]}
+  tripod:small_box: {roll: 180, at: [0.08, 0.035, 0.028]}
+  pinch: {roll: 180, at: [0.08, 0.035, 0.03]}
+  pinch:small_box: {roll: 180, at: [0.08, 0.035, 0.028]}
   power:bar: {roll: 90, at: [0.095, 0.0, 0.024]}
   power:thick_bar: {roll: 90, at: [0.095, 0.0, 0.028]}
   hook: {roll: 105.5, at: [0.101, 0.019, 0.026]}

@@ -92,6 +92,9 @@ def test_the_scripted_user_waits_for_each_event_it_sees():
     user.act(observe(4.5, state="HOLD"))
     assert user.stage == "open"
     assert user.act(observe(4.6, state="HOLD"))[0] == "hand_open"
+    # A hand that closed again after Hold is opened too; an opening one is left to open.
+    assert user.act(observe(4.7, state="CLOSING"))[0] == "hand_open"
+    assert user.act(observe(4.8, state="OPENING"))[0] == "rest"
     _, move = user.act(observe(5.0, state="NEUTRAL", arm=arm))
     assert user.stage == "withdraw" and np.allclose(move.pose[0], [0.1, 0.0, 0.13])
     user.act(observe(5.5))

@@ -45,6 +45,17 @@ def profile(tau: float) -> tuple[float, float, float]:
             60.0 * t * (1.0 - t) * (1.0 - 2.0 * t))
 
 
+def turned(q0: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """The orientation ``q0`` (x, y, z, w) turned by ``angle`` [rad] about the unit
+    ``axis`` (world frame): the quaternion product q(axis, angle) q0."""
+    if angle == 0.0:
+        return q0.copy()
+    (x, y, z), w = axis * np.sin(0.5 * angle), np.cos(0.5 * angle)
+    bx, by, bz, bw = q0
+    return np.array([w * bx + x * bw + y * bz - z * by, w * by + y * bw + z * bx - x * bz,
+                     w * bz + z * bw + x * by - y * bx, w * bw - x * bx - y * by - z * bz])
+
+
 def duration_for(distance: float, peak_speed: float) -> float:
     """The duration [s] of a minimum-jerk segment over ``distance`` [m] that peaks at
     ``peak_speed`` [m/s]."""
@@ -65,6 +76,7 @@ class Segment:
         self.cut = float("inf")         # the time it was stopped short at [s]
         self.p0, self.p1 = (np.asarray(p, float) for p in (start[0], end[0]))
         self.r0 = Rotation.from_quat(start[1])
+        self.q0 = self.r0.as_quat()
         turn = (Rotation.from_quat(end[1]) * self.r0.inv()).as_rotvec()
         self.angle = float(np.linalg.norm(turn))
         self.axis = turn / self.angle if self.angle > 0.0 else np.zeros(3)
@@ -80,7 +92,7 @@ class Segment:
         T = self.duration
         s, ds, dds = profile((t - self.t0) / T)
         line = self.p1 - self.p0
-        orientation = (Rotation.from_rotvec(self.axis * self.angle * s) * self.r0).as_quat()
+        orientation = turned(self.q0, self.axis, self.angle * s)
         return BaseState(self.p0 + s * line, orientation, line * ds / T,
                          self.axis * self.angle * ds / T, line * dds / T ** 2,
                          self.axis * self.angle * dds / T ** 2)
@@ -107,6 +119,7 @@ class Stop:
         b = np.stack([rest, -v * T - a * T * T, -a * T * T])
         self.c = np.vstack([p, v * T, 0.5 * a * T * T, np.linalg.solve(A, b)])
         self.r0 = Rotation.from_quat(state.orientation)
+        self.q0 = self.r0.as_quat()
         self.axis, self.angle = np.zeros(3), 0.0
 
     @property
@@ -123,7 +136,7 @@ class Stop:
         vel = (k[1:] * tau ** (k[1:] - 1)) @ self.c[1:] / T
         acc = (k[2:] * (k[2:] - 1) * tau ** (k[2:] - 2)) @ self.c[2:] / T ** 2
         zero = np.zeros(3)
-        return BaseState(pos, self.r0.as_quat(), vel, zero, acc, zero)
+        return BaseState(pos, self.q0.copy(), vel, zero, acc, zero)
 
 
 class ArmPath:
@@ -132,6 +145,7 @@ class ArmPath:
 
     def __init__(self, start):
         self.segments: list[Segment] = []
+        self._cursor = 0            # the segment the last state() found
         self.start = (np.asarray(start[0], float), np.asarray(start[1], float))
 
     @property
@@ -157,6 +171,17 @@ class ArmPath:
         self.segments.append(segment)
         return segment
 
+    def _from(self, t: float) -> list:
+        """The segments that may hold time ``t``: from the one the last call found, for a
+        path read forward in time, else all."""
+        k = min(self._cursor, max(len(self.segments) - 1, 0))
+        if k and t < self.segments[k - 1].t1:
+            k = 0
+        while k < len(self.segments) - 1 and t >= self.segments[k].t1:
+            k += 1
+        self._cursor = k
+        return self.segments[k:]
+
     def stop(self, t: float, duration: float) -> Stop:
         """Stop the movement under way at ``t`` [s], at rest ``duration`` [s] later
         (:class:`Stop`); the segments after it dropped."""
@@ -170,7 +195,7 @@ class ArmPath:
 
     def state(self, t: float) -> BaseState:
         """The forearm's state at time ``t`` [s]."""
-        for segment in self.segments:
+        for segment in self._from(t):
             if t < segment.t1:
                 return segment.state(t)
         if self.segments:

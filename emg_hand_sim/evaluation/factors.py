@@ -54,6 +54,10 @@ OWN = {
     "reach_speed": Param("reach_speed", 0.5, "m/s", "the arm's peak speed", low=0.05,
                          high=2.0),
     "lift": Param("lift", 0.1, "m", "how high the object is lifted", low=0.02, high=0.3),
+    "slow_speed": Param("slow_speed", 0.15, "m/s", "the arm's peak speed near the table",
+                        low=0.02, high=1.0),
+    "partition": Param("partition", 0.152, "m", "the Box and Block Test's partition's height",
+                       low=0.0, high=0.3),
 }
 
 

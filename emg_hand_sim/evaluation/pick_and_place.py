@@ -53,6 +53,7 @@ class Observation(NamedTuple):
     arm: tuple = ()         # the forearm's pose now (position [m], orientation x, y, z, w)
     obj: tuple = ()         # the object's centre now [m] (x, y, z)
     on_table: bool = False  # the object, or the hand, touches the table
+    hand_bottom: float = float("nan")   # [m] the height of the hand's lowest point
 
 
 class Goal(NamedTuple):
@@ -166,7 +167,7 @@ class ScriptedUser:
             return f"select_{self.grasp}"
         if stage == "close" and obs.state not in HOLDING:
             return "hand_close"
-        if stage == "open" and obs.state in HOLDING:
+        if stage == "open" and obs.state not in ("NEUTRAL", "OPENING"):
             return "hand_open"
         return "rest"
 
@@ -208,22 +209,26 @@ class TaskLoop(TrialLoop):
     """The closed loop of one pick-and-place trial; :meth:`run` steps it to the end."""
 
     def __init__(self, spec: TrialSpec, task: PickAndPlace = PickAndPlace()):
-        obj, table = spec.obj, spec.sim.table_height
-        offset = pose_offset(spec)
-        xy = np.asarray(task.object_xy) + offset[:2]
-        standing = (float(xy[0]), float(xy[1]), resting_height(obj, table))
-        super().__init__(replace(spec, pose_offset=0.0,
-                                 obj=ObjectSpec(obj.shape, obj.size, obj.mass, standing,
-                                                obj.name)))
-        chain, approach = self.sim.chain, task.approach
-        back = -hand_turn(approach).apply([0.0, 0.0, 1.0])
-        poses = task_poses(task, grasp_pose(standing, approach, chain.mount_pos,
-                                            chain.mount_rot), back)
+        xy = np.asarray(task.object_xy) + pose_offset(spec)[:2]
+        standing = (float(xy[0]), float(xy[1]), resting_height(spec.obj, spec.sim.table_height))
+        self._start(spec, task, standing)
         target = tuple(xy + np.asarray(task.carry))
-        self.task, self.poses = task, poses
-        self.user = ScriptedUser(task, spec.grasp, poses, Goal(target, standing[2], back))
-        self.path = ArmPath(poses["start"])
+        self.user = ScriptedUser(task, spec.grasp, self.poses,
+                                 Goal(target, standing[2], self.back))
         self.record = TaskRecord(spec, task=task, rest_height=standing[2], target=target)
+
+    def _start(self, spec: TrialSpec, task: PickAndPlace, standing: tuple) -> None:
+        """The trial's loop with the object standing at ``standing`` [m], the task's poses
+        for its approach, and the arm at the start."""
+        obj = spec.obj
+        super().__init__(replace(spec, pose_offset=0.0, obj=ObjectSpec(
+            obj.shape, obj.size, obj.mass, standing, obj.name)))
+        chain = self.sim.chain
+        self.task = task
+        self.back = -hand_turn(task.approach).apply([0.0, 0.0, 1.0])
+        self.poses = task_poses(task, grasp_pose(standing, task.approach, chain.mount_pos,
+                                                 chain.mount_rot), self.back)
+        self.path = ArmPath(self.poses["start"])
         self.sim.set_base(*self.path.state(0.0))
 
     def run(self) -> TaskRecord:
@@ -232,10 +237,14 @@ class TaskLoop(TrialLoop):
         self._rates()
         intent = "rest"
         try:
+            rest_set = None     # (the path's end, the resets) the forearm was set at rest at
             while not self.user.done:
                 if self.step_index % self.chunk_steps == 0:
                     intent = self._user_acts(intent)
-                self.sim.set_base(*self.path.state(sim.time))
+                at_rest = (self.path.t_end, sim.resets) if sim.time >= self.path.t_end else None
+                if at_rest is None or at_rest != rest_set:
+                    self.sim.set_base(*self.path.state(sim.time))
+                    rest_set = at_rest
                 self.step(intent)
         finally:
             self.record.resets = sim.resets
@@ -251,7 +260,8 @@ class TaskLoop(TrialLoop):
             c.body_b == TABLE_NAME and c.normal_force > 0.0 for c in sim.contacts)
         obs = Observation(sim.time, sim.time >= self.path.t_end,
                           self.controller.sm.state.name, self.controller.sm.grasp or "",
-                          (arm.position, arm.orientation), tuple(obj), on_table)
+                          (arm.position, arm.orientation), tuple(obj), on_table,
+                          sim.lowest_point())
         stage = self.user.stage
         new_intent, move = self.user.act(obs)
         if self.user.stage != stage:
@@ -275,7 +285,7 @@ class TaskLoop(TrialLoop):
         super()._sample_hand()
         p, q = self.sim.object_pose()
         self.record.object_world.append((p, q))
-        self.record.base_world.append(self.sim.base_pose()[0])
+        self.record.base_world.append(self.sim.base_frame()[0])
 
 
 def run_task(spec: TrialSpec, task: PickAndPlace = PickAndPlace()) -> TaskRecord:

@@ -64,6 +64,8 @@ FACTORS = {
     "slip_gain": ("controller", "slip_gain"),
     "reach_speed": ("pick_and_place", "reach_speed"),
     "lift": ("pick_and_place", "lift"),
+    "slow_speed": ("pick_and_place", "slow_speed"),
+    "partition": ("box_and_blocks", "partition"),
 }
 DESIGNS = ("grid", "random")
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: The tasks a suite may run (its ``task``): the grasp trial, and pick and place.
-TASKS = ("grasp", "pick_and_place")
+#: The tasks a suite may run (its ``task``): the grasp trial, pick and place, and the Box
+#: and Block Test.
+TASKS = ("grasp", "pick_and_place", "box_and_blocks")
 
 
 @dataclass(frozen=True)
@@ -53,3 +54,23 @@ class PickAndPlace:
         pair, else for the grasp, else the default."""
         table = dict(self.approaches)
         return table.get(f"{grasp}:{obj}", table.get(grasp, Approach()))
+
+
+@dataclass(frozen=True)
+class BoxAndBlocks:
+    """The Box and Block Test (Mathiowetz et al. 1985): a box of two compartments split by
+    a partition, 2.5 cm wooden blocks moved one by one over the partition for a minute.
+    The box's long side lies along the world's y, the blocks go towards +y; the arm's
+    speeds and the grasp's approach are the task's :class:`PickAndPlace`'s."""
+
+    length: float = 0.537           # [m] the box, outside, along the world's y
+    width: float = 0.254            # [m] and along its x
+    height: float = 0.085           # [m] its walls above the table
+    wall: float = 0.01              # [m] the walls' and the partition's thickness
+    partition: float = 0.152        # [m] the partition's height above the table
+    block: float = 0.025            # [m] a block's edge
+    block_mass: float = 0.0094      # [kg] a 2.5 cm cube of wood at 0.6 g/cm^3
+    centre: tuple = (0.1, 0.0)      # [m] the box's centre on the table (x, y)
+    duration: float = 60.0          # [s] the test's minute
+    clearance: float = 0.03         # [m] the hand and the block pass over the partition
+    #                                 by this much

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Callable, NamedTuple
 
+from emg_hand_sim.evaluation.blocks_metrics import BlocksMetrics, blocks_metrics
+from emg_hand_sim.evaluation.box_and_blocks import run_box_and_blocks
 from emg_hand_sim.evaluation.metrics import TrialMetrics, trial_metrics
 from emg_hand_sim.evaluation.pick_and_place import run_task
 from emg_hand_sim.evaluation.task_metrics import TaskMetrics, task_metrics
@@ -29,10 +31,17 @@ def _pick_and_place(spec: TrialSpec) -> TaskMetrics:
     return task_metrics(run_task(spec, spec.pick_and_place))
 
 
+def _box_and_blocks(spec: TrialSpec) -> BlocksMetrics:
+    return blocks_metrics(run_box_and_blocks(spec))
+
+
 TASK_KINDS = {
     "grasp": Task(_grasp_trial, TrialMetrics, "success",
                   ("time_to_hold", "hold_force", "slip", "accuracy"), "hold_force"),
     "pick_and_place": Task(_pick_and_place, TaskMetrics, "completed",
                            ("completion_time", "peak_grip_force", "carry_slip", "accuracy"),
                            "peak_grip_force"),
+    "box_and_blocks": Task(_box_and_blocks, BlocksMetrics, "completed",
+                           ("transfers", "time_per_block", "peak_grip_force", "accuracy"),
+                           "transfers"),
 }

@@ -28,7 +28,7 @@ from emg_classifier.model import ClassifierModel
 from emg_classifier.pipeline import FeaturePipeline, PipelineConfig
 from emg_classifier.sensing import SensingVectorBuilder
 from emg_hand_sim.common.paths import config_dir, config_path
-from emg_hand_sim.evaluation.task_spec import TASKS, PickAndPlace
+from emg_hand_sim.evaluation.task_spec import TASKS, BoxAndBlocks, PickAndPlace
 from emg_hand_sim.forearm.synthesis import ForearmConfig, SyntheticForearm
 from emg_hand_sim.simulator.geometry import quats_to_matrices
 from emg_hand_sim.simulator.simulation import HandSimulation, ObjectSpec, SimConfig
@@ -96,6 +96,7 @@ class TrialSpec:
     rates: Rates = field(default_factory=Rates)
     task: str = "grasp"             # the task (task_spec.TASKS)
     pick_and_place: PickAndPlace = field(default_factory=PickAndPlace)
+    box_and_blocks: BoxAndBlocks = field(default_factory=BoxAndBlocks)
 
     def __post_init__(self):
         if self.disturbance not in DISTURBANCES:
@@ -312,8 +313,7 @@ class TrialLoop:
             return
         # The object's speed against the forearm, as the hand's own sensing sees it (for
         # the mounted hand, the world's).
-        base_pos, base_quat = sim.base_pose()
-        R = quats_to_matrices(base_quat[None])[0]
+        base_pos, R = sim.base_frame()
         self.hand_state["speed"] = self.speed.update(sim.time, R.T @ (p - base_pos))
         rec.object_in_palm.append(palm_frame(sim.link_states()[self.palm], p))
 

@@ -1,5 +1,5 @@
 """The test object as a free rigid body: integrated by the model while it is clear of the
-table, handed to Bullet near it.
+table, handed to Bullet near it (or near a fixture on it).
 
 Under the paper's contact model the only forces on a held object are gravity, the hand's
 contacts (whose wrench the model computes) and an outside load: nothing Bullet's world
@@ -7,9 +7,10 @@ adds. The model then integrates the object itself in the step's compiled call
 (:func:`free_flight`, semi-implicit Euler as Bullet integrates a body: the velocities
 first, the pose from the new velocities), and Bullet is not stepped. Bullet's contact
 with the table takes over once the object's bounding sphere comes within
-:data:`TABLE_MARGIN` of the table's top: its state goes to Bullet, which steps it (with
-the contacts' wrench, two calls) until it is clear again by :data:`TABLE_HYSTERESIS`
-more.
+:data:`TABLE_MARGIN` of the table's top, or of a fixture's box (a wall or a partition
+standing on the table, which only Bullet knows): its state goes to Bullet, which steps it
+(with the contacts' wrench, two calls) until it is clear again by
+:data:`TABLE_HYSTERESIS` more.
 """
 from __future__ import annotations
 
@@ -95,8 +96,12 @@ class ObjectBody:
     pose set from outside)."""
 
     def __init__(self, pb, client: int, object_id: int, obj: np.ndarray, table_top: float,
-                 reach: float):
+                 reach: float, fixtures=()):
         self.pb, self.client, self.id, self.obj = pb, client, object_id, obj
+        # The fixtures' boxes: centres and half extents grown by the object's reach.
+        self.fixture_centres = np.array([c for c, _ in fixtures], float).reshape(-1, 3)
+        self.fixture_halves = np.array([h for _, h in fixtures], float).reshape(-1, 3) \
+            + reach + TABLE_MARGIN
         mass, _, inertia = pb.getDynamicsInfo(object_id, -1, physicsClientId=client)[:3]
         self.dynamics = np.zeros(BODY_SIZE)
         self.dynamics[BODY_MASS] = mass
@@ -126,8 +131,8 @@ class ObjectBody:
         """Who integrates the object in this step: True for the model. The state moves to
         Bullet when the object comes near the table."""
         if self.in_bullet:
-            self.in_bullet = self.obj[ck.OBJ_POS + 2] <= self.floor + TABLE_HYSTERESIS
-        elif self.obj[ck.OBJ_POS + 2] <= self.floor:
+            self.in_bullet = self._near(TABLE_HYSTERESIS)
+        elif self._near(0.0):
             o, pb, c = self.obj, self.pb, self.client
             pb.resetBasePositionAndOrientation(self.id, o[ck.OBJ_POS:ck.OBJ_POS + 3].tolist(),
                                                o[ck.OBJ_QUAT:ck.OBJ_QUAT + 4].tolist(),
@@ -136,6 +141,17 @@ class ObjectBody:
                                  o[ck.OBJ_ANG:ck.OBJ_ANG + 3].tolist(), physicsClientId=c)
             self.in_bullet = True
         return not self.in_bullet
+
+    def _near(self, beyond: float) -> bool:
+        """Whether the object is near the table or a fixture, within ``beyond`` [m] more
+        than the margin."""
+        p = self.obj[ck.OBJ_POS:ck.OBJ_POS + 3]
+        if p[2] <= self.floor + beyond:
+            return True
+        if not len(self.fixture_centres):
+            return False
+        inside = np.abs(p - self.fixture_centres) <= self.fixture_halves + beyond
+        return bool(inside.all(axis=1).any())
 
 
 jit.refresh_module(globals(), jit, maths)

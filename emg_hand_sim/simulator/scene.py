@@ -137,6 +137,18 @@ def table_top(height: float) -> tuple:
     return (float(height), x - hx, x + hx, y - hy, y + hy)
 
 
+def make_fixture(pb, client: int, hand: BulletHand | None, centre, half) -> int:
+    """A fixed box on the table (a wall, a partition) at ``centre`` with ``half`` extents
+    [m], which the hand (if in this world) passes through."""
+    col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=list(half), physicsClientId=client)
+    vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=list(half),
+                               rgbaColor=list(TABLE_COLOUR), physicsClientId=client)
+    box = pb.createMultiBody(0.0, col, vis, basePosition=list(centre), physicsClientId=client)
+    for i in _hand_links(pb, client, hand):
+        pb.setCollisionFilterPair(hand.id, box, i, -1, 0, physicsClientId=client)
+    return box
+
+
 def make_table(pb, client: int, hand: BulletHand | None, height: float) -> int:
     """A table whose top lies at ``height`` [m], which the hand (if in this world) passes
     through (the hand's contact with the table is the model's)."""

@@ -42,6 +42,10 @@ class SimConfig:
     # [m] a table under the hand catches a dropped object (Bullet's contact; the hand
     # ignores it)
     table_height: float = -0.08
+    # Fixtures on the table the object meets (Bullet's contact), each a box (centre [m],
+    # half extents [m]), as a test's walls and partition: the hand's contact with them is
+    # not modelled (a task keeps the hand clear of them)
+    fixtures: tuple = ()
 
     def __post_init__(self):
         allowed = {"contact_model": CONTACT_MODELS, "contact_normal": CONTACT_NORMALS,

@@ -40,6 +40,7 @@ from emg_hand_sim.simulator.contact_model import (TABLE_NAME, ContactRecord, Tra
                                                   contact_records, hand_contact_scene,
                                                   no_contacts)
 from emg_hand_sim.simulator.geometry import dot3, quat_from_matrix, quats_to_matrices
+from emg_hand_sim.simulator.maths import quat_to_matrix
 from emg_hand_sim.simulator.object_body import (BODY_SIZE, MAX_OBJECT_SPEED, MAX_OBJECT_SPIN,
                                                 ObjectBody)
 from emg_hand_sim.simulator.reference_step import ReferenceStep
@@ -89,6 +90,8 @@ class HandSimulation:
         self.joint_names, self.joint_ids = self.bullet_hand.joint_names, self.bullet_hand.joint_ids
         self.link_index = self.bullet_hand.link_index
         self.segments = list(self.model.segments.values())
+        self._segment_rows = [self.link_index[s.name] for s in self.segments]
+        self._segment_radii = np.array([s.radii for s in self.segments])
         self.driven = list(self.model.preshape_joints())
         self.chain = chain_of(pb, hc, self.hand, self.joint_ids, cfg.gravity)
         self.data = chain_data(self.chain)
@@ -104,7 +107,8 @@ class HandSimulation:
         self.object_body = None
         if self.object is not None and not self.bullet_contact:
             self.object_body = ObjectBody(pb, c, self.object, self._contact_data.obj,
-                                          cfg.table_height, self.contact_scene.object_reach)
+                                          cfg.table_height, self.contact_scene.object_reach,
+                                          cfg.fixtures)
         self._object_load = None
         self._steps = 0
         self.time = 0.0
@@ -125,16 +129,21 @@ class HandSimulation:
         self.actuator_torque = {d: 0.0 for d in DIGITS}
 
     def _build_object(self) -> None:
-        """The object and the table in Bullet's world (and in the hand's pictures)."""
+        """The object, the table and its fixtures in Bullet's world (and in the hand's
+        pictures)."""
         pb, c, hc, cfg, spec = self.pb, self.client, self.hand_client, self.cfg, self.obj_spec
         in_world = self.bullet_hand if self.bullet_contact else None
         self.object = scene.make_object(pb, c, in_world, spec, cfg.contact.friction,
                                         self.bullet_contact)
         self.table = scene.make_table(pb, c, in_world, cfg.table_height)
+        for centre, half in cfg.fixtures:
+            scene.make_fixture(pb, c, in_world, centre, half)
         if not self.bullet_contact:
             self._pictured_object = scene.make_object(pb, hc, self.bullet_hand, spec,
                                                       cfg.contact.friction, False)
             scene.make_table(pb, hc, self.bullet_hand, cfg.table_height)
+            for centre, half in cfg.fixtures:
+                scene.make_fixture(pb, hc, self.bullet_hand, centre, half)
 
     def _build_contact_model(self) -> None:
         o = self.obj_spec
@@ -279,7 +288,8 @@ class HandSimulation:
         if self.bullet_contact:
             raise ValueError("the base moves under the paper's contact model only "
                              "(contact_model: bullet keeps it where it was loaded)")
-        rot = quats_to_matrices(np.array([orientation], float))[0]
+        rot = np.empty((3, 3))
+        quat_to_matrix(np.asarray(orientation, float), rot)
         set_base(self.data, position, rot, velocity, angular_velocity, acceleration,
                  angular_acceleration)
         self._state = None
@@ -287,6 +297,10 @@ class HandSimulation:
     def base_pose(self):
         """The forearm's link frame in the world: position [m], orientation (x, y, z, w)."""
         return self.data.base_pos.copy(), quat_from_matrix(self.data.base_rot)
+
+    def base_frame(self):
+        """The forearm's link frame in the world: position [m], rotation matrix."""
+        return self.data.base_pos.copy(), self.data.base_rot.copy()
 
     def set_object_load(self, force) -> None:
         """A constant force [N] (world frame) on the object's centre from the next step on,
@@ -317,6 +331,15 @@ class HandSimulation:
         self._read_state()
         joint_space_dynamics(self.chain, self.data)
         return self.data.rows
+
+    def lowest_point(self) -> float:
+        """The height [m] of the hand's lowest point now: the lowest of its segments'
+        ellipsoids (each centred on its centre of mass, its extent along the world's z
+        that of its semi-axes turned with it)."""
+        rows = self.link_states()[self._segment_rows]
+        vertical = quats_to_matrices(rows[:, 3:7])[:, 2, :]     # each axis's z component
+        return float(np.min(rows[:, 2] - np.linalg.norm(vertical * self._segment_radii,
+                                                        axis=1)))
 
     def object_state(self):
         """The object's position, orientation, velocity, angular velocity; None without
