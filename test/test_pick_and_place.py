@@ -179,8 +179,8 @@ def test_a_power_grasp_picks_and_places_a_standing_bar_through_the_closed_loop()
     """The whole task on the nodes' modules, the hand coming from the side as the suite's
     approach for the thick bar has it: the user goes through every stage, the controller
     closes and opens, the bar is lifted, carried, stood on the table at the target,
-    upright, and let go, and the arm ends drawn back out of the palm's way from where the
-    hand opened."""
+    upright, and let go (handed from Bullet to the model and back), and the arm ends drawn
+    back out of the palm's way from where the hand opened."""
     from emg_hand_sim.evaluation.pick_and_place import run_task
     from emg_hand_sim.evaluation.task_metrics import task_metrics
     from emg_hand_sim.evaluation.trial import TrialSpec
@@ -195,6 +195,13 @@ def test_a_power_grasp_picks_and_places_a_standing_bar_through_the_closed_loop()
     m = task_metrics(rec)
     assert m.completed, m.failure
     assert m.placement_error < task.tolerance and m.drops == 0
+    # The hand-over: Bullet holds the bar on the table, the model once it is lifted and
+    # through the carry, Bullet again once it stands at the target.
+    stage_at = dict((stage, t) for t, stage in rec.stages)
+    t = np.asarray(rec.t)
+    carried = (t >= stage_at["carry"]) & (t < stage_at["put_down"])
+    assert rec.in_bullet[0] and rec.in_bullet[-1]
+    assert not any(np.asarray(rec.in_bullet)[carried])
     opened = dict((stage, t) for t, stage in rec.stages)["withdraw"]
     k = int(np.searchsorted(rec.t, opened))
     back = -hand_turn(approach).apply([0.0, 0.0, 1.0])

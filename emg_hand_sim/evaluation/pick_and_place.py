@@ -82,6 +82,8 @@ class TaskRecord(TrialRecord):
     stages: list = field(default_factory=list)          # (t, stage)
     object_world: list = field(default_factory=list)    # (position, orientation)
     base_world: list = field(default_factory=list)      # forearm position [m]
+    in_bullet: list = field(default_factory=list)       # Bullet steps the object (near
+    #                                                     the table), not the model
     rest_height: float = 0.0        # [m] the object's centre standing on the table
     target: tuple = ()              # [m] where it is to be placed (x, y)
 
@@ -285,7 +287,9 @@ class TaskLoop(TrialLoop):
         super()._sample_hand()
         p, q = self.sim.object_pose()
         self.record.object_world.append((p, q))
-        self.record.base_world.append(self.sim.base_frame()[0])
+        self.record.base_world.append(self.sim.data.base_pos.copy())
+        body = self.sim.object_body
+        self.record.in_bullet.append(body is None or body.in_bullet)
 
 
 def run_task(spec: TrialSpec, task: PickAndPlace = PickAndPlace()) -> TaskRecord:

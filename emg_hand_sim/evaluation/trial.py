@@ -313,7 +313,7 @@ class TrialLoop:
             return
         # The object's speed against the forearm, as the hand's own sensing sees it (for
         # the mounted hand, the world's).
-        base_pos, R = sim.base_frame()
+        base_pos, R = sim.data.base_pos, sim.data.base_rot
         self.hand_state["speed"] = self.speed.update(sim.time, R.T @ (p - base_pos))
         rec.object_in_palm.append(palm_frame(sim.link_states()[self.palm], p))
 

@@ -55,6 +55,15 @@ def quats_to_matrices(q: np.ndarray) -> np.ndarray:
     return R.reshape(len(q), 3, 3)
 
 
+def lowest_point(rows: np.ndarray, radii: np.ndarray) -> float:
+    """The height [m] of the lowest point of ellipsoids with semi-axes ``radii`` (K, 3),
+    each centred on its link row's (:data:`~emg_hand_sim.simulator.chain.LINK_ROW`)
+    centre of mass and turned with it: per ellipsoid, its centre's height less its extent
+    along the world's z, the norm of its semi-axes times their axes' z components."""
+    vertical = quats_to_matrices(rows[:, 3:7])[:, 2, :]
+    return float(np.min(rows[:, 2] - np.linalg.norm(vertical * radii, axis=1)))
+
+
 def quat_from_matrix(R) -> np.ndarray:
     """The unit quaternion (x, y, z, w: PyBullet's order) of a rotation matrix."""
     from scipy.spatial.transform import Rotation

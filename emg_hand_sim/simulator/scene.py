@@ -137,6 +137,32 @@ def table_top(height: float) -> tuple:
     return (float(height), x - hx, x + hx, y - hy, y + hy)
 
 
+def make_world(pb, client: int, hand: BulletHand | None, spec: ObjectSpec, cfg,
+               bullet_contact: bool) -> tuple[int, int]:
+    """The object, the table at ``cfg.table_height`` and ``cfg.fixtures`` (a
+    :class:`~emg_hand_sim.simulator.sim_config.SimConfig`) in ``client``'s world; the
+    object's and the table's body ids."""
+    obj = make_object(pb, client, hand, spec, cfg.contact.friction, bullet_contact)
+    table = make_table(pb, client, hand, cfg.table_height)
+    for centre, half in cfg.fixtures:
+        make_fixture(pb, client, hand, centre, half)
+    return obj, table
+
+
+def pose_picture(pb, client: int, hand: BulletHand, chain, data, q, pictured_object,
+                 obj) -> None:
+    """Pose the hand's multibody in its own ``client`` as the model has it: the base where
+    the chain's ``data`` puts it, the joints at ``q``, and the object (its state ``obj``,
+    if any) as ``pictured_object``."""
+    pb.resetBasePositionAndOrientation(hand.id, data.base_pos + data.base_rot @ chain.base_com,
+                                       quat_from_matrix(data.base_rot), physicsClientId=client)
+    pb.resetJointStatesMultiDof(hand.id, hand.joint_ids, [[float(x)] for x in q],
+                                physicsClientId=client)
+    if obj is not None:
+        pb.resetBasePositionAndOrientation(pictured_object, obj[0], obj[1],
+                                           physicsClientId=client)
+
+
 def make_fixture(pb, client: int, hand: BulletHand | None, centre, half) -> int:
     """A fixed box on the table (a wall, a partition) at ``centre`` with ``half`` extents
     [m], which the hand (if in this world) passes through."""

@@ -39,7 +39,7 @@ from emg_hand_sim.simulator.contact_compiled import CompiledContacts
 from emg_hand_sim.simulator.contact_model import (TABLE_NAME, ContactRecord, TrackedNormals,
                                                   contact_records, hand_contact_scene,
                                                   no_contacts)
-from emg_hand_sim.simulator.geometry import dot3, quat_from_matrix, quats_to_matrices
+from emg_hand_sim.simulator.geometry import dot3, lowest_point, quat_from_matrix
 from emg_hand_sim.simulator.maths import quat_to_matrix
 from emg_hand_sim.simulator.object_body import (BODY_SIZE, MAX_OBJECT_SPEED, MAX_OBJECT_SPIN,
                                                 ObjectBody)
@@ -130,20 +130,14 @@ class HandSimulation:
 
     def _build_object(self) -> None:
         """The object, the table and its fixtures in Bullet's world (and in the hand's
-        pictures)."""
+        pictures: the hand passes through them there)."""
         pb, c, hc, cfg, spec = self.pb, self.client, self.hand_client, self.cfg, self.obj_spec
         in_world = self.bullet_hand if self.bullet_contact else None
-        self.object = scene.make_object(pb, c, in_world, spec, cfg.contact.friction,
-                                        self.bullet_contact)
-        self.table = scene.make_table(pb, c, in_world, cfg.table_height)
-        for centre, half in cfg.fixtures:
-            scene.make_fixture(pb, c, in_world, centre, half)
+        self.object, self.table = scene.make_world(pb, c, in_world, spec, cfg,
+                                                   self.bullet_contact)
         if not self.bullet_contact:
-            self._pictured_object = scene.make_object(pb, hc, self.bullet_hand, spec,
-                                                      cfg.contact.friction, False)
-            scene.make_table(pb, hc, self.bullet_hand, cfg.table_height)
-            for centre, half in cfg.fixtures:
-                scene.make_fixture(pb, hc, self.bullet_hand, centre, half)
+            self._pictured_object = scene.make_world(pb, hc, self.bullet_hand, spec, cfg,
+                                                     False)[0]
 
     def _build_contact_model(self) -> None:
         o = self.obj_spec
@@ -298,10 +292,6 @@ class HandSimulation:
         """The forearm's link frame in the world: position [m], orientation (x, y, z, w)."""
         return self.data.base_pos.copy(), quat_from_matrix(self.data.base_rot)
 
-    def base_frame(self):
-        """The forearm's link frame in the world: position [m], rotation matrix."""
-        return self.data.base_pos.copy(), self.data.base_rot.copy()
-
     def set_object_load(self, force) -> None:
         """A constant force [N] (world frame) on the object's centre from the next step on,
         a load from outside the hand (a pull); None: none."""
@@ -313,17 +303,9 @@ class HandSimulation:
         """The Bullet client whose scene shows the simulation's state now (the hand's
         multibody and the object posed as the model has them), for a camera."""
         if not self.bullet_contact:
-            pos, vel, obj = self._read_state()
-            data = self.data
-            self.pb.resetBasePositionAndOrientation(
-                self.hand, data.base_pos + data.base_rot @ self.chain.base_com,
-                quat_from_matrix(data.base_rot), physicsClientId=self.hand_client)
-            self.pb.resetJointStatesMultiDof(self.hand, self.joint_ids,
-                                             [[float(x)] for x in pos],
-                                             physicsClientId=self.hand_client)
-            if obj is not None:
-                self.pb.resetBasePositionAndOrientation(self._pictured_object, obj[0], obj[1],
-                                                        physicsClientId=self.hand_client)
+            pos, _, obj = self._read_state()
+            scene.pose_picture(self.pb, self.hand_client, self.bullet_hand, self.chain,
+                               self.data, pos, self._pictured_object, obj)
         return self.hand_client
 
     def link_states(self) -> np.ndarray:
@@ -333,13 +315,9 @@ class HandSimulation:
         return self.data.rows
 
     def lowest_point(self) -> float:
-        """The height [m] of the hand's lowest point now: the lowest of its segments'
-        ellipsoids (each centred on its centre of mass, its extent along the world's z
-        that of its semi-axes turned with it)."""
-        rows = self.link_states()[self._segment_rows]
-        vertical = quats_to_matrices(rows[:, 3:7])[:, 2, :]     # each axis's z component
-        return float(np.min(rows[:, 2] - np.linalg.norm(vertical * self._segment_radii,
-                                                        axis=1)))
+        """The height [m] of the hand's lowest point now, its segments' ellipsoids'
+        (:func:`~emg_hand_sim.simulator.geometry.lowest_point`)."""
+        return lowest_point(self.link_states()[self._segment_rows], self._segment_radii)
 
     def object_state(self):
         """The object's position, orientation, velocity, angular velocity; None without
