@@ -65,7 +65,7 @@ def test_the_hands_lowest_point_is_its_lowest_surface_point():
     from emg_hand_sim.simulator.geometry import quats_to_matrices
     from emg_hand_sim.simulator.simulation import HandSimulation
     from scipy.spatial.transform import Rotation
-    sim = HandSimulation(obj=None)
+    sim = HandSimulation()      # with the default object: its step is compiled already
     try:
         turn = Rotation.from_euler("xyz", [2.5, 0.4, -0.3])
         sim.set_base(np.array([0.0, 0.1, 0.2]), turn.as_quat())
