@@ -1,9 +1,12 @@
 """The simulator's world on PyBullet: the hand's multibody, the test object, the table.
 
-The hand is fixed at the forearm, palm up: the hand's z axis (towards the fingertips) is
-the world's +x, the palmar normal the world's +z, the thumb towards +y. The test object
+The hand is loaded at its mount on the forearm, palm up: the hand's z axis (towards the
+fingertips) is the world's +x, the palmar normal the world's +z, the thumb towards +y (the
+arm carries the forearm from there, ``HandSimulation.set_base``). The test object
 (a box, or a sphere) starts just above the fingers and falls onto them; a table under
-the hand catches a dropped object (Bullet's contact; the hand ignores it).
+the hand catches a dropped object (Bullet's contact; the hand's contact with the table is
+the paper's ellipsoid-plane law, in the model), and fixtures on it (a test's walls) are
+fixed boxes the object meets in Bullet.
 """
 from __future__ import annotations
 

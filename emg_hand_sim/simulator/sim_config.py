@@ -39,8 +39,8 @@ class SimConfig:
     # contact_compiled); "numpy": the same computation in numpy, its reference
     # (reference_step).
     contact_backend: str = "compiled"
-    # [m] a table under the hand catches a dropped object (Bullet's contact; the hand
-    # ignores it)
+    # [m] the table's top under the hand: the object's contact with it is Bullet's, the
+    # hand's the paper's ellipsoid-plane contact
     table_height: float = -0.08
     # Fixtures on the table the object meets (Bullet's contact), each a box (centre [m],
     # half extents [m]), as a test's walls and partition: the hand's contact with them is
