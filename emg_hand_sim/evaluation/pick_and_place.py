@@ -1,9 +1,10 @@
 """The pick-and-place task: the object stands on the table; the arm carries the hand to it
-palm down, the user selects the grasp and closes the hand, the arm lifts the object,
-carries it, puts it down, the user opens the hand and the arm withdraws. The same closed
-loop as a grasp trial (:class:`~emg_hand_sim.evaluation.trial.TrialLoop`: the user's EMG,
-the features, the classifier, the controller, the hand), with the arm moving the forearm
-on minimum-jerk segments (:mod:`emg_hand_sim.arm.minimum_jerk`). Pure Python, no rclpy.
+as the grasp's approach takes it, the user selects the grasp and closes the hand, the arm
+lifts the object, carries it, puts it down, the user opens the hand and the arm withdraws.
+The same closed loop as a grasp trial (:class:`~emg_hand_sim.evaluation.trial.TrialLoop`:
+the user's EMG, the features, the classifier, the controller, the hand), with the arm
+moving the forearm on minimum-jerk segments (:mod:`emg_hand_sim.arm.minimum_jerk`). Pure
+Python, no rclpy.
 
 The user is scripted but waits for what it can see: each stage ends on an event (the arm
 arrived, the controller holds, the hand is open), not at a fixed time, and the user gives
@@ -11,10 +12,9 @@ up a stage after ``stage_timeout``. :class:`ScriptedUser` takes an :class:`Obser
 every chunk of EMG (25 ms) and answers with its intent and the arm's next movement: the
 interface a user with perception delays and corrections plugs into.
 
-The hand's pose over the object is the one the grasp trials drop the object into: the
-object's position in a suite is its centre against the mounted hand, palm up; the task
-turns that configuration upside down (half a turn about the world's x axis through the
-object), so that the palm faces the table with the object where the trials have it.
+The hand's pose over the object is the approach's (:class:`~emg_hand_sim.evaluation.
+task_spec.Approach`): the mounted hand with the object where ``at`` puts it, turned by the
+approach's roll and pitch about the object (:func:`grasp_pose`).
 """
 from __future__ import annotations
 
