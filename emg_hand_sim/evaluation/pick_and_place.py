@@ -12,9 +12,10 @@ up a stage after ``stage_timeout``. :class:`ScriptedUser` takes an :class:`Obser
 every chunk of EMG (25 ms) and answers with its intent and the arm's next movement: the
 interface a user with perception delays and corrections plugs into.
 
-The hand's pose over the object is the approach's (:class:`~emg_hand_sim.evaluation.
-task_spec.Approach`): the mounted hand with the object where ``at`` puts it, turned by the
-approach's roll and pitch about the object (:func:`grasp_pose`).
+The hand's pose over the object is the grasp's approach
+(:class:`~emg_hand_sim.evaluation.task_spec.Approach`): the mounted hand with the object
+where ``at`` puts it, turned by the approach's roll and pitch about the object
+(:func:`grasp_pose`).
 """
 from __future__ import annotations
 
