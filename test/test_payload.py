@@ -36,9 +36,9 @@ def test_a_payload_sweep_is_monotonic_within_what_friction_carries(sweep):
             assert t.mass <= t.static_limit, t
 
 
-@pytest.mark.xfail(strict=True, reason="the simulated grip lets the bar slide out at 0.5 kg, "
-                   "a third of what Coulomb friction at the measured grip carries "
-                   "(docs/evaluation.md, grip capacity)")
+@pytest.mark.xfail(strict=True, reason="the simulated grip loses the bar at 0.4-0.5 kg, a "
+                   "quarter to a third of what Coulomb friction at the measured grip "
+                   "carries (docs/evaluation.md, grip capacity)")
 def test_the_first_mass_not_carried_is_beyond_what_the_grip_holds(sweep):
     last = next(t for t in sweep if t.mass == capacity(sweep))
     first_lost = next(t for t in sweep if not t.carried)
