@@ -3,7 +3,7 @@
 # discovery (tools/bootstrap.sh).
 BOOT := tools/bootstrap.sh
 OUT ?= out/demo
-WARM := python -c "from emg_hand_sim.simulator.simulation import HandSimulation; HandSimulation().close()" > /dev/null
+WARM := python -c "from emg_hand_sim.simulator.simulation import HandSimulation; s = HandSimulation(); s.link_states(); s.close()" > /dev/null
 
 .PHONY: demo test faults bench eval tasks headlines adaptation build clean
 
