@@ -166,9 +166,13 @@ def test_loss_of_input_keeps_the_object_held(graph, ros_node):
     ctl.stop()
     out = ctl.output()
     # Each loss said once and its end once (on a loaded machine the test's own publishing
-    # may pause past the timeout too: a loss of its own, said and ended the same way).
+    # may pause past the timeout too: a loss of its own, said and ended the same way; and
+    # the node may be stopped more than the timeout after the test's last input: a last
+    # loss, said, that no input ends).
     lost = out.count("no sensing vector for 0.5 s")
-    assert lost >= 1 and out.count("sensing vectors are back: resuming") == lost
+    resumed = out.count("sensing vectors are back: resuming")
+    unended = out.rfind("no sensing vector for 0.5 s") > out.rfind("sensing vectors are back")
+    assert lost >= 1 and resumed >= 1 and resumed == lost - unended, out
 
 
 @pytest.mark.faults
