@@ -17,8 +17,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from emg_hand_sim.evaluation.pick_and_place import (HOLDING, PRESHAPE_WAIT, SELECT_CUE, Move,
-                                                    Observation, TaskLoop, TaskRecord)
+from emg_hand_sim.evaluation.pick_and_place import (Move, Observation, TaskLoop, TaskRecord,
+                                                    stage_intent, stage_over)
 from emg_hand_sim.evaluation.task_spec import BoxAndBlocks
 from emg_hand_sim.evaluation.trial import TrialSpec
 from emg_hand_sim.simulator.scene import ObjectSpec
@@ -87,43 +87,20 @@ class BlocksUser:
         if obs.t >= self.test.duration:
             self.done = True
             return "rest", None
-        if not self.stage or self._stage_over(obs):
+        if not self.stage or stage_over(self.stage, obs, obs.t - self.started, self.grasp,
+                                        self.task.stage_timeout):
             self.stage = self._next()
             self.started, self.moved = obs.t, False
         move = None
         if not self.moved:
             move, self.moved = self._move(obs), True
-        return self._intent(obs), move
+        return stage_intent(self.stage, obs, obs.t - self.started, self.grasp), move
 
     def _next(self) -> str:
         """The stage after this one."""
         if self.stage in ("", "reach"):
             return "reach" if not self.stage else CYCLE[0]
         return CYCLE[(CYCLE.index(self.stage) + 1) % len(CYCLE)]
-
-    def _stage_over(self, obs: Observation) -> bool:
-        """Whether the stage's event has come (or the user gives up on it)."""
-        elapsed = obs.t - self.started
-        if elapsed > self.task.stage_timeout:
-            return True
-        if self.stage == "reach":
-            return obs.arrived and obs.grasp == self.grasp \
-                and elapsed >= SELECT_CUE + PRESHAPE_WAIT
-        if self.stage == "close":
-            return obs.state in HOLDING
-        if self.stage == "open":
-            return obs.state == "NEUTRAL"
-        return obs.arrived
-
-    def _intent(self, obs: Observation) -> str:
-        """The user's intent in its stage."""
-        if self.stage == "reach" and obs.t - self.started < SELECT_CUE:
-            return f"select_{self.grasp}"
-        if self.stage == "close" and obs.state not in HOLDING:
-            return "hand_close"
-        if self.stage == "open" and obs.state not in ("NEUTRAL", "OPENING"):
-            return "hand_open"
-        return "rest"
 
     def _move(self, obs: Observation) -> Move | None:
         """The arm's movement that starts a stage: the poses over the near compartment;

@@ -115,6 +115,36 @@ def grasp_pose(object_position, approach: Approach, mount_pos, mount_rot) -> tup
     return pos, rot.as_quat()
 
 
+def stage_over(stage: str, obs: Observation, elapsed: float, grasp: str,
+               timeout: float) -> bool:
+    """Whether a user's stage has met its event ``elapsed`` [s] into it (or the user gives
+    it up after ``timeout`` [s]): the arm arrived, and for the reach the grasp selected
+    and the preshape given its time; Hold for the close, Neutral for the open."""
+    if elapsed > timeout:
+        return True
+    if stage == "reach":
+        return obs.arrived and obs.grasp == grasp and elapsed >= SELECT_CUE + PRESHAPE_WAIT
+    if stage == "close":
+        return obs.state in HOLDING
+    if stage == "open":
+        return obs.state == "NEUTRAL"
+    if stage == "settle":
+        return elapsed >= SETTLE
+    return obs.arrived
+
+
+def stage_intent(stage: str, obs: Observation, elapsed: float, grasp: str) -> str:
+    """A user's intent ``elapsed`` [s] into its stage: the grasp's selection cue at the
+    reach's start, close until the controller holds, open until it opens, else rest."""
+    if stage == "reach" and elapsed < SELECT_CUE:
+        return f"select_{grasp}"
+    if stage == "close" and obs.state not in HOLDING:
+        return "hand_close"
+    if stage == "open" and obs.state not in ("NEUTRAL", "OPENING"):
+        return "hand_open"
+    return "rest"
+
+
 class ScriptedUser:
     """The user of the task: a script of stages, each ended by an event it sees."""
 
@@ -132,7 +162,8 @@ class ScriptedUser:
 
     def act(self, obs: Observation) -> tuple[str, Move | None]:
         """The user's intent now and the arm's next movement (None: none new)."""
-        if self.index < 0 or self._stage_over(obs):
+        if self.index < 0 or stage_over(self.stage, obs, obs.t - self.started, self.grasp,
+                                        self.task.stage_timeout):
             self.index += 1
             self.started, self.moved, self.stopped = obs.t, False, False
             if self.index == len(self.stages):
@@ -144,35 +175,7 @@ class ScriptedUser:
         elif self.stage == "put_down" and obs.on_table and not obs.arrived \
                 and not self.stopped:
             move, self.stopped = Move((), 0.0, stop=True), True
-        return self._intent(obs), move
-
-    def _stage_over(self, obs: Observation) -> bool:
-        """Whether the stage's event has come (or the user gives up on it)."""
-        elapsed = obs.t - self.started
-        if elapsed > self.task.stage_timeout:
-            return True
-        stage = self.stage
-        if stage == "reach":
-            return obs.arrived and obs.grasp == self.grasp \
-                and elapsed >= SELECT_CUE + PRESHAPE_WAIT
-        if stage == "close":
-            return obs.state in HOLDING
-        if stage == "open":
-            return obs.state == "NEUTRAL"
-        if stage == "settle":
-            return elapsed >= SETTLE
-        return obs.arrived
-
-    def _intent(self, obs: Observation) -> str:
-        """The user's intent in its stage."""
-        stage, elapsed = self.stage, obs.t - self.started
-        if stage == "reach" and elapsed < SELECT_CUE:
-            return f"select_{self.grasp}"
-        if stage == "close" and obs.state not in HOLDING:
-            return "hand_close"
-        if stage == "open" and obs.state not in ("NEUTRAL", "OPENING"):
-            return "hand_open"
-        return "rest"
+        return stage_intent(self.stage, obs, obs.t - self.started, self.grasp), move
 
     def _move(self, stage: str, obs: Observation) -> Move | None:
         """The arm's movement that starts a stage: to the task's poses up to the lift,
