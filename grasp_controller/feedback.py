@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from emg_hand_sim.hand.model import DIGITS, HandModel
 
@@ -85,3 +86,45 @@ class ObjectSpeed:
             self.speed = None
         self._last = (t, pos)
         return self.speed
+
+
+class ForearmFrame:
+    """The object's position in the forearm's frame, as the hand's own sensing sees it,
+    from the two stamped streams a hand publishes together (the object's pose and the
+    forearm's): each object position is paired with the forearm's pose of the same stamp,
+    whichever comes first. Until a forearm pose has come at all the forearm is taken as
+    mounted, at rest: the object's world position is its position against it."""
+
+    #: [s] unpaired poses older than this behind the newest are dropped
+    KEEP = 0.1
+
+    def __init__(self):
+        self.objects, self.forearms = {}, {}
+        self.seen_forearm = False
+
+    def object(self, t: float, position):
+        """An object position [m] stamped ``t`` [s]; (t, its position in the forearm's
+        frame) once paired, else None."""
+        if not self.seen_forearm:
+            return t, np.asarray(position, float)
+        self.objects[t] = np.asarray(position, float)
+        return self._pair(t)
+
+    def forearm(self, t: float, position, orientation):
+        """The forearm's pose (position [m], orientation x, y, z, w) stamped ``t`` [s];
+        (t, the object's position in its frame) once paired, else None."""
+        self.seen_forearm = True
+        rotation = Rotation.from_quat(orientation).as_matrix()
+        self.forearms[t] = (np.asarray(position, float), rotation)
+        return self._pair(t)
+
+    def _pair(self, t: float):
+        paired = None
+        if t in self.objects and t in self.forearms:
+            (base, R), p = self.forearms.pop(t), self.objects.pop(t)
+            paired = t, R.T @ (p - base)
+        newest = max([t, *self.objects, *self.forearms])
+        for d in (self.objects, self.forearms):
+            for old in [s for s in d if s < newest - self.KEEP]:
+                del d[old]
+        return paired

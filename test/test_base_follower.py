@@ -59,3 +59,40 @@ def test_the_commanded_orientation_is_reached_without_overshoot():
 def test_a_bad_pose_is_named(position, orientation, said):
     assert said in pose_fault(position, orientation)[1]
     assert pose_fault((0.1, 0.2, 0.3), (0.0, 0.0, 0.6, 0.8)) is None
+
+
+def _stream(f, velocity, rate=200.0, seconds=1.0):
+    """Commands along a line at ``velocity`` [m/s], stamped, ``rate`` a second; the
+    follower's positions at each command and the commanded ones."""
+    got, wanted, every = [], [], int(round(1.0 / (rate * H)))
+    for k in range(int(round(seconds / H))):
+        if k % every == 0:
+            wanted.append(velocity * k * H)
+            f.command(wanted[-1], (0.0, 0.0, 0.0, 1.0), k * H)
+            got.append(f.p.copy())
+        f.step(H)
+    return np.array(got), np.array(wanted)
+
+
+def test_a_stamped_stream_is_tracked_without_the_lag_of_a_stepped_target():
+    """A critically damped follower of a ramp lags it by 2 v / w in the steady state; fed
+    the commanded velocity from the stream's stamps it tracks the ramp within one
+    command's interval."""
+    v = np.array([0.3, 0.0, -0.1])
+    got, wanted = _stream(BaseFollower(((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)), 2.0), v)
+    lag = np.linalg.norm(wanted[-1] - got[-1])
+    assert lag < np.linalg.norm(v) / 200.0 + 1e-6
+    assert lag < 0.05 * 2.0 * np.linalg.norm(v) / (2.0 * math.pi * 2.0)
+
+
+def test_the_arm_stops_where_the_stream_stops():
+    """After the last command the commanded pose moves on for at most MAX_GAP: the arm
+    comes to rest within v MAX_GAP of where the stream ended, not carried away."""
+    from emg_hand_sim.arm.base_follower import MAX_GAP
+    v = np.array([0.3, 0.0, 0.0])
+    f = BaseFollower(((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)), 2.0)
+    _, wanted = _stream(f, v)
+    for _ in range(4000):
+        f.step(H)
+    assert np.linalg.norm(f.v) < 1e-4
+    assert np.linalg.norm(f.p - wanted[-1]) <= np.linalg.norm(v) * MAX_GAP + 1e-3

@@ -1,11 +1,13 @@
 """What the controller reads from the hand (grasp_controller.feedback): each digit's force
-on the object, and the object's speed."""
+on the object, and the object's speed against the forearm."""
 import math
 
+import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from emg_hand_sim.hand.model import HandModel
-from grasp_controller.feedback import ObjectSpeed, digit_object_forces
+from grasp_controller.feedback import ForearmFrame, ObjectSpeed, digit_object_forces
 
 
 def test_only_moved_segments_against_the_object_count():
@@ -69,3 +71,35 @@ def test_contact_forces_that_are_not_the_hands_are_a_fault():
     assert contacts_fault([]) is None and contacts_fault([0.0, MAX_CONTACT_FORCE]) is None
     for bad in (math.nan, math.inf, -0.1, 1e308):
         assert "outside" in contacts_fault([1.0, bad])
+
+
+def test_the_objects_position_is_taken_against_the_forearm_of_the_same_stamp():
+    """Paired by stamp whichever comes first; an object carried with the forearm (turned
+    and moving) keeps its position in the forearm's frame, so its speed there is zero,
+    while its world speed is the arm's."""
+    frame, speed = ForearmFrame(), ObjectSpeed()
+    assert np.allclose(frame.object(0.0, (0.1, 0.2, 0.3))[1], (0.1, 0.2, 0.3))  # mounted
+    held = np.array([0.08, 0.0, 0.03])
+    for k in range(1, 6):
+        t = 0.01 * k
+        base = np.array([0.5 * t, 0.0, 0.1 * t])
+        turn = Rotation.from_euler("xz", [2.0 * t, t])
+        world = base + turn.apply(held)
+        if k % 2:
+            assert frame.forearm(t, base, turn.as_quat()) is None
+            paired = frame.object(t, world)
+        else:
+            assert frame.object(t, world) is None
+            paired = frame.forearm(t, base, turn.as_quat())
+        assert paired[0] == t and np.allclose(paired[1], held)
+        speed.update(*paired)
+    assert speed.speed == pytest.approx(0.0, abs=1e-9)
+
+
+def test_an_unpaired_pose_is_dropped_once_it_is_old():
+    frame = ForearmFrame()
+    frame.forearm(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    assert frame.object(0.0, (0.1, 0.0, 0.0))[1][0] == pytest.approx(0.1)
+    frame.object(0.01, (0.1, 0.0, 0.0))                     # its forearm pose never comes
+    frame.forearm(0.5, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    assert 0.01 not in frame.objects and 0.5 in frame.forearms

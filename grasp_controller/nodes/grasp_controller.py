@@ -2,8 +2,10 @@
 and the hand (core: grasp_controller.controller).
 
 Subscribes to ``sensing_vector`` (myo_hand/SensingVector), ``joint_states``
-(sensor_msgs/JointState), ``hand/contacts`` (myo_hand/Contacts) and ``object/pose``
-(geometry_msgs/PoseStamped); publishes ``hand/actuator_command`` (myo_hand/ActuatorCommand)
+(sensor_msgs/JointState), ``hand/contacts`` (myo_hand/Contacts), ``object/pose`` and
+``hand/base_pose`` (geometry_msgs/PoseStamped: the object's speed is judged against the
+forearm, each object pose paired with the forearm's of the same stamp; core:
+grasp_controller.feedback); publishes ``hand/actuator_command`` (myo_hand/ActuatorCommand)
 at ``rate`` and at once on every accepted sensing vector, and ``grasp_controller/state``
 (myo_hand/ControllerState) on every change and at ``state_rate``. Runs on the node's clock
 (simulated time with ``use_sim_time``).
@@ -43,7 +45,7 @@ from emg_hand_sim.common.stamps import header_sec
 from emg_hand_sim.hand.model import DIGITS, HandModel
 from grasp_controller.controller import ControllerParams, GraspController, Inputs
 from grasp_controller.feedback import (
-    ObjectSpeed, contacts_fault, digit_object_forces, joint_state_fault)
+    ForearmFrame, ObjectSpeed, contacts_fault, digit_object_forces, joint_state_fault)
 from grasp_controller.grasps import GraspLibraryError, load_grasps
 from grasp_controller.inputs import InputWatch, sensing_fault
 from grasp_controller.resume import GripKeeper, ResumeFileError, default_path
@@ -120,6 +122,7 @@ class GraspControllerNode(Node):
         self.digit_force = {}
         self.object_speed = None
         self.speed = ObjectSpeed()
+        self.forearm_frame = ForearmFrame()
         self.cmd_pub = self.create_publisher(ActuatorCommand, "hand/actuator_command",
                                              qos.CONTROL)
         self.state_pub = self.create_publisher(ControllerState, "grasp_controller/state",
@@ -129,6 +132,7 @@ class GraspControllerNode(Node):
         linked_subscription(self, JointState, "joint_states", self.on_joints, qos.LATEST)
         linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, qos.LATEST)
         linked_subscription(self, PoseStamped, "object/pose", self.on_pose, qos.LATEST)
+        linked_subscription(self, PoseStamped, "hand/base_pose", self.on_forearm, qos.LATEST)
         self.timer = self.create_timer(1.0 / params["rate"], self.on_timer)
         self.state_timer = self.create_timer(1.0 / params["state_rate"], self.on_state_timer)
         # A watchdog on the steady clock: the timers above stop with simulated time.
@@ -199,10 +203,27 @@ class GraspControllerNode(Node):
 
     def on_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
-        rejected = self.speed.rejected
-        self.object_speed = self.speed.update(header_sec(msg.header), (p.x, p.y, p.z))
-        if self.speed.rejected != rejected:
+        t, position = header_sec(msg.header), (p.x, p.y, p.z)
+        if not (math.isfinite(t) and all(math.isfinite(x) for x in position)):
             self.warn.warn("pose", "rejected object pose: NaN or infinite position")
+            return
+        self._object_speed(self.forearm_frame.object(t, position))
+
+    def on_forearm(self, msg: PoseStamped) -> None:
+        p, o = msg.pose.position, msg.pose.orientation
+        t, pose = header_sec(msg.header), (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
+        norm = math.sqrt(o.x ** 2 + o.y ** 2 + o.z ** 2 + o.w ** 2)
+        if not (math.isfinite(t) and all(math.isfinite(x) for x in pose) and norm > 0.5):
+            self.warn.warn("forearm", "rejected forearm pose: NaN, infinite or no rotation")
+            return
+        if not self.forearm_frame.seen_forearm:
+            self.speed = ObjectSpeed()      # from now on against the forearm: anew
+        self._object_speed(self.forearm_frame.forearm(t, pose[:3], pose[3:]))
+
+    def _object_speed(self, paired) -> None:
+        """The object's speed against the forearm, from a paired position (or None)."""
+        if paired is not None:
+            self.object_speed = self.speed.update(*paired)
 
     def on_timer(self) -> None:
         t = self.now()
