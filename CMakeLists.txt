@@ -35,6 +35,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ActuatorCommand.msg"
   "msg/Contact.msg"
   "msg/Contacts.msg"
+  "msg/TaskStage.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

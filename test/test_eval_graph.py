@@ -6,8 +6,9 @@ from pathlib import Path
 import pytest
 
 from emg_hand_sim.evaluation import cli
+from emg_hand_sim.evaluation.graph_compare import compare_rows
 from emg_hand_sim.evaluation.graph_trial import (GraphTrialError, agreement, check_runnable,
-                                                 compare_rows, run_graph_trial)
+                                                 run_graph_trial)
 from emg_hand_sim.evaluation.metrics import trial_metrics
 from emg_hand_sim.evaluation.suite import base_spec
 from emg_hand_sim.evaluation.trial import TrialSpec, TrialTiming, run_trial

@@ -22,6 +22,7 @@ NODES = {
     "emg_classifier": "emg_classifier.nodes.emg_classifier",
     "hand_sim": "emg_hand_sim.nodes.hand_sim",
     "grasp_controller": "grasp_controller.nodes.grasp_controller",
+    "task_player": "emg_hand_sim.nodes.task_player",
 }
 
 HEAD = """# Node parameters

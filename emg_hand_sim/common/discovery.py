@@ -26,6 +26,8 @@ INPUTS = {
     "emg_classifier": ("/emg/features",),
     "grasp_controller": ("/sensing_vector", "/joint_states", "/hand/contacts", "/object/pose"),
     "hand_sim": ("/hand/actuator_command",),
+    "task_player": ("/grasp_controller/state", "/object/pose", "/hand/contacts",
+                    "/hand/base_pose"),
 }
 
 

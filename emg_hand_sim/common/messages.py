@@ -1,5 +1,6 @@
-"""Messages every EMG source builds the same way (rclpy, myo_hand messages), and what a
-reader learns of a serialized one before it deserializes it."""
+"""Messages several nodes build the same way (rclpy, myo_hand messages): the EMG sources'
+chunks, poses in the world frame; and what a reader learns of a serialized chunk before
+it deserializes it."""
 from __future__ import annotations
 
 import array
@@ -27,6 +28,19 @@ def emg_raw(stamp: float, frame_id: str, sample_rate: float, channel_names, rows
     msg.data = data
     msg.sequence = sequence
     return msg
+
+
+def world_pose(stamp, position, orientation):
+    """A geometry_msgs/PoseStamped in the world frame: ``position`` [m], ``orientation``
+    (x, y, z, w), stamped ``stamp`` (a builtin_interfaces/Time)."""
+    from geometry_msgs.msg import PoseStamped
+    ps = PoseStamped()
+    ps.header.stamp = stamp
+    ps.header.frame_id = "world"
+    ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = map(float, position)
+    (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
+     ps.pose.orientation.w) = map(float, orientation)
+    return ps
 
 
 def raw_emg_source(serialized: bytes) -> str | None:

@@ -59,5 +59,6 @@ TOPIC_QOS = {
     "object/pose": CONTROL,
     "hand/base_pose": CONTROL,
     "arm/base_pose": CONTROL,
+    "task/stage": CUES,
     "clock": CLOCK,
 }

@@ -19,6 +19,7 @@ import numpy as np
 
 from emg_hand_sim.evaluation.pick_and_place import (Move, Observation, TaskLoop, TaskRecord,
                                                     stage_intent, stage_over)
+from emg_hand_sim.evaluation.task_player import TaskPlayer
 from emg_hand_sim.evaluation.task_spec import BoxAndBlocks
 from emg_hand_sim.evaluation.trial import TrialSpec
 from emg_hand_sim.simulator.scene import ObjectSpec
@@ -145,6 +146,7 @@ class BlocksLoop(TaskLoop):
         self._start(spec, spec.pick_and_place, self.pickup)
         self.table = table
         self.user = BlocksUser(spec, self.poses, table)
+        self.player = TaskPlayer(self.user, self.path)
         self.record = BlocksRecord(spec, task=spec.pick_and_place,
                                    rest_height=self.pickup[2],
                                    target=tuple(compartment_centre(test, +1)), test=test)

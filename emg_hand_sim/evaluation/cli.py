@@ -12,7 +12,7 @@ factors, default grasp and object; for a task, its completion) and ``DIR/<metric
 (a metric's distribution per grasp, default the hold force, for pick and place the peak
 grip force), and prints a summary: the success rate and the median metrics per grasp
 and object. ``--graph N`` also runs the first N trials the node graph
-can run through it (:mod:`emg_hand_sim.evaluation.graph_trial`), writes
+can run through it (:mod:`emg_hand_sim.evaluation.graph_compare`), writes
 ``DIR/graph.csv`` and prints whether each agrees with the trial in one process. A suite
 file that cannot be run is one line and exit 2; a trial that raises is a failed row whose
 ``error`` says why, the others run on, and the exit status is 1. Run as a program, it
@@ -161,7 +161,8 @@ def main(argv=None) -> int:
           f"{out / 'success.png'}, {out / (metric + '.png')}")
     print(summary(results, task))
     if args.graph:
-        _compare_with_graph(rows, suite.get("objects", {}), base, args.graph, out)
+        _compare_with_graph(rows, suite.get("objects", {}), base, args.graph, out,
+                            Path(args.suite))
     return _report_errors(results)
 
 
@@ -174,12 +175,13 @@ def _report_errors(results: list) -> int:
     return 1 if raised else 0
 
 
-def _compare_with_graph(rows: list, objects: dict, base, n: int, out: Path) -> None:
+def _compare_with_graph(rows: list, objects: dict, base, n: int, out: Path,
+                        suite_file: Path) -> None:
     """``--graph N``: the comparison's table, written and printed."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
-    from emg_hand_sim.evaluation.graph_trial import compare_rows, comparison_table
-    done = compare_rows(rows, objects, base, n, out / "graph")
+    from emg_hand_sim.evaluation.graph_compare import compare_rows, comparison_table
+    done = compare_rows(rows, objects, base, n, out / "graph", suite_file)
     if done:
         pacsv.write_csv(pa.Table.from_pylist(done), out / "graph.csv")
         print(f"the node graph ({out / 'graph.csv'}):")

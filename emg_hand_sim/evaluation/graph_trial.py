@@ -54,33 +54,43 @@ def scenario_of(spec: TrialSpec) -> dict:
          "duration": float(duration)} for _, intent, duration in phases(spec)]}
 
 
-def _params(**values) -> list[str]:
+def params(**values) -> list[str]:
+    """ROS arguments setting each parameter to its value (a tuple as a list)."""
     out = []
     for name, value in values.items():
         out += ["-p", f"{name}:={list(value) if isinstance(value, tuple) else value}"]
     return out
 
 
+def controller_args(spec: TrialSpec) -> list[str]:
+    """The grasp controller's ROS arguments: the trial's controller parameters."""
+    return params(**{f.name: float(getattr(spec.controller, f.name))
+                     for f in fields(spec.controller) if f.name in CONTROLLER_ARGS})
+
+
+def source_args(spec: TrialSpec) -> list[str]:
+    """The EMG source's ROS arguments: the trial's synthetic forearm."""
+    arm = spec.forearm
+    return params(subject_seed=arm.subject_seed, session_seed=arm.session_seed,
+                  noise_seed=arm.noise_seed or spec.seed,
+                  electrode_shift_deg=float(arm.electrode_shift_deg),
+                  amplifier_noise=float(arm.amplifier_noise))
+
+
 def node_args(spec: TrialSpec, scenario: Path) -> dict:
     """Each node's extra ROS arguments for the trial."""
-    obj, sim, arm = spec.obj, spec.sim, spec.forearm
+    obj, sim = spec.obj, spec.sim
     position = tuple(float(x) for x in np.asarray(obj.position) + pose_offset(spec))
-    controller = {f.name: getattr(spec.controller, f.name) for f in fields(spec.controller)
-                  if f.name in CONTROLLER_ARGS}
     args = {
-        "hand_sim": _params(object_shape=obj.shape, object_size=tuple(obj.size),
-                            object_mass=float(obj.mass), object_position=position,
-                            hand_length=sim.hand_length, hand_breadth=sim.hand_breadth,
-                            friction=sim.contact.friction),
-        "emg_source": _params(scenario_file=str(scenario), subject_seed=arm.subject_seed,
-                              session_seed=arm.session_seed,
-                              noise_seed=arm.noise_seed or spec.seed,
-                              electrode_shift_deg=float(arm.electrode_shift_deg),
-                              amplifier_noise=float(arm.amplifier_noise)),
-        "grasp_controller": _params(**{k: float(v) for k, v in controller.items()}),
+        "hand_sim": params(object_shape=obj.shape, object_size=tuple(obj.size),
+                           object_mass=float(obj.mass), object_position=position,
+                           hand_length=sim.hand_length, hand_breadth=sim.hand_breadth,
+                           friction=sim.contact.friction),
+        "emg_source": params(scenario_file=str(scenario)) + source_args(spec),
+        "grasp_controller": controller_args(spec),
     }
     if spec.model_file:
-        args["emg_classifier"] = _params(model_file=spec.model_file)
+        args["emg_classifier"] = params(model_file=spec.model_file)
     return args
 
 
@@ -119,6 +129,7 @@ def record_from_bag(msgs: dict, spec: TrialSpec) -> TrialRecord:
     states = sorted((header_sec(m.header), State(m.state).name, m.grasp)
                     for _, m in msgs["/grasp_controller/state"])
     stamps = [s for s, _, _ in states]
+    rec.transitions = transitions_of(states, t0)
     contacts = {header_sec(m.header): [(c.body_a, c.body_b, c.normal_force) for c in m.contacts]
                 for _, m in msgs["/hand/contacts"]}
     objects = {header_sec(m.header): (m.pose.position.x, m.pose.position.y, m.pose.position.z)
@@ -135,8 +146,8 @@ def record_from_bag(msgs: dict, spec: TrialSpec) -> TrialRecord:
         rec.grasp.append(states[k][2] if k >= 0 else "")
         rec.contacts.append(contacts[t])
         rec.wrist.append(float(position.get("wrist_rotation", 0.0)))
-        postures.append((position, objects.get(t)))
-    rec.object_in_palm = _in_palm(postures, spec)
+        postures.append((position, objects.get(t), None))
+    rec.object_in_palm = in_palm(postures, spec)
     cue_times = np.array([t for t, _, _ in rec.cues])
     for _, m in msgs["/sensing_vector"]:
         end = header_sec(m.header)
@@ -146,18 +157,21 @@ def record_from_bag(msgs: dict, spec: TrialSpec) -> TrialRecord:
     return rec
 
 
-def _in_palm(postures: list, spec: TrialSpec) -> list:
-    """Each (joint positions, object position in the world or None) as the object's
-    position in the palm's frame (None without one), the palm posed by the joint
-    positions in a simulation of the same hand."""
+def in_palm(postures: list, spec: TrialSpec) -> list:
+    """Each (joint positions, object position in the world or None, forearm pose or None)
+    as the object's position in the palm's frame (None without one), the palm posed by
+    the joint positions and the forearm's pose (position, orientation; None: mounted) in
+    a simulation of the same hand."""
     from emg_hand_sim.simulator.simulation import HandSimulation
     sim = HandSimulation(spec.sim, obj=None)
     try:
         palm, names, out = sim.link_index["palm"], set(sim.joint_names), []
-        for position, obj in postures:
+        for position, obj, base in postures:
             if obj is None:
                 out.append(None)
                 continue
+            if base is not None:
+                sim.set_base(*base)
             sim.set_joint_positions({j: q for j, q in position.items() if j in names})
             out.append(palm_frame(sim.link_states()[palm], obj))
         return out
@@ -166,8 +180,21 @@ def _in_palm(postures: list, spec: TrialSpec) -> list:
 
 
 def state_sequence(rec: TrialRecord) -> list[str]:
-    """The controller's states in the order it went through them."""
-    return [s for k, s in enumerate(rec.state) if k == 0 or rec.state[k - 1] != s]
+    """The controller's states in the order it went through them: its transitions, so
+    that a state briefer than the record's sampling counts too."""
+    return [s for _, s in rec.transitions]
+
+
+def transitions_of(states: list, t0: float) -> list:
+    """(t, state) of each state the controller entered from ``t0`` [s] on (``states``:
+    its messages' (stamp, state, grasp), in time order), the one it was in at ``t0``
+    first."""
+    before = [state for t, state, _ in states if t <= t0]
+    out = [(t0, before[-1] if before else State.NEUTRAL.name)]
+    for t, state, _ in states:
+        if t > t0 and out[-1][1] != state:
+            out.append((t, state))
+    return out
 
 
 @dataclass
@@ -196,49 +223,3 @@ def agreement(trial: TrialRecord, trial_m: TrialMetrics, graph: TrialRecord,
     s_trial, s_graph = state_sequence(trial), state_sequence(graph)
     return Agreement(s_trial == s_graph, trial_m.success == graph_m.success, within,
                      s_trial, s_graph)
-
-
-def compare_rows(rows: list, objects: dict, base: TrialSpec, n: int, out: Path) -> list:
-    """The first ``n`` of the suite's rows the graph can run, each run again in one
-    process and through the graph (in ``out/trial_<k>``): a dict per trial of its number,
-    seed, factors, both outcomes and the agreement."""
-    from emg_hand_sim.evaluation.metrics import trial_metrics
-    from emg_hand_sim.evaluation.suite import trial_spec
-    from emg_hand_sim.evaluation.trial import run_trial
-    done = []
-    for row in rows:
-        if len(done) == n:
-            break
-        spec = trial_spec(row, objects, base)
-        try:
-            check_runnable(spec)
-        except GraphTrialError as exc:
-            print(f"hand-eval --graph: trial {row['trial']} left out: {exc}", flush=True)
-            continue
-        trial = run_trial(spec)
-        graph = run_graph_trial(spec, out / f"trial_{row['trial']}")
-        tm, gm = trial_metrics(trial), trial_metrics(graph)
-        ag = agreement(trial, tm, graph, gm)
-        done.append({**row, "agrees": ag.agrees, "states_equal": ag.states_equal,
-                     "success_trial": tm.success, "success_graph": gm.success,
-                     "hold_force_trial": tm.hold_force, "hold_force_graph": gm.hold_force,
-                     "states_trial": " ".join(ag.trial_states),
-                     "states_graph": " ".join(ag.graph_states)})
-    return done
-
-
-def comparison_table(done: list) -> str:
-    """The comparison, a line per trial and the count that agree."""
-    lines = [f"{'trial':>5} {'seed':>5} {'grasp':<10} {'states':<7} {'success':<11} "
-             f"{'hold force [N]':<15} agrees"]
-    for r in done:
-        lines.append(
-            f"{r['trial']:>5} {r['seed']:>5} {r.get('grasp', '-'):<10} "
-            f"{'equal' if r['states_equal'] else 'differ':<7} "
-            f"{str(r['success_trial'])[0]}/{str(r['success_graph'])[0]:<9} "
-            f"{r['hold_force_trial']:5.2f}/{r['hold_force_graph']:<9.2f} "
-            f"{'yes' if r['agrees'] else 'no'}")
-        if not r["states_equal"]:
-            lines.append(f"      trial: {r['states_trial']}\n      graph: {r['states_graph']}")
-    lines.append(f"graph_agreement: {sum(r['agrees'] for r in done)}/{len(done)}")
-    return "\n".join(lines)

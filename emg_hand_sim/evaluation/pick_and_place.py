@@ -26,10 +26,11 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from emg_hand_sim.arm.minimum_jerk import ArmPath, duration_for
+from emg_hand_sim.arm.minimum_jerk import ArmPath
+from emg_hand_sim.evaluation.task_player import (Move, Observation, Seen, TaskPlayer,
+                                                 touches_table)
 from emg_hand_sim.evaluation.task_spec import Approach, PickAndPlace
 from emg_hand_sim.evaluation.trial import TrialLoop, TrialRecord, TrialSpec, pose_offset
-from emg_hand_sim.simulator.contact_model import TABLE_NAME
 from emg_hand_sim.simulator.scene import ObjectSpec
 
 #: The controller's states in which the hand holds what it closed on.
@@ -38,23 +39,6 @@ HOLDING = ("HOLD", "SQUEEZE", "EXTEND")
 SELECT_CUE, PRESHAPE_WAIT = 0.6, 1.0
 #: [s] the user rests this long at the end, the hand withdrawn
 SETTLE = 0.5
-#: [s] the arm, stopped short, comes to rest within this
-STOP_TIME = 0.1
-#: [m] the object's centre within this of its resting height: it touches the table
-TOUCHING = 0.002
-
-
-class Observation(NamedTuple):
-    """What the user sees, at time ``t`` [s]."""
-
-    t: float
-    arrived: bool           # the arm has finished its movement
-    state: str              # the controller's state
-    grasp: str              # the controller's grasp
-    arm: tuple = ()         # the forearm's pose now (position [m], orientation x, y, z, w)
-    obj: tuple = ()         # the object's centre now [m] (x, y, z)
-    on_table: bool = False  # the object, or the hand, touches the table
-    hand_bottom: float = float("nan")   # [m] the height of the hand's lowest point
 
 
 class Goal(NamedTuple):
@@ -63,15 +47,6 @@ class Goal(NamedTuple):
     target: tuple           # [m] where it is to be placed (x, y)
     rest_height: float      # [m] its centre's height standing on the table
     back: np.ndarray        # the unit vector out of the palm, away from the object
-
-
-class Move(NamedTuple):
-    """The arm's next movement: to ``pose`` (position, orientation) at ``peak_speed``;
-    or, ``stop``, the movement under way stopped short."""
-
-    pose: tuple
-    peak_speed: float
-    stop: bool = False
 
 
 @dataclass
@@ -211,16 +186,32 @@ def task_poses(task: PickAndPlace, grasp: tuple, back: np.ndarray) -> dict:
             "grasp": (pos, orn), "lifted": (pos + np.array([0.0, 0.0, task.lift]), orn)}
 
 
+def task_places(spec: TrialSpec, task: PickAndPlace) -> tuple[tuple, tuple]:
+    """Where the trial's object stands on the table (its centre [m], at the trial's pose
+    offset) and where it is to be placed (x, y)."""
+    xy = np.asarray(task.object_xy) + pose_offset(spec)[:2]
+    standing = (float(xy[0]), float(xy[1]), resting_height(spec.obj, spec.sim.table_height))
+    return standing, tuple(float(v) for v in xy + np.asarray(task.carry))
+
+
+def approach_poses(task: PickAndPlace, standing, mount_pos, mount_rot) -> tuple[dict, np.ndarray]:
+    """The task's poses (:func:`task_poses`) for its approach to the object standing at
+    ``standing`` [m], the hand mounted at ``mount_pos``, ``mount_rot``; and the unit vector
+    out of the palm, away from the object."""
+    back = -hand_turn(task.approach).apply([0.0, 0.0, 1.0])
+    return task_poses(task, grasp_pose(standing, task.approach, mount_pos, mount_rot),
+                      back), back
+
+
 class TaskLoop(TrialLoop):
     """The closed loop of one pick-and-place trial; :meth:`run` steps it to the end."""
 
     def __init__(self, spec: TrialSpec, task: PickAndPlace = PickAndPlace()):
-        xy = np.asarray(task.object_xy) + pose_offset(spec)[:2]
-        standing = (float(xy[0]), float(xy[1]), resting_height(spec.obj, spec.sim.table_height))
+        standing, target = task_places(spec, task)
         self._start(spec, task, standing)
-        target = tuple(xy + np.asarray(task.carry))
         self.user = ScriptedUser(task, spec.grasp, self.poses,
                                  Goal(target, standing[2], self.back))
+        self.player = TaskPlayer(self.user, self.path)
         self.record = TaskRecord(spec, task=task, rest_height=standing[2], target=target)
 
     def _start(self, spec: TrialSpec, task: PickAndPlace, standing: tuple) -> None:
@@ -231,9 +222,8 @@ class TaskLoop(TrialLoop):
             obj.shape, obj.size, obj.mass, standing, obj.name)))
         chain = self.sim.chain
         self.task = task
-        self.back = -hand_turn(task.approach).apply([0.0, 0.0, 1.0])
-        self.poses = task_poses(task, grasp_pose(standing, task.approach, chain.mount_pos,
-                                                 chain.mount_rot), self.back)
+        self.poses, self.back = approach_poses(task, standing, chain.mount_pos,
+                                               chain.mount_rot)
         self.path = ArmPath(self.poses["start"])
         self.sim.set_base(*self.path.state(0.0))
 
@@ -260,31 +250,19 @@ class TaskLoop(TrialLoop):
     def _user_acts(self, intent: str) -> str:
         """The user's turn (every chunk): its intent, and the arm's next movement."""
         sim = self.sim
-        arm = self.path.state(sim.time)
         obj = sim.object_pose()[0]
-        on_table = obj[2] <= self.record.rest_height + TOUCHING or any(
-            c.body_b == TABLE_NAME and c.normal_force > 0.0 for c in sim.contacts)
-        obs = Observation(sim.time, sim.time >= self.path.t_end,
-                          self.controller.sm.state.name, self.controller.sm.grasp or "",
-                          (arm.position, arm.orientation), tuple(obj), on_table,
-                          sim.lowest_point())
-        stage = self.user.stage
-        new_intent, move = self.user.act(obs)
-        if self.user.stage != stage:
-            self.record.stages.append((sim.time, self.user.stage))
-        if move is not None and move.stop:
-            self.path.stop(sim.time, STOP_TIME)
-        elif move is not None:
-            start = self.path.end[0]
-            distance = float(np.linalg.norm(np.asarray(move.pose[0]) - start))
-            if distance > 1e-9:
-                self.path.move_to(max(sim.time, self.path.t_end),
-                                  duration_for(distance, move.peak_speed), move.pose)
-        level = self.spec.level if new_intent != "rest" else 0.0
-        if new_intent != intent:
-            self.record.cues.append((sim.time, self.user.stage, new_intent))
-            self.forearm.set_intent(new_intent, level)
-        return new_intent
+        on_table = touches_table(obj[2], self.record.rest_height,
+                                 [(c.body_b, c.normal_force) for c in sim.contacts])
+        turn = self.player.turn(sim.time, Seen(
+            self.controller.sm.state.name, self.controller.sm.grasp or "", tuple(obj),
+            on_table, sim.lowest_point()))
+        if turn.new_stage:
+            self.record.stages.append((sim.time, turn.stage))
+        if turn.new_intent:
+            self.record.cues.append((sim.time, turn.stage, turn.intent))
+            self.forearm.set_intent(turn.intent,
+                                    self.spec.level if turn.intent != "rest" else 0.0)
+        return turn.intent
 
     def _sample_hand(self) -> None:
         """The grasp trial's sample and the task's: the object's and forearm's poses."""

@@ -250,3 +250,13 @@ def trial_spec(row: dict, objects: dict, base: TrialSpec = TrialSpec()) -> Trial
     task = spec.pick_and_place
     return replace(spec, pick_and_place=replace(
         task, approach=task.approach_for(spec.grasp, str(row.get("object", "")))))
+
+
+def suite_trial(path, trial: int) -> TrialSpec:
+    """Trial number ``trial`` of the suite file at ``path``, as ``hand-eval`` runs it
+    (:class:`SuiteError` for a bad file or a trial it does not have)."""
+    suite = load_suite(path)
+    rows = combinations(suite)
+    if not 0 <= trial < len(rows):
+        raise SuiteError(f"{path}: trial {trial}: the suite has trials 0 to {len(rows) - 1}")
+    return trial_spec(rows[trial], suite.get("objects", {}), base_spec(suite))

@@ -113,6 +113,8 @@ class TrialRecord:
     cues: list = field(default_factory=list)        # (t, phase, intent)
     t: list = field(default_factory=list)
     state: list = field(default_factory=list)       # the controller's state name
+    transitions: list = field(default_factory=list)  # (t, state) each state the
+    #                                                  controller entered, when it did
     grasp: list = field(default_factory=list)       # the controller's grasp
     object_in_palm: list = field(default_factory=list)  # object position, palm frame [m]
     contacts: list = field(default_factory=list)    # (body_a, body_b, normal force) triples
@@ -325,6 +327,9 @@ class TrialLoop:
                         hs.get("position", {}), hs.get("velocity", {}), hs.get("force", {}),
                         hs.get("speed"))
         cmd = self.controller.update(inp)
+        state, transitions = self.controller.sm.state.name, self.record.transitions
+        if not transitions or transitions[-1][1] != state:
+            transitions.append((self.sim.time, state))
         d = self.spec.delays
         self.schedule(self.sim.time + d.controller + d.command, "command", cmd)
 

@@ -7,8 +7,9 @@ velocity [rad/s], effort [N m]), ``hand/contacts`` (myo_hand/Contacts) and
 ``object/pose`` and ``hand/base_pose`` (geometry_msgs/PoseStamped, the object and the
 forearm in the world frame) at ``publish_rate``, and ``/clock`` (simulated time) at
 ``clock_rate``, so that the other nodes can run on simulated time (``use_sim_time``). The
-forearm follows the poses of ``arm/base_pose`` (the arm carrying the hand; core:
-emg_hand_sim.arm.base_follower), and stays mounted until one comes. ``real_time_factor``
+forearm follows the poses of ``arm/base_pose`` (the arm carrying the hand, a stream of
+stamped poses such as ``task_player`` publishes; core: emg_hand_sim.arm.base_follower),
+and stays mounted until one comes. ``real_time_factor``
 1 follows the wall clock, 0 runs as fast as it can. A non-finite or exploding state is
 caught: the node says so, resets to the initial pose and keeps serving.
 """
@@ -26,6 +27,7 @@ from emg_hand_sim.common import qos
 from emg_hand_sim.common.freshness import on_another_clock
 from emg_hand_sim.common.declare import declare_validated
 from emg_hand_sim.common.links import linked_subscription
+from emg_hand_sim.common.messages import world_pose
 from emg_hand_sim.common.ratelimit import warner
 from emg_hand_sim.common.startup import main_for
 from emg_hand_sim.common.params import Param, ParameterError
@@ -119,8 +121,8 @@ class HandSimNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "object/pose", qos.CONTROL)
         self.base_pub = self.create_publisher(PoseStamped, "hand/base_pose", qos.CONTROL)
         self.follower = None           # until the first pose of the arm
-        self.base_sub = self.create_subscription(PoseStamped, "arm/base_pose",
-                                                 self.on_base_pose, qos.LATEST)
+        self.base_sub = linked_subscription(self, PoseStamped, "arm/base_pose",
+                                            self.on_base_pose, qos.LATEST)
         self.clock_pub = (self.create_publisher(Clock, "/clock", qos.CLOCK)
                           if params["publish_clock"] else None)
         self._clock_msg = Clock()
@@ -169,7 +171,7 @@ class HandSimNode(Node):
         if self.follower is None:
             self.follower = BaseFollower(self.sim.base_pose(),
                                          self.params["base_follow_frequency"])
-        self.follower.command(position, orientation)
+        self.follower.command(position, orientation, header_sec(msg.header) or None)
 
     def _say_other_clock(self, stamp: float) -> None:
         """Say once, at WARN, that the commands are stamped on another clock than the
@@ -228,17 +230,6 @@ class HandSimNode(Node):
     def close(self) -> None:
         self.get_logger().info(f"rejected {self.rejected} actuator commands")
         self.sim.close()
-
-
-def world_pose(stamp, position, orientation) -> PoseStamped:
-    """A stamped pose in the world frame."""
-    ps = PoseStamped()
-    ps.header.stamp = stamp
-    ps.header.frame_id = "world"
-    ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = map(float, position)
-    (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
-     ps.pose.orientation.w) = map(float, orientation)
-    return ps
 
 
 def main() -> None:

@@ -102,14 +102,16 @@ def wait_for_source(graph: Graph, src, timeout: float) -> None:
 
 def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
               replay: str | None = None, sim_nice: int = SIM_NICE,
-              pipeline_priority: int = PIPELINE_PRIORITY, node_args: dict | None = None
-              ) -> Path:
+              pipeline_priority: int = PIPELINE_PRIORITY, node_args: dict | None = None,
+              player: bool = False) -> Path:
     """Start the whole graph on simulated time, run the scenario to its end, stop; return
     the bag path. Every node is a separate process from its installed executable. With
     ``replay``, the raw EMG (and intent cues) of that bag come from ``emg_replay`` instead
     of the synthetic forearm. The nodes of ``PIPELINE`` run at SCHED_FIFO
     ``pipeline_priority`` where that is permitted (said on stdout either way).
-    ``node_args``: a node's extra ROS arguments, by its name."""
+    ``node_args``: a node's extra ROS arguments, by its name. With ``player``, the user
+    is ``task_player``'s (the EMG source on its intent commands, the arm on its path), and
+    the run ends with its task."""
     bag = out / "bag"
     if bag.exists():
         shutil.rmtree(bag)
@@ -118,8 +120,10 @@ def run_graph(out: Path, scenario: str | None = None, timeout: float = 600.0,
     graph = Graph(out / "logs")
     try:
         start_pipeline(graph, bag, priority, sim_nice, node_args)
-        src = start_source(graph, priority, scenario, replay,
-                           (node_args or {}).get("emg_source", ()))
+        extra = node_args or {}
+        src = start_source(graph, priority, scenario, replay, extra.get("emg_source", ()))
+        if player:
+            src = start_node(graph, "task_player", *SIM_TIME, *extra.get("task_player", ()))
         wait_for_source(graph, src, timeout)
         time.sleep(1.0)   # the last windows through the pipeline
     finally:
