@@ -60,3 +60,39 @@ def test_the_comparison_leaves_out_what_the_graph_cannot_run(tmp_path, capsys):
     assert compare_rows(rows, {}, base_spec({"factors": {}}), 1, Path(tmp_path)) == []
     assert "trial 0 left out: a pull" in capsys.readouterr().out
     assert cli.main([str(ROOT / "config" / "eval_grasps.yaml"), "--graph", "-1"]) == 2
+
+
+@pytest.mark.graph
+def test_a_pick_and_place_through_the_graph_agrees_with_the_task_in_one_process(tmp_path):
+    """The power grasp on the standing thick bar, played by task_player on the installed
+    nodes: the arm's path in the bag, the forearm where it was sent, the same stages and
+    the same outcome as the task in one process (both complete), the grip closed, held
+    and opened."""
+    import numpy as np
+    from emg_hand_sim.evaluation.graph_task import (TASK_TOPICS, run_graph_task,
+                                                    task_agreement)
+    from emg_hand_sim.evaluation.pick_and_place import run_task
+    from emg_hand_sim.evaluation.suite import combinations, load_suite, suite_trial
+    from emg_hand_sim.evaluation.task_metrics import task_metrics
+    from emg_hand_sim.forearm.recording import read_bag
+    suite_file = ROOT / "config" / "eval_tasks.yaml"
+    row = next(r for r in combinations(load_suite(suite_file))
+               if r["grasp"] == "power" and r["object"] == "thick_bar")
+    spec = suite_trial(suite_file, row["trial"])
+    graph = run_graph_task(spec, suite_file, row["trial"], tmp_path)
+    trial = run_task(spec, spec.pick_and_place)
+    tm, gm = task_metrics(trial), task_metrics(graph)
+    ag = task_agreement(trial, tm, graph, gm)
+    assert gm.completed and tm.completed, (tm, gm, ag)
+    assert ag.outcome_equal, ag
+    # The grip's states in order (the exact sequence may hold a flicker of the
+    # classifier's at the close cue's start, the graph's timing: docs/evaluation.md).
+    held = [s for s in ag.graph_states if s in ("CLOSING", "HOLD", "OPENING")]
+    assert held[-3:] == ["CLOSING", "HOLD", "OPENING"], ag
+    assert [s for _, s in graph.stages] == [s for _, s in trial.stages]
+    msgs = read_bag(tmp_path / "bag", TASK_TOPICS)
+    arm = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
+                    for _, m in msgs["/arm/base_pose"]])
+    assert len(arm) > 1000 and np.ptp(arm[:, 2]) > spec.pick_and_place.lift
+    # The forearm ends where the arm's path ended.
+    assert np.linalg.norm(np.asarray(graph.base_world[-1]) - arm[-1]) < 0.005
