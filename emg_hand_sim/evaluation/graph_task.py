@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from emg_hand_sim.common.stamps import header_sec
-from emg_hand_sim.evaluation.graph_trial import (TOPICS, GraphTrialError, check_runnable,
-                                                 controller_args, in_palm, params,
+from emg_hand_sim.evaluation.graph_trial import (TOPICS, GraphTrialError, add_sample,
+                                                 check_runnable, controller_args, in_palm, params,
                                                  source_args, state_sequence,
                                                  transitions_of)
 from emg_hand_sim.evaluation.pick_and_place import TaskRecord, task_places
@@ -102,13 +102,7 @@ def task_record_from_bag(msgs: dict, spec: TrialSpec) -> TaskRecord:
         t = header_sec(m.header)
         if t < t0 or t not in contacts or t not in objects or t not in bases:
             continue
-        k = int(np.searchsorted(stamps, t, side="right")) - 1
-        position = dict(zip(m.name, m.position))
-        rec.t.append(t)
-        rec.state.append(states[k][1] if k >= 0 else State.NEUTRAL.name)
-        rec.grasp.append(states[k][2] if k >= 0 else "")
-        rec.contacts.append(contacts[t])
-        rec.wrist.append(float(position.get("wrist_rotation", 0.0)))
+        position = add_sample(rec, m, t, states, stamps, contacts[t])
         rec.object_world.append(objects[t])
         rec.base_world.append(bases[t][0])
         postures.append((position, objects[t][0], bases[t]))

@@ -139,13 +139,7 @@ def record_from_bag(msgs: dict, spec: TrialSpec) -> TrialRecord:
         t = header_sec(m.header)
         if t < t0 or t not in contacts:
             continue
-        k = int(np.searchsorted(stamps, t, side="right")) - 1
-        position = dict(zip(m.name, m.position))
-        rec.t.append(t)
-        rec.state.append(states[k][1] if k >= 0 else State.NEUTRAL.name)
-        rec.grasp.append(states[k][2] if k >= 0 else "")
-        rec.contacts.append(contacts[t])
-        rec.wrist.append(float(position.get("wrist_rotation", 0.0)))
+        position = add_sample(rec, m, t, states, stamps, contacts[t])
         postures.append((position, objects.get(t), None))
     rec.object_in_palm = in_palm(postures, spec)
     cue_times = np.array([t for t, _, _ in rec.cues])
@@ -155,6 +149,21 @@ def record_from_bag(msgs: dict, spec: TrialSpec) -> TrialRecord:
         if k >= 0:
             rec.decisions.append((end, m.decision, rec.cues[k][2]))
     return rec
+
+
+def add_sample(rec: TrialRecord, joints, t: float, states: list, stamps: list,
+               contacts: list) -> dict:
+    """The record's sample at ``t`` [s] from the joint states ``joints``: the controller's
+    state and grasp then (``states``: its messages' (stamp, state, grasp), ``stamps``
+    theirs), the contacts, the wrist; the joint positions by name."""
+    k = int(np.searchsorted(stamps, t, side="right")) - 1
+    position = dict(zip(joints.name, joints.position))
+    rec.t.append(t)
+    rec.state.append(states[k][1] if k >= 0 else State.NEUTRAL.name)
+    rec.grasp.append(states[k][2] if k >= 0 else "")
+    rec.contacts.append(contacts)
+    rec.wrist.append(float(position.get("wrist_rotation", 0.0)))
+    return position
 
 
 def in_palm(postures: list, spec: TrialSpec) -> list:
