@@ -13,14 +13,15 @@ from pathlib import Path
 import numpy as np
 
 from emg_hand_sim.common.stamps import header_sec
-from emg_hand_sim.evaluation.graph_trial import (TOPICS, GraphTrialError, add_sample,
-                                                 check_runnable, controller_args, in_palm, params,
+from emg_hand_sim.evaluation.graph_trial import (TOPICS, GraphTrialError, add_decisions,
+                                                 add_sample, check_runnable,
+                                                 contacts_by_stamp, controller_args,
+                                                 controller_states, in_palm, params,
                                                  source_args, state_sequence,
                                                  transitions_of)
 from emg_hand_sim.evaluation.pick_and_place import TaskRecord, task_places
 from emg_hand_sim.evaluation.task_metrics import TaskMetrics
 from emg_hand_sim.evaluation.trial import TrialSpec
-from grasp_controller.state_machine import State
 
 #: [Hz] the forearm follows the task player's path this fast on the graph (its poses come
 #: stamped, so it tracks them without lag; its own dynamics smooth what the stream's
@@ -89,12 +90,10 @@ def task_record_from_bag(msgs: dict, spec: TrialSpec) -> TaskRecord:
         k = int(np.searchsorted(stage_times, t, side="right")) - 1
         if k >= 0:
             rec.cues.append((t, rec.stages[k][1], m.intent))
-    states = sorted((header_sec(m.header), State(m.state).name, m.grasp)
-                    for _, m in msgs["/grasp_controller/state"])
+    states = controller_states(msgs)
     stamps = [s for s, _, _ in states]
     rec.transitions = transitions_of(states, t0)
-    contacts = _by_stamp(msgs["/hand/contacts"], lambda m: [
-        (c.body_a, c.body_b, c.normal_force) for c in m.contacts])
+    contacts = contacts_by_stamp(msgs)
     objects = _by_stamp(msgs["/object/pose"], _pose)
     bases = _by_stamp(msgs["/hand/base_pose"], _pose)
     postures = []
@@ -107,12 +106,7 @@ def task_record_from_bag(msgs: dict, spec: TrialSpec) -> TaskRecord:
         rec.base_world.append(bases[t][0])
         postures.append((position, objects[t][0], bases[t]))
     rec.object_in_palm = in_palm(postures, spec)
-    cue_times = np.array([t for t, _, _ in rec.cues])
-    for _, m in msgs["/sensing_vector"]:
-        end = header_sec(m.header)
-        k = int(np.searchsorted(cue_times, end, side="right")) - 1
-        if k >= 0:
-            rec.decisions.append((end, m.decision, rec.cues[k][2]))
+    add_decisions(rec, msgs)
     return rec
 
 

@@ -126,12 +126,10 @@ def record_from_bag(msgs: dict, spec: TrialSpec) -> TrialRecord:
     rec = TrialRecord(spec, actuator_work=float("nan"))
     rec.cues = _phase_starts(msgs, spec)
     t0 = rec.cues[0][0]
-    states = sorted((header_sec(m.header), State(m.state).name, m.grasp)
-                    for _, m in msgs["/grasp_controller/state"])
+    states = controller_states(msgs)
     stamps = [s for s, _, _ in states]
     rec.transitions = transitions_of(states, t0)
-    contacts = {header_sec(m.header): [(c.body_a, c.body_b, c.normal_force) for c in m.contacts]
-                for _, m in msgs["/hand/contacts"]}
+    contacts = contacts_by_stamp(msgs)
     objects = {header_sec(m.header): (m.pose.position.x, m.pose.position.y, m.pose.position.z)
                for _, m in msgs["/object/pose"]}
     postures = []
@@ -142,13 +140,31 @@ def record_from_bag(msgs: dict, spec: TrialSpec) -> TrialRecord:
         position = add_sample(rec, m, t, states, stamps, contacts[t])
         postures.append((position, objects.get(t), None))
     rec.object_in_palm = in_palm(postures, spec)
+    add_decisions(rec, msgs)
+    return rec
+
+
+def controller_states(msgs: dict) -> list:
+    """The controller's messages in the bag as (stamp [s], state, grasp), in time order."""
+    return sorted((header_sec(m.header), State(m.state).name, m.grasp)
+                  for _, m in msgs["/grasp_controller/state"])
+
+
+def contacts_by_stamp(msgs: dict) -> dict:
+    """The hand's contacts in the bag, by stamp [s]: (body_a, body_b, normal force)."""
+    return {header_sec(m.header): [(c.body_a, c.body_b, c.normal_force) for c in m.contacts]
+            for _, m in msgs["/hand/contacts"]}
+
+
+def add_decisions(rec: TrialRecord, msgs: dict) -> None:
+    """The record's decisions from the bag's sensing vectors: each window's end, its
+    decision and the intent of the cue it falls in (none before the first cue)."""
     cue_times = np.array([t for t, _, _ in rec.cues])
     for _, m in msgs["/sensing_vector"]:
         end = header_sec(m.header)
         k = int(np.searchsorted(cue_times, end, side="right")) - 1
         if k >= 0:
             rec.decisions.append((end, m.decision, rec.cues[k][2]))
-    return rec
 
 
 def add_sample(rec: TrialRecord, joints, t: float, states: list, stamps: list,

@@ -11,7 +11,8 @@ import numpy as np
 from emg_hand_sim.arm.minimum_jerk import ArmPath, duration_for
 from emg_hand_sim.evaluation.pick_and_place import (Goal, ScriptedUser, approach_poses,
                                                     task_places)
-from emg_hand_sim.evaluation.task_player import NO_MOVE, Seen, TaskPlayer, Turn
+from emg_hand_sim.evaluation.task_player import (NO_MOVE, Seen, TaskPlayer, Turn,
+                                                 intent_level)
 from emg_hand_sim.forearm.recording import CHUNK_DURATION
 from emg_hand_sim.simulator.simulation import HandSimulation
 
@@ -71,7 +72,7 @@ class LiveTask:
 
     def level(self, intent: str) -> float:
         """The contraction level [1] the user expresses ``intent`` at."""
-        return 0.0 if intent == "rest" else float(self.spec.level)
+        return intent_level(intent, self.spec.level)
 
     def there(self, forearm_position) -> bool:
         """Whether the forearm at ``forearm_position`` [m] is where the path ends."""

@@ -28,7 +28,7 @@ from scipy.spatial.transform import Rotation
 
 from emg_hand_sim.arm.minimum_jerk import ArmPath
 from emg_hand_sim.evaluation.task_player import (Move, Observation, Seen, TaskPlayer,
-                                                 touches_table)
+                                                 intent_level, touches_table)
 from emg_hand_sim.evaluation.task_spec import Approach, PickAndPlace
 from emg_hand_sim.evaluation.trial import TrialLoop, TrialRecord, TrialSpec, pose_offset
 from emg_hand_sim.simulator.scene import ObjectSpec
@@ -260,8 +260,7 @@ class TaskLoop(TrialLoop):
             self.record.stages.append((sim.time, turn.stage))
         if turn.new_intent:
             self.record.cues.append((sim.time, turn.stage, turn.intent))
-            self.forearm.set_intent(turn.intent,
-                                    self.spec.level if turn.intent != "rest" else 0.0)
+            self.forearm.set_intent(turn.intent, intent_level(turn.intent, self.spec.level))
         return turn.intent
 
     def _sample_hand(self) -> None:

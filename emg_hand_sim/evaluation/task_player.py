@@ -63,6 +63,11 @@ class Turn(NamedTuple):
     new_stage: bool
 
 
+def intent_level(intent: str, level: float) -> float:
+    """The contraction level [1] a user at ``level`` expresses ``intent`` at: none at rest."""
+    return 0.0 if intent == "rest" else float(level)
+
+
 def touches_table(obj_z: float, rest_height: float, contacts) -> bool:
     """Whether the object stands on the table (its centre within :data:`TOUCHING` of its
     resting height ``rest_height`` [m]) or something presses on the table (``contacts``:

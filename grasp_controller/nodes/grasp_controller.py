@@ -32,6 +32,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from emg_hand_sim.arm.base_follower import pose_fault
 from emg_hand_sim.common import qos
 from emg_hand_sim.common.clock import ClockWatch
 from emg_hand_sim.common.freshness import STALE_AFTER, Freshness
@@ -211,14 +212,16 @@ class GraspControllerNode(Node):
 
     def on_forearm(self, msg: PoseStamped) -> None:
         p, o = msg.pose.position, msg.pose.orientation
-        t, pose = header_sec(msg.header), (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
-        norm = math.sqrt(o.x ** 2 + o.y ** 2 + o.z ** 2 + o.w ** 2)
-        if not (math.isfinite(t) and all(math.isfinite(x) for x in pose) and norm > 0.5):
-            self.warn.warn("forearm", "rejected forearm pose: NaN, infinite or no rotation")
+        t, position, orientation = header_sec(msg.header), (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)
+        fault = pose_fault(position, orientation)
+        if fault is None and not math.isfinite(t):
+            fault = "finite", "NaN or infinite stamp"
+        if fault is not None:
+            self.warn.warn(f"forearm {fault[0]}", f"rejected forearm pose: {fault[1]}")
             return
         if not self.forearm_frame.seen_forearm:
             self.speed = ObjectSpeed()      # from now on against the forearm: anew
-        self._object_speed(self.forearm_frame.forearm(t, pose[:3], pose[3:]))
+        self._object_speed(self.forearm_frame.forearm(t, position, orientation))
 
     def _object_speed(self, paired) -> None:
         """The object's speed against the forearm, from a paired position (or None)."""
