@@ -27,7 +27,7 @@ INPUTS = {
     "grasp_controller": ("/sensing_vector", "/joint_states", "/hand/contacts", "/object/pose"),
     "hand_sim": ("/hand/actuator_command",),
     "task_player": ("/grasp_controller/state", "/object/pose", "/hand/contacts",
-                    "/hand/base_pose"),
+                    "/hand/base_pose", "/emg/intent"),
 }
 
 

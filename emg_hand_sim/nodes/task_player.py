@@ -5,9 +5,11 @@ the arm's path on ``arm/base_pose`` (geometry_msgs/PoseStamped, the world frame,
 at ``pose_rate``, which ``hand_sim`` follows) and sends the user's intent to the EMG
 source on ``emg/intent_command`` (myo_hand/UserIntent; ``emg_source`` with
 ``intent_source: topic``). The user acts on what it sees: ``grasp_controller/state``,
-``object/pose``, ``hand/contacts`` and ``hand/base_pose``; each stage it enters is
+``object/pose``, ``hand/contacts`` and ``hand/base_pose`` (and ``emg/intent``, the
+source's cue, which says the source hears it); each stage it enters is
 published on ``task/stage`` (myo_hand/TaskStage). The task holds, the forearm where it is,
-until every subscription of ``wait_for_topics`` shows and each input has come once; with
+until its two command topics each have ``wait_for_subscribers`` subscribers matched and
+each input has come once; with
 ``exit_when_done`` the node ends after the user's last stage.
 """
 from __future__ import annotations
@@ -17,7 +19,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 
 from emg_hand_sim.common import qos
-from emg_hand_sim.common.declare import declare_validated, parse_wait_topics
+from emg_hand_sim.common.declare import declare_validated
 from emg_hand_sim.common.links import linked_subscription
 from emg_hand_sim.common.messages import world_pose
 from emg_hand_sim.common.params import Param, ParameterError
@@ -36,9 +38,9 @@ PARAMS = [
     Param("trial", 0, "1", "the suite's trial to play (its number, as hand-eval counts)",
           low=0, high=100000),
     Param("pose_rate", 200.0, "Hz", "arm poses per simulated second", low=10.0, high=2000.0),
-    Param("wait_for_topics", ["/arm/base_pose:1", "/emg/intent_command:1"], "",
-          "hold the task until the graph shows these subscriptions, each 'topic:count'; "
-          "[''] for none"),
+    Param("wait_for_subscribers", 1, "1", "hold the task until arm/base_pose and "
+          "emg/intent_command each have this many subscribers matched (0: start at once)",
+          low=0, high=100),
     Param("exit_when_done", True, "", "shut down after the user's last stage"),
 ]
 
@@ -57,7 +59,6 @@ class TaskPlayerNode(Node):
             raise ParameterError(f"parameter 'suite_file': {path} is a '{spec.task}' "
                                  f"suite; task_player plays pick_and_place")
         self.live = LiveTask(spec, mount_pose(spec.sim))
-        self.wait_topics = parse_wait_topics(p["wait_for_topics"])
         self.state = self.obj = self.forearm = None
         self.contacts = []
         self.arm_pub = self.create_publisher(PoseStamped, "arm/base_pose", qos.CONTROL)
@@ -69,6 +70,8 @@ class TaskPlayerNode(Node):
         linked_subscription(self, PoseStamped, "object/pose", self.on_object, qos.LATEST)
         linked_subscription(self, Contacts, "hand/contacts", self.on_contacts, qos.LATEST)
         linked_subscription(self, PoseStamped, "hand/base_pose", self.on_forearm, qos.LATEST)
+        linked_subscription(self, UserIntent, "emg/intent", self.on_source, qos.CUES)
+        self.source_heard = False
         self.timer = self.create_timer(1.0 / p["pose_rate"], self.on_timer)
         self.get_logger().info(f"trial {p['trial']} of {path}: {spec.grasp} on "
                                f"{spec.obj.name or spec.obj.shape}")
@@ -87,10 +90,19 @@ class TaskPlayerNode(Node):
         p, o = msg.pose.position, msg.pose.orientation
         self.forearm = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
 
+    def on_source(self, msg: UserIntent) -> None:
+        self.source_heard = True
+
     def _ready(self) -> bool:
-        """Whether every input has come once and the subscribers waited for listen."""
-        return (None not in (self.state, self.obj, self.forearm)
-                and all(self.count_subscribers(t) >= n for t, n in self.wait_topics))
+        """Whether the EMG source and the hand listen, and every input has come once. A
+        message from each of them (the source's latched intent, the forearm's pose) says
+        it has discovered this node, and so that its subscription takes what this node
+        sends: the graph's view does not (it showed emg_source's subscription 1.8 s before
+        the source took the intent sent to it, and the grasp's selection was lost)."""
+        n = self.params["wait_for_subscribers"]
+        return (self.source_heard and None not in (self.state, self.obj, self.forearm)
+                and self.arm_pub.get_subscription_count() >= n
+                and self.intent_pub.get_subscription_count() >= n)
 
     def on_timer(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
