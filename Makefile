@@ -33,13 +33,12 @@ EVAL_OUT ?= out/eval
 eval:
 	$(BOOT) tools/netns.sh python -m emg_hand_sim.evaluation.cli config/eval_grasps.yaml --out $(EVAL_OUT)
 
-# The tasks a person does (docs/evaluation.md): pick and place from the table, then the Box
-# and Block Test, each suite on Ray in the network namespace.
+# The tasks a person does (docs/evaluation.md): pick and place from the table and the Box
+# and Block Test, one suite on Ray in the network namespace.
 TASKS_OUT ?= out/tasks
 tasks:
-	$(BOOT) sh -c 'tools/netns.sh python -m emg_hand_sim.evaluation.cli config/eval_tasks.yaml \
-	  --out $(TASKS_OUT)/pick_and_place && tools/netns.sh python -m \
-	  emg_hand_sim.evaluation.cli config/eval_blocks.yaml --out $(TASKS_OUT)/box_and_blocks'
+	$(BOOT) tools/netns.sh python -m emg_hand_sim.evaluation.cli config/eval_tasks.yaml \
+	  --out $(TASKS_OUT)
 
 # The README's headline results regenerated and compared: the grasp suites' successes
 # (tools/check_headlines.py, on Ray in a network namespace) and the re-calibration goals.

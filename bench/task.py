@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from emg_hand_sim.evaluation.box_and_blocks import BlocksLoop  # noqa: E402
-from emg_hand_sim.evaluation.suite import base_spec, load_suite, trial_spec  # noqa: E402
+from emg_hand_sim.evaluation.suite import load_suite, suite_parts, trial_spec  # noqa: E402
 from emg_hand_sim.evaluation.task_spec import BoxAndBlocks  # noqa: E402
 from emg_hand_sim.evaluation.trial import TrialSpec  # noqa: E402
 
@@ -31,10 +31,12 @@ REPEATS = 3
 
 
 def test_spec() -> TrialSpec:
-    """The benchmark's test: the suite's (config/eval_blocks.yaml) tripod, SECONDS long."""
-    suite = load_suite(ROOT / "config" / "eval_blocks.yaml")
-    row = {"grasp": "tripod", "pose_offset": 0.003, "trial": 0, "seed": 0}
-    spec = trial_spec(row, {}, base_spec(suite))
+    """The benchmark's test: the task suite's (config/eval_tasks.yaml) first Box and Block
+    Test, the tripod's, SECONDS long."""
+    part = next(p for p in suite_parts(load_suite(ROOT / "config" / "eval_tasks.yaml"))
+                if p.base.task == "box_and_blocks")
+    row = next(r for r in part.rows if r["grasp"] == "tripod")
+    spec = trial_spec(row, part.objects, part.base)
     return replace(spec, box_and_blocks=BoxAndBlocks(duration=SECONDS))
 
 

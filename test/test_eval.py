@@ -16,7 +16,7 @@ from emg_hand_sim.evaluation import cli
 from emg_hand_sim.evaluation.plots import plot_metric, plot_success, success_grid
 from emg_hand_sim.evaluation.runner import rows_equal, run_rows
 from emg_hand_sim.evaluation.suite import (SuiteError, base_spec, combinations, load_suite,
-                                           trial_spec)
+                                           suite_parts, trial_spec)
 from harness import ROOT, model_of_other_channels
 
 SHORT = {"rest": 0.5, "preshape": 0.8, "hold": 0.5, "disturbance": 1.5, "settle": 0.5,
@@ -63,6 +63,26 @@ def test_the_design_suite_sweeps_the_tendons_into_the_hand_and_its_controller():
         assert loop.controller.bond_graph is loop.sim.digits
     finally:
         loop.sim.close()
+
+
+def test_the_tasks_geometry_and_approach_are_factors_on_top_of_the_grasps_approach(tmp_path):
+    """object_xy, carry and the approach's roll and pitch set the task; the approach's
+    factors replace only what they name of the grasp's approach in the suite."""
+    suite = load_suite(write(tmp_path, {
+        "task": "pick_and_place",
+        "factors": {"grasp": ["power"], "object_xy": [[0.05, -0.2]], "carry": [[0.1, 0.1]],
+                    "approach_roll": [120.0, 150.0], "approach_pitch": 15.0},
+        "approaches": {"power": {"roll": 90, "at": [0.095, 0.0, 0.028]}}}))
+    specs = [trial_spec(r, {}, base_spec(suite)) for r in combinations(suite)]
+    assert [s.pick_and_place.approach.roll for s in specs] == [120.0, 150.0]
+    for s in specs:
+        task = s.pick_and_place
+        assert task.object_xy == (0.05, -0.2) and task.carry == (0.1, 0.1)
+        assert task.approach.pitch == 15.0 and task.approach.at == (0.095, 0.0, 0.028)
+    with pytest.raises(SuiteError, match="factor 'approach_roll'.*\\[0, 180\\] deg"):
+        load_suite(write(tmp_path, {"factors": {"approach_roll": [200.0]}}))
+    with pytest.raises(SuiteError, match="factor 'carry'.*"):
+        load_suite(write(tmp_path, {"factors": {"carry": [[0.1]]}}))
 
 
 def test_a_design_factor_out_of_its_range_is_refused_naming_it(tmp_path):
@@ -119,6 +139,13 @@ def test_a_random_design_draws_its_trials_and_repetitions_get_their_own_seeds(tm
     ({"factors": {"object": ["box"]}, "objects": {"box": {"size": [0.02], "mass": -1}}},
      "object 'box'.*object_mass"),
     ({"factors": {"model_file": ["/nonexistent/model.json"]}}, "factor 'model_file'"),
+    # A suite of parts: each part checked as a suite, named by its place.
+    ({"parts": []}, "'parts' must be a list of suites"),
+    ({"parts": [{"factors": {"grasp": ["lateral"]}}, "tripod"]}, "'parts' must be a list"),
+    ({"parts": [{"factors": {"grasp": ["lateral"]}},
+                {"task": "box_and_blocks", "factors": {"grasp": ["tripd"]}}]},
+     "parts\\[1\\]: grasp 'tripd' is not in the grasp library"),
+    ({"seed": -1, "parts": [{"factors": {"grasp": ["lateral"]}}]}, "parts\\[0\\]: 'seed'"),
 ])
 @pytest.mark.faults
 def test_a_bad_suite_is_refused_naming_what(tmp_path, suite, says):
@@ -159,6 +186,33 @@ def test_a_trial_that_raises_is_a_failed_row_and_the_others_run_on(tmp_path):
     assert [r["error"] == "" for r in rows] == [True, False]
     assert "channels" in rows[1]["error"] and not rows[1]["success"]
     assert math.isnan(rows[1]["hold_force"]) and not math.isnan(rows[0]["hold_force"])
+
+
+def test_a_suite_of_two_tasks_runs_both_in_one_table(tmp_path):
+    """A suite of parts (a grasp trial, a Box and Block Test) is one run: the trials
+    numbered through the parts, each part's seed and timing shared from the top, one
+    table with each task's metrics (empty in the other task's rows), each task's plots;
+    --limit counts through the parts."""
+    import pyarrow.parquet as pq
+    suite = write(tmp_path, {"seed": 3, "timing": SHORT, "parts": [
+        {"factors": {"grasp": ["tripod"]}},
+        {"task": "box_and_blocks", "factors": {"grasp": ["tripod"]},
+         "approaches": {"tripod": {"roll": 180, "at": [0.08, 0.043, 0.028]}}}]})
+    parts = [p.base for p in suite_parts(load_suite(suite))]
+    assert [b.task for b in parts] == ["grasp", "box_and_blocks"]
+    assert all(b.timing.hold == SHORT["hold"] for b in parts)
+    assert cli.main([suite, "--workers", "0", "--out", str(tmp_path / "out")]) == 0
+    rows = pq.read_table(tmp_path / "out" / "trials.parquet").to_pylist()
+    assert [(r["task"], r["trial"], r["seed"]) for r in rows] == [
+        ("grasp", 0, 3), ("box_and_blocks", 1, 4)]
+    assert rows[0]["transfers"] is None and rows[1]["transfers"] >= 0
+    assert rows[1]["success"] is None and rows[0]["hold_force"] > 0
+    for name in ("grasp_success", "grasp_hold_force", "box_and_blocks_success",
+                 "box_and_blocks_transfers"):
+        assert (tmp_path / "out" / f"{name}.png").stat().st_size > 0, name
+    assert cli.main([suite, "--workers", "0", "--limit", "1",
+                     "--out", str(tmp_path / "one")]) == 0
+    assert pq.read_table(tmp_path / "one" / "trials.parquet").num_rows == 1
 
 
 def sockets_of_ray() -> list:

@@ -75,12 +75,12 @@ def test_a_pick_and_place_through_the_graph_runs_as_in_one_process(tmp_path):
     import numpy as np
     from emg_hand_sim.evaluation.graph_task import TASK_TOPICS, run_graph_task
     from emg_hand_sim.evaluation.pick_and_place import run_task
-    from emg_hand_sim.evaluation.suite import combinations, load_suite, suite_trial
+    from emg_hand_sim.evaluation.suite import load_suite, suite_parts, suite_trial
     from emg_hand_sim.evaluation.task_metrics import FAILURES, task_metrics
     from emg_hand_sim.evaluation.graph_trial import state_sequence
     from emg_hand_sim.forearm.recording import read_bag
     suite_file = ROOT / "config" / "eval_tasks.yaml"
-    row = next(r for r in combinations(load_suite(suite_file))
+    row = next(r for r in suite_parts(load_suite(suite_file))[0].rows
                if r["grasp"] == "power" and r["object"] == "thick_bar")
     spec = suite_trial(suite_file, row["trial"])
     graph = run_graph_task(spec, suite_file, row["trial"], tmp_path)

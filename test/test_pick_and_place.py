@@ -211,14 +211,13 @@ def test_a_power_grasp_picks_and_places_a_standing_bar_through_the_closed_loop()
 
 def test_the_task_suite_loads_runs_a_row_of_its_metrics_and_a_bad_task_is_refused(tmp_path):
     from emg_hand_sim.evaluation.runner import run_row
-    from emg_hand_sim.evaluation.suite import SuiteError, base_spec, combinations, load_suite
+    from emg_hand_sim.evaluation.suite import SuiteError, load_suite, suite_parts
     from emg_hand_sim.evaluation.task_metrics import TaskMetrics
     from harness import ROOT
-    suite = load_suite(ROOT / "config" / "eval_tasks.yaml")
-    base = base_spec(suite)
-    rows = combinations(suite)
-    assert base.task == "pick_and_place" and len(rows) == 2 * 11
-    row = run_row(rows[0], suite["objects"], base)
+    pick, blocks = suite_parts(load_suite(ROOT / "config" / "eval_tasks.yaml"))
+    assert pick.base.task == "pick_and_place" and len(pick.rows) == 2 * 11
+    assert blocks.base.task == "box_and_blocks" and len(blocks.rows) == 2 * 2
+    row = run_row(pick.rows[0], pick.objects, pick.base)
     assert row["error"] == "" and set(TaskMetrics.__dataclass_fields__) <= set(row)
     bad = tmp_path / "bad.yaml"
     bad.write_text((ROOT / "config" / "eval_tasks.yaml").read_text().replace(

@@ -10,8 +10,8 @@ import pytest
 from emg_hand_sim.arm.minimum_jerk import ArmPath
 from emg_hand_sim.evaluation.live_task import LEAD_IN_REST, THERE, LiveTask, mount_pose
 from emg_hand_sim.evaluation.pick_and_place import TaskLoop
-from emg_hand_sim.evaluation.suite import SuiteError, combinations, load_suite, suite_trial
-from emg_hand_sim.evaluation.suite import base_spec, trial_spec
+from emg_hand_sim.evaluation.suite import (SuiteError, load_suite, suite_parts, suite_trial,
+                                           trial_spec)
 from emg_hand_sim.evaluation.task_player import (STOP_TIME, TOUCHING, Move, Seen, TaskPlayer,
                                                  touches_table)
 from emg_hand_sim.simulator.contact_model import TABLE_NAME
@@ -87,18 +87,22 @@ def test_the_table_is_touched_by_the_object_standing_or_by_a_press_on_it():
 
 @pytest.fixture(scope="module")
 def power_spec():
-    rows = combinations(load_suite(SUITE))
+    rows = suite_parts(load_suite(SUITE))[0].rows
     row = next(r for r in rows if r["grasp"] == "power" and r["object"] == "bar")
     return suite_trial(SUITE, row["trial"])
 
 
-def test_a_suites_trial_is_the_one_hand_eval_runs():
-    suite = load_suite(SUITE)
-    rows = combinations(suite)
-    for k in (0, len(rows) - 1):
-        assert suite_trial(SUITE, k) == trial_spec(rows[k], suite["objects"], base_spec(suite))
-    with pytest.raises(SuiteError, match=f"trials 0 to {len(rows) - 1}"):
-        suite_trial(SUITE, len(rows))
+def test_a_suites_trial_is_the_one_hand_eval_runs_numbered_through_its_parts():
+    pick, blocks = suite_parts(load_suite(SUITE))
+    assert blocks.rows[0]["trial"] == pick.rows[-1]["trial"] + 1
+    for part in (pick, blocks):
+        for row in (part.rows[0], part.rows[-1]):
+            spec = suite_trial(SUITE, row["trial"])
+            assert spec == trial_spec(row, part.objects, part.base)
+            assert spec.task == part.base.task and spec.seed == row["trial"]
+    last = blocks.rows[-1]["trial"]
+    with pytest.raises(SuiteError, match=f"trials 0 to {last}"):
+        suite_trial(SUITE, last + 1)
 
 
 def test_the_live_task_plans_the_trials_poses(power_spec):

@@ -7,11 +7,13 @@ Every trial of the suite (``config/eval_*.yaml``, :mod:`emg_hand_sim.evaluation.
 runs on Ray, on N workers of a local instance (default 2), or on the cluster at
 ``--address``; ``--workers 0`` runs them one after another in this process, without Ray,
 with the same results. Writes ``DIR/trials.parquet`` and ``DIR/trials.csv`` (a row per
-trial: every factor and every metric), ``DIR/success.png`` (the success rate over two
-factors, default grasp and object; for a task, its completion) and ``DIR/<metric>.png``
-(a metric's distribution per grasp, default the hold force, for pick and place the peak
-grip force), and prints a summary: the success rate and the median metrics per grasp
-and object. ``--graph N`` also runs the first N trials the node graph
+trial: its task, every factor and every metric), ``DIR/success.png`` (the success rate
+over two factors, default grasp and object; for a task, its completion) and
+``DIR/<metric>.png`` (a metric's distribution per grasp, default the hold force, for pick
+and place the peak grip force), and prints a summary: the success rate and the median
+metrics per grasp and object. A suite of several tasks (``parts``) has each task's plots
+and summary, the plots named ``DIR/<task>_success.png`` and ``DIR/<task>_<metric>.png``.
+``--graph N`` also runs the first N trials the node graph
 can run through it (:mod:`emg_hand_sim.evaluation.graph_compare`), writes
 ``DIR/graph.csv`` and prints whether each agrees with the trial in one process. A suite
 file that cannot be run is one line and exit 2; a trial that raises is a failed row whose
@@ -27,24 +29,27 @@ import math
 import sys
 from collections import defaultdict
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from emg_hand_sim.common import netns
 from emg_hand_sim.evaluation.plots import plot_metric, plot_success
 from emg_hand_sim.evaluation.runner import run_rows
-from emg_hand_sim.evaluation.suite import (SuiteError, base_spec, combinations, load_suite,
+from emg_hand_sim.evaluation.suite import (Part, SuiteError, load_suite, suite_parts,
                                            trial_spec)
 from emg_hand_sim.evaluation.tasks import TASK_KINDS, Task
 
 
 def write_table(rows: list, out: Path) -> tuple[Path, Path]:
-    """The trials' rows as Parquet and CSV in ``out``."""
+    """The trials' rows as Parquet and CSV in ``out``; the columns are every row's (a
+    suite of several tasks has each task's metrics), empty where a row has none."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
     out.mkdir(parents=True, exist_ok=True)
-    table = pa.Table.from_pylist(rows)
+    names = list(dict.fromkeys(k for r in rows for k in r))
+    table = pa.Table.from_pylist([{k: r.get(k) for k in names} for r in rows])
     parquet, csv = out / "trials.parquet", out / "trials.csv"
     pq.write_table(table, parquet)
     pacsv.write_csv(table, csv)
@@ -93,24 +98,102 @@ def _check_plots(rows: list, heat: list, metric: str, task: Task) -> None:
                          f"{', '.join(task.metrics.__dataclass_fields__)}")
 
 
-def _progress(total: int, success: str):
-    """A progress bar (trials done, successes by the metric ``success``, rate, time left)
-    and its update."""
+def _progress(total: int):
+    """A progress bar (trials done, successes, rate, time left) and its update, which
+    hears a result and the name of the metric that says its trial succeeded."""
     from tqdm import tqdm
     bar = tqdm(total=total, unit="trial", file=sys.stderr, dynamic_ncols=True)
     done = {"success": 0}
 
-    def update(result: dict) -> None:
+    def update(result: dict, success: str) -> None:
         done["success"] += bool(result[success])
-        bar.set_postfix({success: done["success"]})
+        bar.set_postfix({"succeeded": done["success"]})
         bar.update(1)
     return bar, update
+
+
+class _Plan(NamedTuple):
+    """What one part of a suite runs and draws."""
+
+    part: Part
+    task: Task
+    heat: list          # the success rate's heat map's two factors
+    metric: str         # the metric drawn per grasp
+    prefix: str         # the plots' file names' ("" for a suite of one task)
+
+
+def _plans(suite: dict, args) -> list[_Plan]:
+    """Each part's plan, every trial's values checked before any runs (SuiteError,
+    ValueError or TypeError names what is wrong)."""
+    parts, plans, left = suite_parts(suite), [], args.limit or math.inf
+    for part in parts:
+        rows = part.rows[:int(min(left, len(part.rows)))]
+        left -= len(rows)
+        if not rows:
+            continue
+        for row in rows:
+            trial_spec(row, part.objects, part.base)
+        task = TASK_KINDS[part.base.task]
+        heat = _heat_factors(rows, args.heatmap)
+        metric = args.metric or task.metric
+        _check_plots(rows, heat, metric, task)
+        plans.append(_Plan(part._replace(rows=rows), task, heat, metric,
+                           f"{part.base.task}_" if len(parts) > 1 else ""))
+    if not plans:
+        raise SuiteError(f"{args.suite}: the suite has no trial")
+    return plans
+
+
+def _draw(results: list, plan: _Plan, out: Path) -> list:
+    """A part's plots in ``out``: the success rate's heat map and the metric's
+    distribution."""
+    success = out / f"{plan.prefix}success.png"
+    metric = out / f"{plan.prefix}{plan.metric}.png"
+    plot_success(results, plan.heat[0], plan.heat[1], success, plan.task.success)
+    plot_metric(results, plan.metric, metric,
+                by="grasp" if "grasp" in results[0] else plan.heat[0])
+    return [success, metric]
 
 
 def main(argv=None) -> int:
     """The program (``argv`` None: this process's own arguments, and a local Ray
     instance moves the process into a network namespace of its own first)."""
     as_program = argv is None
+    args = _parser().parse_args(argv)
+    if args.workers < 0 or args.graph < 0:
+        print("hand-eval: --workers and --graph must be >= 0", file=sys.stderr)
+        return 2
+    try:
+        suite = load_suite(args.suite)
+        plans = _plans(suite, args)
+    except (SuiteError, ValueError, TypeError) as exc:
+        print(f"hand-eval: {exc}", file=sys.stderr)
+        return 2
+    if as_program and args.workers and not args.address:
+        netns.run_isolated([sys.executable, "-m", "emg_hand_sim.evaluation.cli",
+                            *sys.argv[1:]])
+    out, results, plots = Path(args.out), [], []
+    bar, update = _progress(sum(len(p.part.rows) for p in plans))
+    with bar:
+        for plan in plans:
+            part = plan.part
+            done = run_rows(part.rows, part.objects, part.base, args.workers,
+                            lambda r, s=plan.task.success: update(r, s), args.address)
+            results.append([{"task": part.base.task, **r} for r in done])
+    parquet, csv = write_table([r for done in results for r in done], out)
+    for plan, done in zip(plans, results):
+        plots += _draw(done, plan, out)
+    print(f"suite '{suite['name']}': {sum(map(len, results))} trials -> {parquet}, {csv}, "
+          + ", ".join(map(str, plots)))
+    for plan, done in zip(plans, results):
+        print(f"{plan.part.base.task}:\n{summary(done, plan.task)}")
+    if args.graph:
+        _compare_with_graph(plans, args.graph, out, Path(args.suite))
+    return _report_errors([r for done in results for r in done])
+
+
+def _parser() -> argparse.ArgumentParser:
+    """hand-eval's arguments."""
     ap = argparse.ArgumentParser(prog="hand-eval", description=__doc__.split("\n\n")[0])
     ap.add_argument("suite", help="suite file (config/eval_*.yaml)")
     ap.add_argument("--workers", type=int, default=2,
@@ -123,47 +206,10 @@ def main(argv=None) -> int:
                          "and object, else the suite's first two factors)")
     ap.add_argument("--metric", default="",
                     help="the metric whose distribution per grasp is drawn (default: the "
-                         "hold force, for pick and place the peak grip force)")
+                         "hold force, for a task its own: docs/evaluation.md)")
     ap.add_argument("--graph", type=int, default=0,
                     help="also run the first N trials through the node graph and compare")
-    args = ap.parse_args(argv)
-    if args.workers < 0 or args.graph < 0:
-        print("hand-eval: --workers and --graph must be >= 0", file=sys.stderr)
-        return 2
-    try:
-        suite = load_suite(args.suite)
-        base = base_spec(suite)
-        rows = combinations(suite)[:args.limit or None]
-        if not rows:
-            raise SuiteError(f"{args.suite}: the suite has no trial")
-        for row in rows:          # every trial's values checked before any runs
-            trial_spec(row, suite.get("objects", {}), base)
-        heat = _heat_factors(rows, args.heatmap)
-        task = TASK_KINDS[base.task]
-        metric = args.metric or task.metric
-        _check_plots(rows, heat, metric, task)
-    except (SuiteError, ValueError, TypeError) as exc:
-        print(f"hand-eval: {exc}", file=sys.stderr)
-        return 2
-    if as_program and args.workers and not args.address:
-        netns.run_isolated([sys.executable, "-m", "emg_hand_sim.evaluation.cli",
-                            *sys.argv[1:]])
-    bar, update = _progress(len(rows), task.success)
-    with bar:
-        results = run_rows(rows, suite.get("objects", {}), base, args.workers, update,
-                           args.address)
-    out = Path(args.out)
-    parquet, csv = write_table(results, out)
-    plot_success(results, heat[0], heat[1], out / "success.png", task.success)
-    plot_metric(results, metric, out / f"{metric}.png",
-                by="grasp" if "grasp" in results[0] else heat[0])
-    print(f"suite '{suite['name']}': {len(results)} trials -> {parquet}, {csv}, "
-          f"{out / 'success.png'}, {out / (metric + '.png')}")
-    print(summary(results, task))
-    if args.graph:
-        _compare_with_graph(rows, suite.get("objects", {}), base, args.graph, out,
-                            Path(args.suite))
-    return _report_errors(results)
+    return ap
 
 
 def _report_errors(results: list) -> int:
@@ -175,13 +221,17 @@ def _report_errors(results: list) -> int:
     return 1 if raised else 0
 
 
-def _compare_with_graph(rows: list, objects: dict, base, n: int, out: Path,
-                        suite_file: Path) -> None:
-    """``--graph N``: the comparison's table, written and printed."""
+def _compare_with_graph(plans: list, n: int, out: Path, suite_file: Path) -> None:
+    """``--graph N``: the comparison's table over the suite's parts, written and
+    printed."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
     from emg_hand_sim.evaluation.graph_compare import compare_rows, comparison_table
-    done = compare_rows(rows, objects, base, n, out / "graph", suite_file)
+    done = []
+    for plan in plans:
+        part = plan.part
+        done += compare_rows(part.rows, part.objects, part.base, n - len(done),
+                             out / "graph", suite_file)
     if done:
         pacsv.write_csv(pa.Table.from_pylist(done), out / "graph.csv")
         print(f"the node graph ({out / 'graph.csv'}):")

@@ -58,7 +58,18 @@ OWN = {
                         low=0.02, high=1.0),
     "partition": Param("partition", 0.152, "m", "the Box and Block Test's partition's height",
                        low=0.0, high=0.3),
+    "object_xy": Param("object_xy", [0.1, -0.1], "m", "where the object stands on the table",
+                       low=-0.5, high=0.5, min_len=2, max_len=2),
+    "carry": Param("carry", [0.0, 0.2], "m", "the target, from where the object stood",
+                   low=-0.5, high=0.5, min_len=2, max_len=2),
+    "approach_roll": Param("approach_roll", 180.0, "deg", "the forearm's roll from palm up",
+                           low=0.0, high=180.0),
+    "approach_pitch": Param("approach_pitch", 0.0, "deg", "the fingers' pitch down",
+                            low=-90.0, high=90.0),
 }
+
+#: The factors whose every value is a vector (a list of them is a list of lists).
+VECTORS = ("pull", "object_xy", "carry")
 
 
 #: An object's fields, as hand_sim's object parameters accept them.
@@ -108,7 +119,7 @@ def check_factor(factor: str, values) -> None:
             raise ValueError(f"factor '{factor}': a range is {{range: [low, high]}} of a "
                              f"number; accepted: {p.accepted()}")
         values = ends
-    elif not isinstance(values, list) or (factor == "pull" and values
+    elif not isinstance(values, list) or (factor in VECTORS and values
                                           and not isinstance(values[0], list)):
         values = [values]
     where = (f" (the {NODE_PARAMETERS[factor][0]} parameter '{p.name}')"

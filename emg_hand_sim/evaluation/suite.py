@@ -21,8 +21,18 @@ A suite names its factors, each a list of values or a range, and how to combine 
       power: {roll: 90, pitch: 0, at: [0.095, 0.0, 0.026]}     # (task_spec.Approach)
       power:bar: {roll: 90, at: [0.095, 0.0, 0.024]}           # that grasp on that object
 
-Every factor is one of :data:`FACTORS`; the trial's seed is the base seed plus its
-number, so that each trial reproduces on its own.
+A suite of several tasks lists its ``parts`` instead, each a suite of one task as above;
+``name``, ``design``, ``trials``, ``repetitions``, ``seed`` and ``timing`` given at the top
+are every part's unless the part gives its own::
+
+    name: tasks
+    parts:
+      - {task: pick_and_place, factors: {...}, objects: {...}, objects_for: {...}}
+      - {task: box_and_blocks, factors: {...}}
+
+Every factor is one of :data:`FACTORS`. The trials are numbered through the parts in
+order; a trial's seed is the base seed plus its number, so that each trial reproduces on
+its own.
 """
 from __future__ import annotations
 
@@ -30,13 +40,14 @@ import itertools
 import math
 from dataclasses import replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from emg_classifier.model import ClassifierModel, ModelFileError
 from emg_hand_sim.common.files import FileFault, load_yaml
 from emg_hand_sim.common.paths import config_path
-from emg_hand_sim.evaluation.factors import check_factor, check_object
+from emg_hand_sim.evaluation.factors import VECTORS, check_factor, check_object
 from emg_hand_sim.evaluation.task_spec import TASKS, Approach, PickAndPlace
 from emg_hand_sim.evaluation.trial import DISTURBANCES, TrialSpec, TrialTiming
 from emg_hand_sim.simulator.scene import ObjectSpec
@@ -66,8 +77,14 @@ FACTORS = {
     "lift": ("pick_and_place", "lift"),
     "slow_speed": ("pick_and_place", "slow_speed"),
     "partition": ("box_and_blocks", "partition"),
+    "object_xy": ("pick_and_place", "object_xy"),
+    "carry": ("pick_and_place", "carry"),
+    "approach_roll": ("pick_and_place", "approach", "roll"),
+    "approach_pitch": ("pick_and_place", "approach", "pitch"),
 }
 DESIGNS = ("grid", "random")
+#: What a suite of parts gives every part that does not give its own.
+SHARED = ("name", "design", "trials", "repetitions", "seed", "timing")
 
 
 def _set(config, path: tuple, value):
@@ -82,14 +99,41 @@ class SuiteError(ValueError):
     """A suite file that cannot be run; the message names the field."""
 
 
+class Part(NamedTuple):
+    """A suite's trials of one task: their rows (factor values, ``trial`` and ``seed``),
+    the objects they name and the trial each row starts from."""
+
+    rows: list
+    objects: dict
+    base: object        # TrialSpec
+
+
 def load_suite(path) -> dict:
-    """A suite file's contents, checked (:class:`SuiteError` names what is wrong)."""
+    """A suite file's contents, checked (:class:`SuiteError` names what is wrong); a suite
+    of ``parts`` has each part checked, with what it shares from the top."""
     path = Path(path)
     try:
         data = load_yaml(path, "suite")
     except FileFault as exc:
         raise SuiteError(str(exc)) from None
-    if not isinstance(data, dict) or not isinstance(data.get("factors"), dict):
+    if not isinstance(data, dict):
+        raise SuiteError(f"{path}: needs a mapping 'factors' (or a list 'parts')")
+    data.setdefault("name", path.stem)
+    if "parts" not in data:
+        return _checked_part(path, data)
+    parts = data["parts"]
+    if not isinstance(parts, list) or not parts or not all(isinstance(p, dict)
+                                                           for p in parts):
+        raise SuiteError(f"{path}: 'parts' must be a list of suites, each a mapping")
+    shared = {k: data[k] for k in SHARED if k in data}
+    data["parts"] = [_checked_part(f"{path}: parts[{i}]", {**shared, **part})
+                     for i, part in enumerate(parts)]
+    return data
+
+
+def _checked_part(path, data: dict) -> dict:
+    """A suite of one task, checked (``path`` names it in an error)."""
+    if not isinstance(data.get("factors"), dict):
         raise SuiteError(f"{path}: needs a mapping 'factors'")
     unknown = sorted(set(data["factors"]) - set(FACTORS))
     if unknown:
@@ -110,11 +154,10 @@ def load_suite(path) -> dict:
     if not isinstance(timing, dict) or unknown:
         raise SuiteError(f"{path}: 'timing' names unknown phase(s) {unknown}; phases: "
                          f"{list(TrialTiming.__dataclass_fields__)}")
-    data.setdefault("name", path.stem)
     return data
 
 
-def _check_factors(path: Path, data: dict) -> None:
+def _check_factors(path, data: dict) -> None:
     """Every factor's values as the node parameter each becomes accepts them
     (:mod:`emg_hand_sim.evaluation.factors`), every grasp in the grasp library, every
     object named among ``objects`` and one hand_sim would take, every model file
@@ -145,7 +188,7 @@ def _check_factors(path: Path, data: dict) -> None:
             raise SuiteError(f"{path}: factor 'model_file': {exc}") from None
 
 
-def _approaches(path: Path, data: dict) -> tuple:
+def _approaches(path, data: dict) -> tuple:
     """The suite's ``approaches`` as (key, :class:`Approach`) pairs (a key a grasp, or
     "grasp:object"), each checked."""
     given = data.get("approaches", {})
@@ -202,8 +245,9 @@ def _values(name: str, spec, rng, n: int):
     return values
 
 
-def combinations(suite: dict) -> list[dict]:
-    """Every trial's factor values (with ``trial`` its number and ``seed`` its seed)."""
+def combinations(suite: dict, first: int = 0) -> list[dict]:
+    """Every trial's factor values of a suite of one task (with ``trial`` its number,
+    counted from ``first``, and ``seed`` its seed)."""
     factors = suite["factors"]
     names = list(factors)
     if suite.get("design", "grid") == "grid":
@@ -220,43 +264,66 @@ def combinations(suite: dict) -> list[dict]:
     out = []
     for row in rows:
         for _ in range(suite.get("repetitions", 1)):
-            out.append({**row, "trial": len(out), "seed": suite.get("seed", 0) + len(out)})
+            k = first + len(out)
+            out.append({**row, "trial": k, "seed": suite.get("seed", 0) + k})
+    return out
+
+
+def suite_parts(suite: dict) -> list[Part]:
+    """A loaded suite's trials, a :class:`Part` per task (one for a suite without
+    ``parts``), numbered through the parts."""
+    out, first = [], 0
+    for part in suite.get("parts", [suite]):
+        rows = combinations(part, first)
+        out.append(Part(rows, part.get("objects", {}), base_spec(part)))
+        first += len(rows)
     return out
 
 
 def trial_spec(row: dict, objects: dict, base: TrialSpec = TrialSpec()) -> TrialSpec:
-    """The trial of one row of factor values."""
-    spec = replace(base, seed=int(row["seed"]))
-    # The object first: a factor of its own (its mass) then applies to it.
-    for name, value in sorted(row.items(), key=lambda item: item[0] != "object"):
-        if name in ("trial", "seed"):
-            continue
+    """The trial of one row of factor values: the object first (a factor of its own, its
+    mass, then applies to it), then the others, then the approach its grasp takes to its
+    object and the approach's own factors on top."""
+    values = {k: v for k, v in row.items() if k not in ("trial", "seed")}
+    own = {k: values.pop(k) for k in list(values) if k.startswith("approach_")}
+    spec = _applied(replace(base, seed=int(row["seed"])),
+                    sorted(values.items(), key=lambda item: item[0] != "object"),
+                    objects, row["trial"])
+    if spec.disturbance not in DISTURBANCES or not math.isfinite(spec.level):
+        raise SuiteError(f"trial {row['trial']}: bad disturbance or level")
+    task = spec.pick_and_place
+    spec = replace(spec, pick_and_place=replace(
+        task, approach=task.approach_for(spec.grasp, str(row.get("object", "")))))
+    return _applied(spec, own.items(), objects, row["trial"])
+
+
+def _applied(spec: TrialSpec, values, objects: dict, trial: int) -> TrialSpec:
+    """``spec`` with each (factor, value) of ``values`` set, in order."""
+    for name, value in values:
         target = FACTORS[name]
         if name == "object":
             o = objects[value]
             value = ObjectSpec(o.get("shape", "box"), tuple(o["size"]),
                                float(o.get("mass", ObjectSpec().mass)),
                                tuple(o.get("position", ObjectSpec().position)))
-        elif name == "pull":
+        elif name in VECTORS:
             value = tuple(float(x) for x in value)
         elif isinstance(value, (float, np.floating)):
             value = float(value)
         try:
             spec = _set(spec, target if isinstance(target, tuple) else (target,), value)
         except (TypeError, ValueError) as exc:
-            raise SuiteError(f"trial {row['trial']}: factor '{name}': {exc}") from None
-    if spec.disturbance not in DISTURBANCES or not math.isfinite(spec.level):
-        raise SuiteError(f"trial {row['trial']}: bad disturbance or level")
-    task = spec.pick_and_place
-    return replace(spec, pick_and_place=replace(
-        task, approach=task.approach_for(spec.grasp, str(row.get("object", "")))))
+            raise SuiteError(f"trial {trial}: factor '{name}': {exc}") from None
+    return spec
 
 
 def suite_trial(path, trial: int) -> TrialSpec:
     """Trial number ``trial`` of the suite file at ``path``, as ``hand-eval`` runs it
     (:class:`SuiteError` for a bad file or a trial it does not have)."""
-    suite = load_suite(path)
-    rows = combinations(suite)
-    if not 0 <= trial < len(rows):
-        raise SuiteError(f"{path}: trial {trial}: the suite has trials 0 to {len(rows) - 1}")
-    return trial_spec(rows[trial], suite.get("objects", {}), base_spec(suite))
+    parts = suite_parts(load_suite(path))
+    for part in parts:
+        if part.rows and part.rows[0]["trial"] <= trial <= part.rows[-1]["trial"]:
+            return trial_spec(part.rows[trial - part.rows[0]["trial"]], part.objects,
+                              part.base)
+    last = parts[-1].rows[-1]["trial"] if parts[-1].rows else -1
+    raise SuiteError(f"{path}: trial {trial}: the suite has trials 0 to {last}")
