@@ -189,26 +189,27 @@ def test_a_trial_that_raises_is_a_failed_row_and_the_others_run_on(tmp_path):
 
 
 def test_a_suite_of_two_tasks_runs_both_in_one_table(tmp_path):
-    """A suite of parts (a grasp trial, a Box and Block Test) is one run: the trials
-    numbered through the parts, each part's seed and timing shared from the top, one
-    table with each task's metrics (empty in the other task's rows), each task's plots;
-    --limit counts through the parts."""
+    """A suite of parts (a grasp trial, a pick and place) is one run: the trials numbered
+    through the parts, each part's seed and timing shared from the top, one table with
+    each task's metrics (empty in the other task's rows), each task's plots; --limit
+    counts through the parts."""
     import pyarrow.parquet as pq
     suite = write(tmp_path, {"seed": 3, "timing": SHORT, "parts": [
         {"factors": {"grasp": ["tripod"]}},
-        {"task": "box_and_blocks", "factors": {"grasp": ["tripod"]},
-         "approaches": {"tripod": {"roll": 180, "at": [0.08, 0.043, 0.028]}}}]})
+        {"task": "pick_and_place", "factors": {"grasp": ["power"], "object": ["bar"]},
+         "objects": {"bar": {"size": [0.016, 0.016, 0.045], "mass": 0.05}},
+         "approaches": {"power": {"roll": 90, "at": [0.095, 0.0, 0.028]}}}]})
     parts = [p.base for p in suite_parts(load_suite(suite))]
-    assert [b.task for b in parts] == ["grasp", "box_and_blocks"]
+    assert [b.task for b in parts] == ["grasp", "pick_and_place"]
     assert all(b.timing.hold == SHORT["hold"] for b in parts)
     assert cli.main([suite, "--workers", "0", "--out", str(tmp_path / "out")]) == 0
     rows = pq.read_table(tmp_path / "out" / "trials.parquet").to_pylist()
     assert [(r["task"], r["trial"], r["seed"]) for r in rows] == [
-        ("grasp", 0, 3), ("box_and_blocks", 1, 4)]
-    assert rows[0]["transfers"] is None and rows[1]["transfers"] >= 0
+        ("grasp", 0, 3), ("pick_and_place", 1, 4)]
+    assert rows[0]["completion_time"] is None and rows[1]["peak_grip_force"] > 0
     assert rows[1]["success"] is None and rows[0]["hold_force"] > 0
-    for name in ("grasp_success", "grasp_hold_force", "box_and_blocks_success",
-                 "box_and_blocks_transfers"):
+    for name in ("grasp_success", "grasp_hold_force", "pick_and_place_success",
+                 "pick_and_place_peak_grip_force"):
         assert (tmp_path / "out" / f"{name}.png").stat().st_size > 0, name
     assert cli.main([suite, "--workers", "0", "--limit", "1",
                      "--out", str(tmp_path / "one")]) == 0
