@@ -9,7 +9,9 @@ grip carries, ``2 mu N / g`` (the inverse of
 :func:`~emg_hand_sim.system.grip.grip_force_needed`), N the digits' normal force the
 trial measured over its carry (:func:`~emg_hand_sim.system.grip.digits_force`). A trial
 carries its object when neither the lift nor the carry lost it (its failure, if any, came
-later).
+later). :func:`actuated_grip` is the grip the actuators' torques hold statically through
+the tendons' moment arms at the hand's posture and contacts, the calculation the measured
+grip is held to.
 """
 from __future__ import annotations
 
@@ -18,12 +20,15 @@ from typing import NamedTuple
 
 import numpy as np
 
+from scipy.optimize import nnls
+
 from emg_hand_sim.evaluation.pick_and_place import run_task
 from emg_hand_sim.evaluation.task_metrics import FAILURES, task_metrics
 from emg_hand_sim.evaluation.trial import TrialSpec
 from emg_hand_sim.hand.model import HandModel
+from emg_hand_sim.simulator.rigid_body_dynamics import add_generalised_force
 from emg_hand_sim.simulator.sim_config import GRAVITY
-from emg_hand_sim.system.grip import digits_force
+from emg_hand_sim.system.grip import OBJECT, digits_force
 
 #: The failures that mean the object was not carried: met at the reach, the lift or the
 #: carry.
@@ -43,6 +48,39 @@ class PayloadTrial(NamedTuple):
 def static_limit(grip: float, friction: float, gravity: float = GRAVITY) -> float:
     """The mass [kg] Coulomb friction on two sides carries at a grip of ``grip`` [N]."""
     return 2.0 * friction * grip / gravity
+
+
+def actuated_grip(sim) -> float:
+    """The digits' total normal force [N] on the object that the actuators' commanded
+    torques hold statically at the hand's posture and contacts now (a
+    :class:`~emg_hand_sim.simulator.simulation.HandSimulation`): for each digit touching
+    the object, the normal forces F >= 0 at its contacts whose torques on its flexion
+    joints best balance its bond graph's efforts at rest, r_i tau_a / r_a - k_i (theta_i
+    - theta0_i) (non-negative least squares; friction, the joints' damping and the links'
+    weight left out)."""
+    sim.link_states()
+    q = sim.joint_states()[0]
+    position = {name: k for k, name in enumerate(sim.joint_names)}
+    touching: dict = {}
+    for c in sim.contacts:
+        digit = sim.model.digit_moving(c.body_a)
+        if c.body_b == OBJECT and c.normal_force > 0.0 and digit is not None:
+            touching.setdefault(digit, []).append(c)
+    total = 0.0
+    for digit, contacts in touching.items():
+        bg = sim.digits[digit]
+        joints = [position[j] for j in bg.joints]
+        effort = bg.joint_torques(sim.actuator_torque[digit], q[joints], np.zeros(len(joints)))
+        levers = np.empty((len(joints), len(contacts)))
+        for k, c in enumerate(contacts):
+            torque = np.zeros(q.size)       # of a unit normal force on the segment
+            add_generalised_force(sim.chain, sim.data, sim.link_index[c.body_a],
+                                  np.asarray(c.point_a, float), -np.asarray(c.normal, float),
+                                  torque)
+            levers[:, k] = torque[joints]
+        forces, _ = nnls(-levers, effort)
+        total += float(forces.sum())
+    return total
 
 
 def carry_grip(rec, model: HandModel) -> float:
