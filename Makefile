@@ -3,7 +3,7 @@
 # discovery (tools/bootstrap.sh).
 BOOT := tools/bootstrap.sh
 OUT ?= out/demo
-WARM := python -c "from emg_hand_sim.simulator.simulation import HandSimulation; s = HandSimulation(); s.link_states(); s.close()" > /dev/null
+WARM := python tools/warm_up.py > /dev/null
 
 .PHONY: demo test faults bench eval tasks headlines adaptation build clean
 
@@ -12,8 +12,8 @@ demo:
 
 # The reference environment (LibEMG) is set up before the tests enter their network
 # namespace (tools/netns.sh), which has no route to the package registries; meanwhile
-# numba compiles the source tree's simulator kernels, which the tests import (the build
-# compiled the installed copy's).
+# numba compiles the source tree's simulator kernels that the tests call
+# (tools/warm_up.py; the build compiled the installed copy's).
 test:
 	$(BOOT) sh -c 'tools/ref_env.sh > /dev/null & ref=$$!; $(WARM) || exit 1; \
 	  wait $$ref || exit 1; exec tools/netns.sh python -m pytest -m "not slow"'

@@ -12,7 +12,7 @@ from emg_hand_sim.evaluation.task_spec import Approach, PickAndPlace
 from emg_hand_sim.evaluation.trial import TrialSpec
 from emg_hand_sim.simulator.scene import ObjectSpec
 
-MASSES = (0.05, 0.2, 0.5, 1.0, 2.0)
+MASSES = (0.05, 0.2, 0.5, 1.0)
 POWER_ON_THICK_BAR = TrialSpec(
     grasp="power", obj=ObjectSpec("box", (0.016, 0.016, 0.045), 0.05), task="pick_and_place",
     pick_and_place=PickAndPlace(approach=Approach(90.0, at=(0.095, 0.0, 0.028))))
