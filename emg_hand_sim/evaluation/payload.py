@@ -19,7 +19,6 @@ from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
-
 from scipy.optimize import nnls
 
 from emg_hand_sim.evaluation.pick_and_place import run_task

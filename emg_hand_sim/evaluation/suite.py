@@ -105,7 +105,7 @@ class Part(NamedTuple):
 
     rows: list
     objects: dict
-    base: object        # TrialSpec
+    base: TrialSpec
 
 
 def load_suite(path) -> dict:
