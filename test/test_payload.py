@@ -7,10 +7,10 @@ import pytest
 
 from emg_hand_sim.evaluation.payload import actuated_grip, capacity, payload_sweep, static_limit
 from emg_hand_sim.evaluation.pick_and_place import TaskLoop
-from emg_hand_sim.system.grip import digits_force
 from emg_hand_sim.evaluation.task_spec import Approach, PickAndPlace
 from emg_hand_sim.evaluation.trial import TrialSpec
 from emg_hand_sim.simulator.scene import ObjectSpec
+from emg_hand_sim.system.grip import digits_force
 
 MASSES = (0.05, 0.2, 0.5, 1.0)
 POWER_ON_THICK_BAR = TrialSpec(
@@ -35,8 +35,7 @@ class _GripWatch(TaskLoop):
         super()._sample_hand()
         stages = self.record.stages
         if stages and stages[-1][1] == "carry" and self.sim.time > stages[-1][0] + 0.2:
-            contacts = [(c.body_a, c.body_b, c.normal_force) for c in self.sim.contacts]
-            self.grips.append((digits_force(contacts, self.sim.model),
+            self.grips.append((digits_force(self.record.contacts[-1], self.sim.model),
                                actuated_grip(self.sim)))
 
 
